@@ -1,0 +1,312 @@
+"""Typed, frozen, validated configuration of a chase.
+
+Every keyword argument of ``gymnasium.make("uav_chase_env/HoverChase-v0", **kwargs)`` is a field of
+:class:`ChaseConfig`. Defaults are the paper's Section V values (Ariyur & Fregene, ACC 2008) where
+the paper gives one, and documented choices where it does not (``dt``, ``delay``, the road map,
+initial states, the reward). Unknown keys and invalid values raise ``ValueError`` naming the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+AIRFRAMES = ("hover", "fixed_wing")
+SCENARIOS = ("paper", "random", "stop_and_go", "evasive", "replay")
+REWARD_TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
+
+#: Default reward weights. ``in_view`` (+1 per step the prey is inside the footprint) is the
+#: quantity users care about; ``fov_cost`` (the paper's J, capped) shapes the policy toward the
+#: centre of the footprint so it keeps margin against the delay; ``altitude`` prefers low flight
+#: (image resolution falls with altitude, and the paper keeps z near its start); ``smoothness``
+#: penalises jumps of the waypoint command that a real autopilot would not enjoy.
+DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = MappingProxyType(
+    {"in_view": 1.0, "fov_cost": 0.25, "altitude": 0.1, "smoothness": 0.05}
+)
+
+_AIRFRAME_DEFAULTS: dict[str, dict[str, float]] = {
+    # Paper, Section V: hover-capable 0..25 m/s, fixed wing 25..40 m/s, both 10 m/s^2.
+    "hover": {"speed_min": 0.0, "speed_max": 25.0},
+    "fixed_wing": {"speed_min": 25.0, "speed_max": 40.0},
+}
+
+_EPS = 1e-9
+
+
+def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, Any]:
+    return MappingProxyType(dict(value or {}))
+
+
+@dataclass(frozen=True, eq=False)
+class ChaseConfig:
+    """Configuration of one chase (all units SI: m, s, m/s, m/s^2; angles in degrees).
+
+    Attributes:
+        airframe: ``"hover"`` (eq. (2) per axis) or ``"fixed_wing"`` (loitering autopilot).
+        dt: sampling time T [s]. The paper leaves it open; 0.1 s.
+        delay: sensing delay n T [s]; must be a whole multiple of ``dt``. The paper leaves it open.
+        delay_jitter: extra random delay, uniform on {0, dt, ..., delay_jitter} [s] per measurement.
+        episode_seconds: chase length [s] (the paper's chase is about 40 s).
+        pos_noise_var: variance of the position measurement noise nu_1 [m^2] (paper: 5).
+        vel_noise_var: variance of the velocity measurement noise nu_2 [m^2/s^2] (paper: 5).
+        dropout_prob: per-step probability that a measurement dropout burst starts.
+        dropout_burst_mean: mean length of a dropout burst [s] (geometric in steps, >= dt).
+        fov_gated: if True, no measurement is produced when the prey was outside the camera
+            footprint at capture time (a camera cannot see what it does not look at).
+        fov_deg: full cone angle alpha of the nadir camera [deg] (paper: 120).
+        speed_min: minimum horizontal airspeed [m/s] (0 hover, 25 fixed wing).
+        speed_max: maximum horizontal speed [m/s] (25 hover, 40 fixed wing).
+        accel_max: acceleration limit [m/s^2] (paper: 10).
+        climb_rate_max: vertical speed limit [m/s] (not in the paper; generous 5 m/s).
+        tau_x: position-loop time constant [s] (paper: 0.25).
+        tau_v: velocity-loop time constant [s] (paper: 0.5).
+        tau_psi: fixed-wing heading-loop time constant [s] (not in the paper; = tau_v).
+        alt_min, alt_max: altitude band [m] (paper: 25 to 50).
+        alt_start: start altitude [m] (paper: 30).
+        max_offset: planar waypoint offset at |action| = 1 [m].
+        history_len: number H of past measurement slots in the observation (>= 6 for the FIR).
+        scenario: prey motion: ``paper``, ``random``, ``stop_and_go``, ``evasive``, ``replay``.
+        scenario_options: options of the scenario (see ``uav_chase_env.core.scenarios``).
+        prey_trajectory: recorded ``(K, 2)`` track or CSV path for ``scenario="replay"``.
+        init_offset: chaser start offset from the prey, uniform in a disc of this radius [m].
+        init_heading_range: chaser start heading offset from the prey's, uniform +- [deg].
+        init_speed_range: chaser start speed offset from the prey's, uniform +- [m/s].
+        wind_speed: mean wind [m/s], random direction per episode; drifts the chaser.
+        gust_std: standard deviation of gusts around the mean wind [m/s].
+        lost_time: episode terminates when the prey is out of view this long [s].
+        reward_weights: weights of the reward terms ``in_view``, ``fov_cost``, ``altitude``,
+            ``smoothness`` (missing terms keep their default weight).
+        obs_pos_bound: relative positions in the observation are clipped to +- this [m].
+        obs_vel_bound: velocities in the observation are clipped to +- this [m/s].
+        obs_age_cap: ages in the observation are clipped to this [s].
+    """
+
+    airframe: str = "hover"
+    dt: float = 0.1
+    delay: float = 0.5
+    delay_jitter: float = 0.0
+    episode_seconds: float = 40.0
+    pos_noise_var: float = 5.0
+    vel_noise_var: float = 5.0
+    dropout_prob: float = 0.0
+    dropout_burst_mean: float = 0.1
+    fov_gated: bool = False
+    fov_deg: float = 120.0
+    speed_min: float = 0.0
+    speed_max: float = 25.0
+    accel_max: float = 10.0
+    climb_rate_max: float = 5.0
+    tau_x: float = 0.25
+    tau_v: float = 0.5
+    tau_psi: float = 0.5
+    alt_min: float = 25.0
+    alt_max: float = 50.0
+    alt_start: float = 30.0
+    max_offset: float = 50.0
+    history_len: int = 8
+    scenario: str = "paper"
+    scenario_options: Mapping[str, Any] = field(default_factory=dict)
+    prey_trajectory: Any = None
+    init_offset: float = 0.0
+    init_heading_range: float = 0.0
+    init_speed_range: float = 0.0
+    wind_speed: float = 0.0
+    gust_std: float = 0.0
+    lost_time: float = 3.0
+    reward_weights: Mapping[str, float] = field(default_factory=dict)
+    obs_pos_bound: float = 1000.0
+    obs_vel_bound: float = 100.0
+    obs_age_cap: float = 10.0
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_kwargs(cls, airframe: str = "hover", **kwargs: Any) -> ChaseConfig:
+        """Build a config for ``airframe`` from keyword arguments, rejecting unknown keys.
+
+        Airframe-dependent defaults (speed limits) are applied before ``kwargs``.
+        """
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(kwargs) - names)
+        if unknown:
+            raise ValueError(
+                f"unknown configuration field(s) {', '.join(map(repr, unknown))}; "
+                f"valid fields are: {', '.join(sorted(names))}"
+            )
+        if airframe not in AIRFRAMES:
+            raise ValueError(f"airframe must be one of {AIRFRAMES}, got {airframe!r}")
+        values: dict[str, Any] = dict(_AIRFRAME_DEFAULTS[airframe])
+        values.update(kwargs)
+        return cls(airframe=airframe, **values)
+
+    def replace(self, **changes: Any) -> ChaseConfig:
+        """A copy with ``changes`` applied (validated; unknown keys rejected)."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise ValueError(f"unknown configuration field(s) {', '.join(map(repr, unknown))}")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain, YAML/JSON-friendly dict of the fields (a replay array becomes a list)."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, Mapping):
+                v = dict(v)
+            elif isinstance(v, np.ndarray):
+                v = v.tolist()
+            out[f.name] = v
+        return out
+
+    # ------------------------------------------------------------------ validation
+    def __post_init__(self) -> None:
+        def bad(name: str, why: str) -> ValueError:
+            return ValueError(f"invalid {name}={getattr(self, name)!r}: {why}")
+
+        floats = [
+            f.name for f in dataclasses.fields(self) if f.type in ("float", float)
+        ]
+        for name in floats:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise bad(name, "must be a number")
+            v = float(v)
+            if math.isnan(v) or (math.isinf(v) and name != "lost_time"):
+                raise bad(name, "must be finite")
+            object.__setattr__(self, name, v)
+        for name in ("fov_gated",):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise bad(name, "must be True or False")
+            object.__setattr__(self, name, bool(getattr(self, name)))
+        if isinstance(self.history_len, bool) or not isinstance(
+            self.history_len, (int, np.integer)
+        ):
+            raise bad("history_len", "must be an integer")
+        object.__setattr__(self, "history_len", int(self.history_len))
+
+        if self.airframe not in AIRFRAMES:
+            raise bad("airframe", f"must be one of {AIRFRAMES}")
+        if self.scenario not in SCENARIOS:
+            raise bad("scenario", f"must be one of {SCENARIOS}")
+        if self.dt <= 0:
+            raise bad("dt", "must be > 0")
+        for name in ("delay", "delay_jitter"):
+            v = getattr(self, name)
+            if v < 0:
+                raise bad(name, "must be >= 0")
+            steps = v / self.dt
+            if abs(steps - round(steps)) > 1e-6:
+                raise bad(name, f"must be a whole multiple of dt={self.dt}")
+        if self.episode_seconds < self.dt:
+            raise bad("episode_seconds", "must be at least one step (dt)")
+        for name in ("pos_noise_var", "vel_noise_var"):
+            if getattr(self, name) < 0:
+                raise bad(name, "a variance must be >= 0")
+        if not 0.0 <= self.dropout_prob <= 1.0:
+            raise bad("dropout_prob", "must be a probability in [0, 1]")
+        if self.dropout_burst_mean < self.dt - _EPS:
+            raise bad("dropout_burst_mean", f"must be >= dt={self.dt} (one step)")
+        if not 0.0 < self.fov_deg < 180.0:
+            raise bad("fov_deg", "must be in (0, 180) degrees")
+        if self.speed_min < 0:
+            raise bad("speed_min", "must be >= 0")
+        if self.speed_max <= 0:
+            raise bad("speed_max", "must be > 0")
+        if self.speed_min > self.speed_max:
+            raise bad("speed_min", f"must be <= speed_max={self.speed_max}")
+        if self.airframe == "fixed_wing" and self.speed_min <= 0:
+            raise bad("speed_min", "a fixed-wing chaser needs a positive minimum airspeed")
+        for name in ("accel_max", "climb_rate_max", "tau_x", "tau_v", "tau_psi", "max_offset"):
+            if getattr(self, name) <= 0:
+                raise bad(name, "must be > 0")
+        # Explicit Euler of eq. (2) is stable only if the discrete eigenvalues are inside the
+        # unit circle: |lambda|^2 = 1 - T/tau_v + T^2/(tau_x tau_v) < 1  <=>  T < tau_x.
+        if self.dt >= self.tau_x:
+            raise bad("dt", f"must be < tau_x={self.tau_x} for eq. (2) to be stable")
+        if not 0 < self.alt_min < self.alt_max:
+            raise bad("alt_min", f"need 0 < alt_min < alt_max={self.alt_max}")
+        if not self.alt_min <= self.alt_start <= self.alt_max:
+            raise bad("alt_start", f"must lie in [alt_min, alt_max]=[{self.alt_min}, {self.alt_max}]")
+        if self.history_len < 6:
+            raise bad("history_len", "must be >= 6 (the paper's FIR needs 6 measurements)")
+        for name in ("init_offset", "init_heading_range", "init_speed_range", "wind_speed",
+                     "gust_std", "obs_age_cap"):
+            if getattr(self, name) < 0:
+                raise bad(name, "must be >= 0")
+        if self.lost_time <= 0:
+            raise bad("lost_time", "must be > 0 (use inf to never terminate)")
+        for name in ("obs_pos_bound", "obs_vel_bound"):
+            if getattr(self, name) <= 0:
+                raise bad(name, "must be > 0")
+
+        if not isinstance(self.scenario_options, Mapping):
+            raise bad("scenario_options", "must be a mapping of option names to values")
+        object.__setattr__(self, "scenario_options", _frozen_mapping(self.scenario_options))
+        if not isinstance(self.reward_weights, Mapping):
+            raise bad("reward_weights", "must be a mapping of reward term names to weights")
+        unknown_terms = sorted(set(self.reward_weights) - set(REWARD_TERMS))
+        if unknown_terms:
+            raise bad("reward_weights", f"unknown reward term(s) {unknown_terms}; "
+                                        f"terms are {REWARD_TERMS}")
+        weights = dict(DEFAULT_REWARD_WEIGHTS)
+        for k, w in self.reward_weights.items():
+            if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w):
+                raise bad("reward_weights", f"weight of {k!r} must be a finite number")
+            weights[k] = float(w)
+        object.__setattr__(self, "reward_weights", MappingProxyType(weights))
+
+        # Scenario options and the replay track are validated by their owners (imported here
+        # lazily to keep this module free of simulation code).
+        from uav_chase_env.core import scenarios
+
+        opts = scenarios.validate_options(self.scenario, self.scenario_options)
+        object.__setattr__(self, "scenario_options", MappingProxyType(opts))
+        if self.prey_trajectory is not None:
+            track = scenarios.load_track(self.prey_trajectory, self.dt, field="prey_trajectory")
+            object.__setattr__(self, "prey_trajectory", track)
+        elif self.scenario == "replay":
+            # A replay without a track is allowed only if every reset brings one.
+            pass
+
+    # ------------------------------------------------------------------ derived constants
+    @cached_property
+    def n_delay(self) -> int:
+        """Delay in steps, n = delay / dt."""
+        return round(self.delay / self.dt)
+
+    @cached_property
+    def n_jitter(self) -> int:
+        """Maximum extra delay in steps."""
+        return round(self.delay_jitter / self.dt)
+
+    @cached_property
+    def n_steps(self) -> int:
+        """Horizon in steps."""
+        return max(1, round(self.episode_seconds / self.dt))
+
+    @cached_property
+    def n_lost(self) -> float:
+        """Consecutive out-of-view steps that end the episode."""
+        return math.inf if math.isinf(self.lost_time) else max(1, math.ceil(self.lost_time / self.dt - 1e-9))
+
+    @cached_property
+    def n_preroll(self) -> int:
+        """Prey samples before t=0, so the first observation already has H measurements."""
+        return self.history_len - 1 + self.n_delay + self.n_jitter
+
+    @cached_property
+    def tan_half_fov(self) -> float:
+        """tan(alpha / 2): the footprint radius is z * tan(alpha / 2)."""
+        return math.tan(math.radians(self.fov_deg) / 2.0)
+
+    @cached_property
+    def burst_leave_prob(self) -> float:
+        """Per-step probability that a dropout burst ends (geometric, mean in steps)."""
+        return min(1.0, self.dt / self.dropout_burst_mean)

@@ -1,0 +1,56 @@
+"""FOV-based reward terms (batch-first) and their weighted sum.
+
+Geometry (paper, Section II): a nadir camera with full cone angle alpha sees the ground disc of
+radius ``r = z tan(alpha / 2)`` under the chaser. The paper's cost (11) is
+``J = 2 |dx|^2 / (z^2 tan^2(alpha / 2)) = 2 (d / r)^2``: ``J < 1`` means the prey is inside the
+circle of radius ``r / sqrt(2)`` (the square inscribed in the footprint), ``J <= 2`` that it is in
+view at all.
+
+Terms (each reported raw in ``info["reward_terms"]``; the reward is ``sum_k w_k term_k``):
+
+* ``in_view``: 1 if ``d <= r`` else 0.
+* ``fov_cost``: ``-min(J, J_CAP)``, the paper's J capped at 4 (d = sqrt(2) r) so that a lost
+  prey does not dominate the return.
+* ``altitude``: ``-(z - alt_min) / (alt_max - alt_min)``, in [-1, 0]: image resolution falls
+  with altitude, so climbing must buy view.
+* ``smoothness``: ``-|a_k - a_{k-1}|^2 / 12``, in [-1, 0] (12 is the largest squared jump in
+  ``[-1, 1]^3``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+J_CAP = 4.0
+TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
+
+
+def fov_geometry(chaser_pos: np.ndarray, prey_pos: np.ndarray, tan_half_fov: float):
+    """Planar distance ``d``, footprint radius ``r`` and the in-view flag, each ``(N,)``."""
+    d = np.hypot(chaser_pos[:, 0] - prey_pos[:, 0], chaser_pos[:, 1] - prey_pos[:, 1])
+    r = chaser_pos[:, 2] * tan_half_fov
+    return d, r, d <= r
+
+
+def reward_terms(d, r, in_fov, z, action, last_action, alt_min, alt_band) -> dict[str, np.ndarray]:
+    """The raw reward terms, each ``(N,)`` float64."""
+    ratio = d / r
+    jump = action - last_action
+    return {
+        "in_view": in_fov.astype(np.float64),
+        "fov_cost": -np.minimum(2.0 * ratio * ratio, J_CAP),
+        "altitude": -(z - alt_min) / alt_band,
+        "smoothness": -np.einsum("ij,ij->i", jump, jump) / 12.0,
+    }
+
+
+def combine(terms: dict[str, np.ndarray], weights) -> np.ndarray:
+    """Weighted sum of the terms."""
+    total = 0.0
+    for name in TERMS:
+        w = weights[name]
+        if w != 0.0:
+            total = total + w * terms[name]
+    if np.isscalar(total):
+        total = np.zeros_like(terms["in_view"])
+    return total

@@ -1,0 +1,94 @@
+"""Counter-based random numbers: every draw is a pure function of (key, stream, index).
+
+Why not ``numpy.random.Generator`` directly? Sub-env ``i`` of the vector env must reproduce a
+single env seeded the same way, and the vector env must reset any subset of its sub-envs without
+a Python loop over them. A stateful generator per sub-env forces that loop; a counter-based
+generator does not: the whole episode's exogenous randomness (prey route, sensor noise,
+dropouts, delay jitter, wind) is ``hash(episode_key, stream, index)``, computed for any number
+of sub-envs in one batched call.
+
+The per-sub-env *seed* still flows through Gymnasium's seeded generator (``env.np_random``): it
+draws the 63-bit ``base_key`` once per seeding, and episode ``e`` of that seeding uses
+``episode_key(base_key, e)``. Nothing here touches NumPy's or Python's global random state.
+
+The mixer is SplitMix64 (Steele, Lea & Flood, "Fast splittable pseudorandom number generators",
+OOPSLA 2014), which passes BigCrush when used as a counter-based generator. Uniforms take the top
+53 bits; normals come from the Box-Muller transform of two independent uniform streams.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_STREAM_MUL = np.uint64(0xD1B54A32D192ED03)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_TWO_M53 = 1.0 / 9007199254740992.0  # 2**-53
+
+
+def _mix(z: np.ndarray) -> np.ndarray:
+    """SplitMix64 finaliser, elementwise on uint64 (wrap-around arithmetic is intended)."""
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return z ^ (z >> _S31)
+
+
+def hash_u64(keys: np.ndarray, stream: int, n: int) -> np.ndarray:
+    """Raw 64-bit draws.
+
+    Args:
+        keys: ``(M,)`` uint64 episode keys, one per sub-env.
+        stream: a small integer naming what the draws are for (see ``Stream``).
+        n: how many draws per key.
+
+    Returns:
+        ``(M, n)`` uint64 array; row ``i`` depends only on ``keys[i]``, ``stream`` and the column.
+    """
+    keys = np.asarray(keys, dtype=np.uint64).reshape(-1, 1)
+    counter = np.arange(1, n + 1, dtype=np.uint64) * _GOLDEN
+    salt = _mix(np.asarray([stream], dtype=np.uint64) * _STREAM_MUL + _GOLDEN)
+    return _mix(keys ^ salt + counter)
+
+
+def uniform(keys: np.ndarray, stream: int, shape: tuple[int, ...]) -> np.ndarray:
+    """Uniform draws on [0, 1), shape ``(M, *shape)``."""
+    n = int(np.prod(shape)) if shape else 1
+    u = (hash_u64(keys, stream, n) >> _S11).astype(np.float64) * _TWO_M53
+    return u.reshape((u.shape[0], *shape))
+
+
+def normal(keys: np.ndarray, stream: int, shape: tuple[int, ...]) -> np.ndarray:
+    """Standard normal draws, shape ``(M, *shape)`` (Box-Muller on two uniform streams)."""
+    u1 = uniform(keys, stream, shape)
+    u2 = uniform(keys, stream + 10_000, shape)
+    return np.sqrt(-2.0 * np.log1p(-u1)) * np.cos(2.0 * np.pi * u2)
+
+
+def episode_keys(base_keys: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
+    """Key of episode ``e`` of a seeding whose base key is ``base_key`` (elementwise)."""
+    base = np.asarray(base_keys, dtype=np.uint64)
+    ep = np.asarray(episode_index, dtype=np.uint64)
+    return _mix(_mix(base + _GOLDEN) ^ (ep * _STREAM_MUL + _GOLDEN))
+
+
+def base_key_from_generator(generator: np.random.Generator) -> np.uint64:
+    """Draw a seeding's base key from a (Gymnasium-seeded) NumPy generator."""
+    return np.uint64(generator.integers(0, 2**63, dtype=np.int64))
+
+
+class Stream:
+    """Stream ids: one per kind of draw, so adding a draw never shifts another."""
+
+    ROUTE = 1
+    ROUTE_B = 2
+    ROUTE_C = 3
+    POS_NOISE = 10
+    VEL_NOISE = 11
+    DROPOUT_START = 20
+    DROPOUT_LEN = 21
+    JITTER = 30
+    INIT = 40
+    WIND = 50
+    EVASIVE = 60

@@ -1,0 +1,415 @@
+"""Prey motion: scenario options, batched track generation, replay loading, the evasive prey.
+
+Every exogenous scenario produces a planar position track sampled at ``dt`` for a batch of
+episodes at once (no Python loop over episodes). Velocities are forward differences,
+``v(k) = (x(k+1) - x(k)) / T``, so the prey obeys eq. (1) of the paper *exactly*:
+``x(k+1) = x(k) + T v(k)``, ``v(k+1) = v(k) + T a(k)`` with ``a(k) = (v(k+1) - v(k)) / T`` the
+unknown acceleration input. The ``evasive`` prey reacts to the chaser and is integrated step by
+step with eq. (1) instead (:func:`evasive_accel`).
+
+Scenarios and their options (defaults in brackets):
+
+``paper``: the MOUT-like road grid of Section V. Streets run east-west every ``block`` m
+    [50] on ``n_rows`` rows [5] (a 200 m tall map) and north-south every ``block`` m; the route
+    leaves the west edge and alternates east legs of 1..``max_east_blocks`` [3] blocks with
+    north/south legs of 1..``max_vertical_blocks`` [2] blocks, chosen from the seed. On straights
+    the prey is always accelerating or braking at ``accel`` [3 m/s^2] up to ``v_max``
+    [25 m/s]; it takes turns at ``v_turn`` [7.5 m/s] on quarter circles of radius
+    ``v_turn^2 / accel`` (18.75 m), so the magnitude of its acceleration is ``accel`` there
+    too.
+``random``: band-limited random velocity (sum of ``n_components`` [4] sinusoids per axis with
+    frequencies up to ``bandwidth`` [0.2 Hz]) around a random mean velocity; amplitudes are
+    scaled so that the speed stays below ``v_max`` [20 m/s] and the acceleration below
+    ``accel_max`` [3 m/s^2].
+``stop_and_go``: a straight road at a random heading (``heading_random`` [True]); cycles of
+    accelerating at ``accel`` [3 m/s^2] to a cruise speed in [``v_min``, ``v_max``]
+    [5, 20 m/s], cruising ``cruise_time`` [1, 5] s, braking to a stop, and waiting
+    ``stop_time`` [1, 4] s.
+``evasive``: reacts to the chaser (it sees the UAV): brakes hard when the chaser is within
+    ``brake_radius`` [10 m] (it hides under the UAV, which a fixed wing cannot do), turns away
+    and accelerates when within ``react_radius`` [60 m], otherwise weaves at ``cruise_speed``
+    [12 m/s]. Limits ``v_max`` [20 m/s], ``accel_max`` [4 m/s^2].
+``replay``: a recorded ``(K, 2)`` track (array or CSV path) given as ``prey_trajectory=`` or
+    ``reset(options={"prey_trajectory": ...})``; the prey is at ``track[k]`` after ``k`` steps.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from uav_chase_env.core import rng
+from uav_chase_env.core.rng import Stream
+
+SCENARIO_DEFAULTS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "block": 50.0,
+        "n_rows": 5,
+        "max_east_blocks": 3,
+        "max_vertical_blocks": 2,
+        "v_turn": 7.5,
+        "v_max": 25.0,
+        "accel": 3.0,
+    },
+    "random": {"v_max": 20.0, "accel_max": 3.0, "bandwidth": 0.2, "n_components": 4},
+    "stop_and_go": {
+        "accel": 3.0,
+        "v_min": 5.0,
+        "v_max": 20.0,
+        "cruise_time": (1.0, 5.0),
+        "stop_time": (1.0, 4.0),
+        "heading_random": True,
+    },
+    "evasive": {
+        "v_max": 20.0,
+        "accel_max": 4.0,
+        "cruise_speed": 12.0,
+        "brake_radius": 10.0,
+        "react_radius": 60.0,
+        "heading_random": True,
+    },
+    "replay": {},
+}
+
+MIN_TRACK_LEN = 3
+
+
+# --------------------------------------------------------------------------- validation
+def validate_options(scenario: str, options: Mapping[str, Any]) -> dict[str, Any]:
+    """Merge ``options`` over the scenario's defaults; unknown keys or bad values raise."""
+    defaults = SCENARIO_DEFAULTS[scenario]
+    unknown = sorted(set(options) - set(defaults))
+    if unknown:
+        raise ValueError(
+            f"invalid scenario_options: unknown option(s) {unknown} for scenario {scenario!r}; "
+            f"valid options are {sorted(defaults)}"
+        )
+    out = dict(defaults)
+    out.update(options)
+    for key, value in out.items():
+        name = f"scenario_options[{key!r}]"
+        default = defaults[key]
+        if isinstance(default, bool):
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"invalid {name}={value!r}: must be True or False")
+            out[key] = bool(value)
+        elif isinstance(default, tuple):
+            try:
+                lo, hi = (float(v) for v in value)
+            except (TypeError, ValueError):
+                raise ValueError(f"invalid {name}={value!r}: must be a (low, high) pair") from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
+                raise ValueError(f"invalid {name}={value!r}: need 0 <= low <= high, finite")
+            out[key] = (lo, hi)
+        elif isinstance(default, int):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"invalid {name}={value!r}: must be an integer >= 1")
+            out[key] = int(value)
+        else:
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise ValueError(f"invalid {name}={value!r}: must be a number")
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"invalid {name}={value!r}: must be finite and > 0")
+            out[key] = float(value)
+    if scenario == "paper" and out["v_turn"] > out["v_max"]:
+        raise ValueError("invalid scenario_options['v_turn']: must be <= v_max")
+    if scenario in ("stop_and_go",) and out["v_min"] > out["v_max"]:
+        raise ValueError("invalid scenario_options['v_min']: must be <= v_max")
+    if scenario == "evasive" and out["cruise_speed"] > out["v_max"]:
+        raise ValueError("invalid scenario_options['cruise_speed']: must be <= v_max")
+    return out
+
+
+def load_track(value: Any, dt: float, field: str = "prey_trajectory") -> np.ndarray:
+    """Validate a recorded track: a ``(K, 2)`` array-like of positions [m] or a CSV path.
+
+    The CSV has two numeric columns (x, y), comma separated, optionally a header line.
+
+    Raises:
+        ValueError: naming ``field`` and what is wrong (missing/unreadable file, non-numeric
+            content, wrong shape, fewer than 3 samples, NaN or inf).
+    """
+    if isinstance(value, (str, os.PathLike)):
+        path = os.fspath(value)
+        if not os.path.isfile(path):
+            raise ValueError(f"invalid {field}: no such file {path!r}")
+        try:
+            with open(path, encoding="utf-8") as fh:
+                lines = [ln.strip() for ln in fh if ln.strip()]
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ValueError(f"invalid {field}: cannot read {path!r}: {exc}") from None
+        if lines and not _is_numeric_row(lines[0]):
+            lines = lines[1:]  # header
+        rows = []
+        for i, ln in enumerate(lines):
+            if not _is_numeric_row(ln):
+                raise ValueError(f"invalid {field}: {path!r} line {i + 1} is not numeric: {ln[:60]!r}")
+            rows.append([float(v) for v in ln.split(",")])
+        if any(len(r) != 2 for r in rows):
+            raise ValueError(f"invalid {field}: {path!r} must have exactly 2 columns (x, y)")
+        value = rows
+    try:
+        track = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"invalid {field}: not a numeric (K, 2) array") from None
+    if track.ndim != 2 or track.shape[1] != 2:
+        raise ValueError(f"invalid {field}: shape {track.shape}, expected (K, 2) positions")
+    if track.shape[0] < MIN_TRACK_LEN:
+        raise ValueError(
+            f"invalid {field}: {track.shape[0]} samples is too short, need at least {MIN_TRACK_LEN}"
+        )
+    if not np.isfinite(track).all():
+        bad = int(np.argwhere(~np.isfinite(track))[0, 0])
+        raise ValueError(f"invalid {field}: non-finite value (NaN/inf) at sample {bad}")
+    track.setflags(write=False)
+    return track
+
+
+def _is_numeric_row(line: str) -> bool:
+    try:
+        [float(v) for v in line.split(",")]
+    except ValueError:
+        return False
+    return True
+
+
+# --------------------------------------------------------------------------- helpers
+def velocities_from_positions(pos: np.ndarray, dt: float) -> np.ndarray:
+    """Forward differences ``(x(k+1) - x(k)) / T`` along axis 1; the last sample repeats."""
+    vel = np.empty_like(pos)
+    vel[:, :-1] = (pos[:, 1:] - pos[:, :-1]) / dt
+    vel[:, -1] = vel[:, -2]
+    return vel
+
+
+def _trapezoid_distance(tau, v0, v_pk, accel, t_acc, t_cruise):
+    """Distance after ``tau`` s on a straight: v0 -> v_pk at +accel, cruise, back to v0."""
+    d_acc = v0 * t_acc + 0.5 * accel * t_acc**2
+    ta = np.minimum(tau, t_acc)
+    s = v0 * ta + 0.5 * accel * ta**2
+    tc = np.clip(tau - t_acc, 0.0, t_cruise)
+    s = s + v_pk * tc
+    td = np.clip(tau - t_acc - t_cruise, 0.0, t_acc)
+    s = s + np.where(tau > t_acc + t_cruise, v_pk * td - 0.5 * accel * td**2, 0.0)
+    del d_acc
+    return s
+
+
+def _piece_lookup(t_start: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Index of the piece active at each time: ``(M, J)`` starts, ``(L,)`` times -> ``(M, L)``.
+
+    Batched ``searchsorted``: rows are offset so the flattened starts stay sorted.
+    """
+    m, j = t_start.shape
+    span = float(max(times[-1], np.max(t_start))) + 1.0
+    offs = (np.arange(m) * span)[:, None]
+    flat = (t_start + offs).ravel()
+    q = (times[None, :] + offs).ravel()
+    idx = np.searchsorted(flat, q, side="right") - 1
+    return (idx.reshape(m, -1) - (np.arange(m) * j)[:, None]).clip(0, j - 1)
+
+
+# --------------------------------------------------------------------------- paper road grid
+def paper_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
+    """Routes over the road grid, ``(M, n_samples, 2)`` positions [m]."""
+    m = keys.shape[0]
+    block, v_t, v_max, acc = opt["block"], opt["v_turn"], opt["v_max"], opt["accel"]
+    radius = v_t**2 / acc  # quarter-circle turns at lateral acceleration `accel`
+    duration = n_samples * dt
+    n_legs = int(math.ceil(duration * v_max / block)) + 3
+    u = rng.uniform(keys, Stream.ROUTE, (n_legs, 3))
+
+    # Corners: legs alternate east / vertical; a vertical leg stays within the rows.
+    n_rows = opt["n_rows"]
+    row = np.floor(u[:, 0, 2] * n_rows).astype(np.int64)
+    corner = np.zeros((m, n_legs + 1, 2))
+    corner[:, 0, 1] = row * block
+    direc = np.zeros((m, n_legs, 2))
+    for leg in range(n_legs):  # loop over legs (a few dozen), vectorised over episodes
+        if leg % 2 == 0 or n_rows == 1:
+            k = 1 + np.floor(u[:, leg, 0] * opt["max_east_blocks"]).astype(np.int64)
+            direc[:, leg] = (1.0, 0.0)
+            corner[:, leg + 1] = corner[:, leg] + np.stack([k * block, np.zeros(m)], 1)
+        else:
+            up_room, down_room = n_rows - 1 - row, row
+            go_up = np.where(up_room == 0, False, np.where(down_room == 0, True, u[:, leg, 1] < 0.5))
+            room = np.where(go_up, up_room, down_room)
+            k = 1 + np.floor(u[:, leg, 0] * np.minimum(room, opt["max_vertical_blocks"])).astype(np.int64)
+            sgn = np.where(go_up, 1.0, -1.0)
+            row = row + (sgn * k).astype(np.int64)
+            direc[:, leg] = np.stack([np.zeros(m), sgn], 1)
+            corner[:, leg + 1] = corner[:, leg] + direc[:, leg] * (k * block)[:, None]
+    if n_rows == 1:
+        # Only one street: fuse into a single long east leg (no turns).
+        direc[:] = (1.0, 0.0)
+
+    # Pieces: straight(leg 0), arc(0->1), straight(leg 1), ... (2*n_legs - 1 pieces).
+    seg_len = np.linalg.norm(corner[:, 1:] - corner[:, :-1], axis=-1)
+    turns = direc[:, 1:, 0] * direc[:, :-1, 1] * -1 + direc[:, :-1, 0] * direc[:, 1:, 1]
+    turning = np.abs(turns) > 0.5
+    trim_start = np.concatenate([np.zeros((m, 1)), np.where(turning, radius, 0.0)], 1)
+    trim_end = np.concatenate([np.where(turning, radius, 0.0), np.zeros((m, 1))], 1)
+    straight = seg_len - trim_start - trim_end
+    straight[:, -1] = 1e9  # the last leg runs on past the horizon
+    v_pk = np.minimum(np.sqrt(v_t**2 + acc * straight), v_max)
+    t_acc = (v_pk - v_t) / acc
+    d_acc = (v_pk**2 - v_t**2) / (2 * acc)
+    t_cr = np.maximum(straight - 2 * d_acc, 0.0) / v_pk
+    t_str = 2 * t_acc + t_cr
+    t_arc = np.where(turning, 0.5 * math.pi * radius / v_t, 0.0)
+    # Interleave durations: straight_0, arc_0, straight_1, arc_1, ...
+    dur = np.zeros((m, 2 * n_legs - 1))
+    dur[:, 0::2] = t_str
+    dur[:, 1::2] = t_arc
+    t_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dur, 1)[:, :-1]], 1)
+
+    times = np.arange(n_samples) * dt
+    piece = _piece_lookup(t_start, times)
+    tau = times[None, :] - np.take_along_axis(t_start, piece, 1)
+    leg = piece // 2
+    is_arc = (piece % 2) == 1
+
+    def g(a):  # gather per-leg quantity at (M, L)
+        return np.take_along_axis(a, leg, 1)
+
+    # Straight pieces.
+    s = _trapezoid_distance(tau, v_t, g(v_pk), acc, g(t_acc), g(t_cr))
+    d_leg = np.stack([g(direc[..., 0]), g(direc[..., 1])], -1)
+    start = np.take_along_axis(corner[:, :-1], leg[..., None], 1) + d_leg * g(trim_start)[..., None]
+    p_str = start + d_leg * s[..., None]
+
+    # Arc pieces (leg -> leg+1 around corner `leg+1`).
+    leg_a = np.minimum(leg, n_legs - 2)
+    d0 = np.take_along_axis(direc, leg_a[..., None], 1)
+    d1 = np.take_along_axis(direc, (leg_a + 1)[..., None], 1)
+    c = np.take_along_axis(corner, (leg_a + 1)[..., None], 1)
+    turn = np.take_along_axis(turns, leg_a, 1)[..., None]
+    left = np.stack([-d0[..., 1], d0[..., 0]], -1)
+    centre = c - radius * d0 + radius * turn * left
+    r0 = (c - radius * d0) - centre
+    theta = np.arctan2(r0[..., 1], r0[..., 0]) + turn[..., 0] * (v_t / radius) * tau
+    p_arc = centre + radius * np.stack([np.cos(theta), np.sin(theta)], -1)
+    del d1
+    return np.where(is_arc[..., None], p_arc, p_str)
+
+
+# --------------------------------------------------------------------------- random
+def random_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
+    """Band-limited random velocity within speed and acceleration limits."""
+    m, nc = keys.shape[0], opt["n_components"]
+    u = rng.uniform(keys, Stream.ROUTE, (2, nc, 3))
+    w = 2 * math.pi * opt["bandwidth"] * (0.2 + 0.8 * u[..., 0])  # rad/s
+    phase = 2 * math.pi * u[..., 1]
+    rel = 0.2 + 0.8 * u[..., 2]
+    head = rng.uniform(keys, Stream.ROUTE_B, (2,))
+    v_mean = 0.5 * opt["v_max"] * head[:, 0]
+    mean = v_mean[:, None] * np.stack([np.cos(2 * math.pi * head[:, 1]), np.sin(2 * math.pi * head[:, 1])], 1)
+    # Per axis: sum A_j <= (v_max - |mean|)/sqrt(2), sum A_j w_j <= accel_max/sqrt(2).
+    s2 = math.sqrt(2.0)
+    c_v = (opt["v_max"] - v_mean)[:, None] / s2 / rel.sum(-1)
+    c_a = opt["accel_max"] / s2 / (rel * w).sum(-1)
+    amp = np.minimum(c_v, c_a)[..., None] * rel  # (M, 2, nc)
+    t = np.arange(n_samples) * dt
+    vel = mean[:, None, :] + np.einsum(
+        "mac,mtac->mta", amp, np.cos(w[:, None] * t[None, :, None, None] + phase[:, None])
+    )
+    pos = np.zeros((m, n_samples, 2))
+    pos[:, 1:] = np.cumsum(vel[:, :-1] * dt, axis=1)
+    return pos
+
+
+# --------------------------------------------------------------------------- stop and go
+def stop_and_go_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
+    """Straight road, go/stop cycles with trapezoidal speed profiles."""
+    m = keys.shape[0]
+    acc = opt["accel"]
+    duration = n_samples * dt
+    (c_lo, c_hi), (s_lo, s_hi) = opt["cruise_time"], opt["stop_time"]
+    min_cycle = max(s_lo, 0.0) + c_lo + 2 * opt["v_min"] / acc
+    n_cyc = int(math.ceil(duration / max(min_cycle, dt))) + 2
+    u = rng.uniform(keys, Stream.ROUTE, (n_cyc, 3))
+    v_c = opt["v_min"] + (opt["v_max"] - opt["v_min"]) * u[..., 0]
+    t_cr = c_lo + (c_hi - c_lo) * u[..., 1]
+    t_st = s_lo + (s_hi - s_lo) * u[..., 2]
+    t_acc = v_c / acc
+    dist = v_c * t_acc + v_c * t_cr  # accel + decel distances (v^2/a) + cruise
+    # Pieces: go_0, stop_0, go_1, stop_1, ...
+    dur = np.zeros((m, 2 * n_cyc))
+    dur[:, 0::2] = 2 * t_acc + t_cr
+    dur[:, 1::2] = t_st
+    t_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dur, 1)[:, :-1]], 1)
+    s_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dist, 1)[:, :-1]], 1)
+    times = np.arange(n_samples) * dt
+    piece = _piece_lookup(t_start, times)
+    cyc = piece // 2
+    tau = times[None, :] - np.take_along_axis(t_start, piece, 1)
+
+    def g(a):
+        return np.take_along_axis(a, cyc, 1)
+
+    s_go = _trapezoid_distance(tau, 0.0, g(v_c), acc, g(t_acc), g(t_cr))
+    s = g(s_start) + np.where(piece % 2 == 0, s_go, g(dist))
+    if opt["heading_random"]:
+        h = 2 * math.pi * rng.uniform(keys, Stream.ROUTE_B, (1,))[:, 0]
+    else:
+        h = np.zeros(m)
+    return s[..., None] * np.stack([np.cos(h), np.sin(h)], -1)[:, None, :]
+
+
+EXOGENOUS = {"paper": paper_tracks, "random": random_tracks, "stop_and_go": stop_and_go_tracks}
+
+
+def exogenous_tracks(scenario: str, keys: np.ndarray, n_samples: int, dt: float, opt) -> np.ndarray:
+    """Positions ``(M, n_samples, 2)`` of an exogenous scenario, starting at the origin frame."""
+    return EXOGENOUS[scenario](keys, n_samples, dt, opt)
+
+
+def replay_positions(track: np.ndarray, n_preroll: int, n_samples: int, dt: float) -> np.ndarray:
+    """``(n_samples, 2)`` positions: ``track`` starting at index ``n_preroll``, extrapolated at
+    constant velocity before its start and after its end."""
+    v0 = (track[1] - track[0]) / dt
+    v1 = (track[-1] - track[-2]) / dt
+    out = np.empty((n_samples, 2))
+    k = np.arange(n_samples) - n_preroll
+    inside = (k >= 0) & (k < track.shape[0])
+    out[inside] = track[k[inside]]
+    before = k < 0
+    out[before] = track[0] + v0 * (k[before, None] * dt)
+    after = k >= track.shape[0]
+    out[after] = track[-1] + v1 * ((k[after, None] - track.shape[0] + 1) * dt)
+    return out
+
+
+# --------------------------------------------------------------------------- evasive
+def evasive_init(keys: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """Initial velocity ``(M, 2)`` and weave parameters ``(M, 2)`` (rad/s, phase)."""
+    u = rng.uniform(keys, Stream.ROUTE, (3,))
+    h = 2 * math.pi * u[:, 0] if opt["heading_random"] else np.zeros(keys.shape[0])
+    vel = opt["cruise_speed"] * np.stack([np.cos(h), np.sin(h)], -1)
+    weave = np.stack([2 * math.pi * (0.05 + 0.15 * u[:, 1]), 2 * math.pi * u[:, 2]], -1)
+    return vel, weave
+
+
+def evasive_accel(prey_pos, prey_vel, chaser_xy, time, weave, opt) -> np.ndarray:
+    """Acceleration ``(N, 2)`` of the evasive prey given the chaser's ground position."""
+    d = prey_pos - chaser_xy
+    dist = np.hypot(d[:, 0], d[:, 1])
+    speed = np.hypot(prey_vel[:, 0], prey_vel[:, 1])
+    safe = np.maximum(speed, 1e-6)[:, None]
+    fwd = np.where(speed[:, None] > 1e-6, prey_vel / safe, d / np.maximum(dist, 1e-6)[:, None])
+    left = np.stack([-fwd[:, 1], fwd[:, 0]], -1)
+    a_max = opt["accel_max"]
+    side = np.where((left * d).sum(-1) >= 0, 1.0, -1.0)[:, None]
+    # Cruise: hold cruise speed, weave gently.
+    a_cruise = (
+        np.clip(opt["cruise_speed"] - speed, -1.0, 1.0)[:, None] * 0.5 * a_max * fwd
+        + 0.4 * a_max * np.sin(weave[:, 0] * time + weave[:, 1])[:, None] * left
+    )
+    a_flee = a_max * (0.8 * side * left + 0.6 * fwd)
+    brake = -np.minimum(a_max, speed / 0.1)[:, None] * fwd
+    a = np.where((dist < opt["react_radius"])[:, None], a_flee, a_cruise)
+    return np.where((dist < opt["brake_radius"])[:, None], brake, a)

@@ -1,0 +1,281 @@
+"""The native batched vector env: all sub-envs stepped by the same functions as the single env."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from uav_chase_env.config import ChaseConfig
+from uav_chase_env.core import chaser, rng, scenarios, sim
+
+
+class UAVChaseVectorEnv(VectorEnv):
+    """``num_envs`` chases stepped together with batched NumPy (``uav_chase_env.core.sim``).
+
+    Sub-env ``i`` reproduces a single :class:`~uav_chase_env.envs.UAVChaseEnv` seeded with
+    ``seed + i`` (or ``seed[i]`` when a list is given), episode after episode, across autoresets:
+    each sub-env owns a Gymnasium-seeded generator that draws its base key, and an episode's
+    randomness is a counter-based function of (base key, episode index), so resetting any subset
+    of sub-envs is one batched call with no Python loop over them.
+
+    Args:
+        num_envs: number of sub-envs N.
+        render_mode: ``None`` or ``"rgb_array"`` (renders sub-env 0).
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an
+            episode ends returns the reset observation with reward 0), ``SAME_STEP`` (the ending
+            step returns the reset observation; the last one is in ``info["final_obs"]`` and the
+            last info in ``info["final_info"]``) or ``DISABLED`` (reset with
+            ``reset(options={"reset_mask": mask})``).
+        max_episode_steps: truncate after this many steps (``gym.make_vec`` passes the
+            registered 400); never beyond ``episode_seconds``.
+        config: a :class:`ChaseConfig`; or the same keyword arguments as the single env.
+
+    ``info`` holds the single env's keys as ``(N, ...)`` arrays (with Gymnasium's ``_key``
+    masks, all True). ``reset(options={"prey_trajectory": track})`` replays ``track`` in the
+    reset sub-envs and in their later autoresets.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
+        config: ChaseConfig | None = None,
+        airframe: str = "hover",
+        **kwargs: Any,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"invalid num_envs={num_envs!r}: must be an integer >= 1")
+        try:
+            autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(
+                f"invalid autoreset_mode={autoreset_mode!r}: one of {[m.value for m in AutoresetMode]}"
+            ) from None
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise ValueError(f"invalid max_episode_steps={max_episode_steps!r}: must be an integer >= 1")
+        if config is None:
+            config = ChaseConfig.from_kwargs(airframe=airframe, **kwargs)
+        elif kwargs:
+            config = config.replace(**kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"invalid render_mode={render_mode!r}: must be 'rgb_array' or None")
+        self.config = config
+        self.num_envs = int(num_envs)
+        self.render_mode = render_mode
+        self.autoreset_mode = autoreset_mode
+        self.metadata = dict(self.metadata, autoreset_mode=autoreset_mode,
+                             render_fps=int(round(1.0 / config.dt)))
+        self.max_episode_steps = max_episode_steps
+        self._model = sim.Model(config)
+        self._state = sim.ChaseState(self._model, self.num_envs)
+        m = self._model
+        self.single_observation_space = spaces.Box(m.obs_low, m.obs_high, dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._base_keys: np.ndarray | None = None
+        self._episode = np.zeros(self.num_envs, dtype=np.uint64)
+        self._track = config.prey_trajectory
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._obs = np.empty((self.num_envs, m.obs_dim), dtype=np.float32)
+        self._masks = np.ones(self.num_envs, dtype=bool)
+        self._renderer = None
+        self._started = False
+
+    # ------------------------------------------------------------------ seeding
+    def _seed(self, seed: int | list[int | None] | None) -> None:
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"invalid seed: a list of {len(seeds)} seeds for {n} sub-envs")
+        # One generator per sub-env, seeded as a single env's would be: sub-env i is a single
+        # env reset with seeds[i]. Only on (re)seeding, never on the hot path.
+        gens = [seeding.np_random(s)[0] for s in seeds]
+        self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
+        self._base_keys = np.array([rng.base_key_from_generator(g) for g in gens], dtype=np.uint64)
+        self._episode[:] = 0
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        options = dict(options or {})
+        track = self._track
+        if "prey_trajectory" in options:
+            track = scenarios.load_track(options.pop("prey_trajectory"), self.config.dt)
+        mask = options.pop("reset_mask", None)
+        if options:
+            raise ValueError(f"unknown reset option(s) {sorted(options)}; known: ['prey_trajectory', 'reset_mask']")
+        if self.config.scenario == "replay" and track is None:
+            raise ValueError("scenario 'replay' needs a prey_trajectory (keyword or reset option)")
+        if mask is not None:
+            mask = np.asarray(mask)
+            if mask.shape != (self.num_envs,) or mask.dtype != bool:
+                raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},)")
+            if seed is not None:
+                raise ValueError("reset_mask cannot be combined with a seed")
+            if not self._started:
+                raise ValueError("the first reset must reset all sub-envs (no reset_mask)")
+            idx = np.flatnonzero(mask)
+        else:
+            idx = np.arange(self.num_envs)
+        if seed is not None or self._base_keys is None:
+            self._seed(seed)
+        else:
+            self._episode[idx] += np.uint64(1)
+        self._track = track
+        self._reset_subset(idx)
+        self._autoreset[idx] = False
+        self._started = True
+        sim.observe(self._state, self._model, out=self._obs)
+        info = self._with_masks(sim.reset_info(self._state, self._model))
+        return self._obs.copy(), info
+
+    def _reset_subset(self, idx: np.ndarray) -> None:
+        keys = rng.episode_keys(self._base_keys[idx], self._episode[idx])
+        sim.reset(self._state, self._model, idx, keys, self._track)
+        if self.max_episode_steps is not None:
+            self._state.ep_len[idx] = np.minimum(self._state.ep_len[idx], self.max_episode_steps)
+        if self._renderer is not None and 0 in idx:
+            self._renderer.reset()
+
+    def step(self, actions):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        a = sim.check_action(actions, self.num_envs, batched=True)
+        st, m = self._state, self._model
+        if self.autoreset_mode == AutoresetMode.DISABLED and (st.t >= st.ep_len).any():
+            bad = np.flatnonzero(st.t >= st.ep_len).tolist()
+            raise RuntimeError(f"sub-envs {bad} are past the end of their episode: reset them first")
+        rew, term, trunc, info = sim.step(st, m, a)
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.NEXT_STEP:
+            pending = self._autoreset
+            if pending.any():
+                idx = np.flatnonzero(pending)
+                self._episode[idx] += np.uint64(1)
+                self._reset_subset(idx)
+                _overwrite(info, sim.reset_info(st, m, idx), idx)
+                rew[idx] = 0.0
+                term[idx] = False
+                trunc[idx] = False
+            self._autoreset = term | trunc
+            obs = sim.observe(st, m, out=self._obs).copy()
+            info = self._with_masks(info)
+        elif mode == AutoresetMode.SAME_STEP:
+            done = term | trunc
+            obs = sim.observe(st, m, out=self._obs).copy()
+            info = self._with_masks(info)
+            if done.any():
+                idx = np.flatnonzero(done)
+                final_obs = np.full(self.num_envs, None, dtype=object)
+                for i in idx:  # object array of the finished sub-envs' last observations
+                    final_obs[i] = obs[i].copy()
+                final_info = _copy_info(info)
+                self._episode[idx] += np.uint64(1)
+                self._reset_subset(idx)
+                _overwrite(info, sim.reset_info(st, m, idx), idx)
+                obs[idx] = sim.observe(st, m, out=self._obs)[idx]
+                info["final_obs"], info["_final_obs"] = final_obs, done.copy()
+                info["final_info"], info["_final_info"] = final_info, done.copy()
+        else:
+            obs = sim.observe(st, m, out=self._obs).copy()
+            info = self._with_masks(info)
+        return obs, rew, term, trunc, info
+
+    def _with_masks(self, info: dict[str, Any]) -> dict[str, Any]:
+        out = _copy_info(info)
+        for key in list(out):
+            out["_" + key] = self._masks
+        terms = out["reward_terms"]
+        for key in list(terms):
+            terms["_" + key] = self._masks
+        return out
+
+    # ------------------------------------------------------------------ waypoints
+    def action_to_waypoint(self, actions) -> np.ndarray:
+        """World waypoints ``(N, 3)`` that ``actions`` ``(N, 3)`` command now."""
+        a = sim.check_action(actions, self.num_envs, batched=True)
+        return chaser.action_to_waypoint(a, self._state.chaser_pos[:, :2], self._model.cp)
+
+    def waypoint_to_action(self, waypoints, origin=None) -> np.ndarray:
+        """Actions ``(N, 3)`` float32 commanding world waypoints ``(N, 3)`` (see the single env)."""
+        wp = np.asarray(waypoints, dtype=np.float64)
+        if wp.shape != (self.num_envs, 3) or not np.isfinite(wp).all():
+            raise ValueError(f"waypoints must be a finite ({self.num_envs}, 3) array, got {wp.shape}")
+        o = self._state.chaser_pos[:, :2] if origin is None else np.broadcast_to(
+            np.asarray(origin, np.float64), (self.num_envs, 2))
+        return chaser.waypoint_to_action(wp, o, self._model.cp).astype(np.float32)
+
+    @property
+    def model(self) -> sim.Model:
+        return self._model
+
+    @property
+    def state(self) -> sim.ChaseState:
+        return self._state
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from uav_chase_env.rendering import ChaseRenderer
+
+            self._renderer = ChaseRenderer(self.config, self.render_mode)
+            self._renderer.reset()
+        s, m = self._state, self._model
+        i = m.P + int(s.t[0])
+        return self._renderer.render({
+            "t": float(s.t[0] * m.dt),
+            "chaser_pos": s.chaser_pos[0].copy(),
+            "prey_pos": s.prey_pos[0, i].copy(),
+            "prey_track": s.prey_pos[0, m.P: m.P + int(s.ep_len[0]) + 1].copy(),
+            "measurements": np.zeros((0, 2)),
+            "fov_radius": float(s.chaser_pos[0, 2] * m.tan),
+            "in_fov": bool(s.in_fov_hist[0, i]),
+            "waypoint": s.waypoint[0].copy(),
+            "prediction": None,
+        })
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        d["_renderer"] = None
+        return d
+
+
+def _copy_info(info: dict[str, Any]) -> dict[str, Any]:
+    out = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in info.items() if k != "reward_terms"}
+    out["reward_terms"] = {k: v.copy() for k, v in info["reward_terms"].items()}
+    return out
+
+
+def _overwrite(info: dict[str, Any], part: dict[str, Any], idx: np.ndarray) -> None:
+    """Write the reset info of sub-envs ``idx`` into the batch info (arrays copied first)."""
+    for k, v in part.items():
+        if k == "reward_terms":
+            for name, arr in v.items():
+                info["reward_terms"][name] = info["reward_terms"][name].copy()
+                info["reward_terms"][name][idx] = arr
+        else:
+            info[k] = np.array(info[k], copy=True)
+            info[k][idx] = v
