@@ -13,7 +13,6 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -27,7 +26,34 @@ REWARD_TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 #: centre of the footprint so it keeps margin against the delay; ``altitude`` prefers low flight
 #: (image resolution falls with altitude, and the paper keeps z near its start); ``smoothness``
 #: penalises jumps of the waypoint command that a real autopilot would not enjoy.
-DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = MappingProxyType(
+class FrozenMap(Mapping):
+    """A read-only, picklable mapping (``types.MappingProxyType`` cannot be pickled)."""
+
+    __slots__ = ("_d",)
+
+    def __init__(self, data: Mapping[str, Any] | None = None) -> None:
+        object.__setattr__(self, "_d", dict(data or {}))
+
+    def __getitem__(self, key: str) -> Any:
+        return self._d[key]
+
+    def __iter__(self):
+        return iter(self._d)
+
+    def __len__(self) -> int:
+        return len(self._d)
+
+    def __repr__(self) -> str:
+        return f"FrozenMap({self._d!r})"
+
+    def __reduce__(self):
+        return (FrozenMap, (self._d,))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("FrozenMap is read-only")
+
+
+DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = FrozenMap(
     {"in_view": 1.0, "fov_cost": 0.25, "altitude": 0.1, "smoothness": 0.05}
 )
 
@@ -41,7 +67,7 @@ _EPS = 1e-9
 
 
 def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, Any]:
-    return MappingProxyType(dict(value or {}))
+    return FrozenMap(value)
 
 
 @dataclass(frozen=True, eq=False)
@@ -260,14 +286,14 @@ class ChaseConfig:
             if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w):
                 raise bad("reward_weights", f"weight of {k!r} must be a finite number")
             weights[k] = float(w)
-        object.__setattr__(self, "reward_weights", MappingProxyType(weights))
+        object.__setattr__(self, "reward_weights", FrozenMap(weights))
 
         # Scenario options and the replay track are validated by their owners (imported here
         # lazily to keep this module free of simulation code).
         from uav_chase_env.core import scenarios
 
         opts = scenarios.validate_options(self.scenario, self.scenario_options)
-        object.__setattr__(self, "scenario_options", MappingProxyType(opts))
+        object.__setattr__(self, "scenario_options", FrozenMap(opts))
         if self.prey_trajectory is not None:
             track = scenarios.load_track(self.prey_trajectory, self.dt, field="prey_trajectory")
             object.__setattr__(self, "prey_trajectory", track)

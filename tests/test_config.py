@@ -1,0 +1,96 @@
+"""ChaseConfig: defaults from the paper, validation naming the field, unknown keys."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from uav_chase_env.config import ChaseConfig
+
+from .conftest import FIXED, HOVER
+
+
+def test_defaults_are_the_papers():
+    h = ChaseConfig.from_kwargs("hover")
+    f = ChaseConfig.from_kwargs("fixed_wing")
+    assert (h.speed_min, h.speed_max) == (0.0, 25.0)
+    assert (f.speed_min, f.speed_max) == (25.0, 40.0)
+    for c in (h, f):
+        assert (c.accel_max, c.tau_x, c.tau_v) == (10.0, 0.25, 0.5)
+        assert (c.alt_min, c.alt_max, c.alt_start, c.fov_deg) == (25.0, 50.0, 30.0, 120.0)
+        assert (c.pos_noise_var, c.vel_noise_var) == (5.0, 5.0)
+        assert (c.dt, c.delay, c.n_delay, c.n_steps) == (0.1, 0.5, 5, 400)
+        assert math.isclose(c.tan_half_fov, math.tan(math.radians(60)))
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"delay": 0.55}, "delay"),
+        ({"delay": -0.1}, "delay"),
+        ({"delay_jitter": 0.05}, "delay_jitter"),
+        ({"fov_deg": 0.0}, "fov_deg"),
+        ({"fov_deg": 180.0}, "fov_deg"),
+        ({"speed_min": 30.0}, "speed_min"),
+        ({"pos_noise_var": -1.0}, "pos_noise_var"),
+        ({"vel_noise_var": -0.5}, "vel_noise_var"),
+        ({"dt": 0.0}, "dt"),
+        ({"dt": 0.3}, "dt"),
+        ({"dt": float("nan")}, "dt"),
+        ({"dropout_prob": 1.5}, "dropout_prob"),
+        ({"dropout_burst_mean": 0.01}, "dropout_burst_mean"),
+        ({"alt_start": 60.0}, "alt_start"),
+        ({"alt_min": 60.0}, "alt_min"),
+        ({"history_len": 4}, "history_len"),
+        ({"history_len": 6.5}, "history_len"),
+        ({"scenario": "nope"}, "scenario"),
+        ({"scenario_options": {"bogus": 1}}, "scenario_options"),
+        ({"scenario_options": {"v_turn": -1.0}}, "scenario_options"),
+        ({"reward_weights": {"nope": 1.0}}, "reward_weights"),
+        ({"reward_weights": {"in_view": float("inf")}}, "reward_weights"),
+        ({"accel_max": "fast"}, "accel_max"),
+        ({"fov_gated": "yes"}, "fov_gated"),
+        ({"lost_time": 0.0}, "lost_time"),
+        ({"prey_trajectory": [[0, 0], [1, 1]]}, "prey_trajectory"),
+    ],
+)
+def test_invalid_values_name_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        ChaseConfig.from_kwargs("hover", **kwargs)
+    with pytest.raises(ValueError, match=field):
+        gym.make(HOVER, **kwargs)
+
+
+def test_unknown_key_rejected_by_make_and_config():
+    with pytest.raises(ValueError, match="unknown configuration field.*'speed_maxx'"):
+        gym.make(FIXED, speed_maxx=30)
+    cfg = ChaseConfig.from_kwargs("hover")
+    with pytest.raises(ValueError, match="nope"):
+        cfg.replace(nope=1)
+
+
+def test_fixed_wing_needs_positive_min_speed():
+    with pytest.raises(ValueError, match="speed_min"):
+        ChaseConfig.from_kwargs("fixed_wing", speed_min=0.0)
+
+
+def test_config_is_frozen_and_round_trips():
+    cfg = ChaseConfig.from_kwargs("fixed_wing", delay=1.0, scenario="random",
+                                  scenario_options={"v_max": 15.0})
+    with pytest.raises(Exception):
+        cfg.delay = 0.2  # type: ignore[misc]
+    d = cfg.to_dict()
+    again = ChaseConfig(**d)
+    assert again.to_dict() == d
+    assert d["scenario_options"]["v_max"] == 15.0 and d["scenario_options"]["n_components"] == 4
+
+
+def test_reward_weights_merge_with_defaults():
+    cfg = ChaseConfig.from_kwargs("hover", reward_weights={"altitude": 0.0})
+    assert cfg.reward_weights["altitude"] == 0.0 and cfg.reward_weights["in_view"] == 1.0
+
+
+def test_numpy_numbers_accepted():
+    cfg = ChaseConfig.from_kwargs("hover", delay=np.float32(1.0), history_len=np.int64(10))
+    assert cfg.n_delay == 10 and cfg.history_len == 10

@@ -1,0 +1,126 @@
+"""The native vector env reproduces SyncVectorEnv of the single env exactly, across autoresets."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+from uav_chase_env import UAVChaseVectorEnv
+
+from .conftest import FIXED, HOVER
+
+CONFIGS = [
+    (HOVER, {}),
+    (FIXED, {}),
+    (FIXED, {"scenario": "evasive", "dropout_prob": 0.2, "fov_gated": True, "delay_jitter": 0.2}),
+    (HOVER, {"scenario": "random", "wind_speed": 3.0, "gust_std": 1.0, "lost_time": 1.0}),
+    (HOVER, {"scenario": "stop_and_go", "init_offset": 20.0, "delay": 1.0, "episode_seconds": 8.0}),
+]
+
+
+def _pair(env_id, kwargs, mode, n):
+    vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                       autoreset_mode=mode, **kwargs)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, **kwargs) for _ in range(n)],
+                                    autoreset_mode=mode)
+    return vec, sync
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next", "same"])
+@pytest.mark.parametrize("env_id, kwargs", CONFIGS, ids=["hover", "fw", "fw-evasive-gated", "random-wind", "stopgo"])
+def test_matches_sync_vector_env_across_autoresets(env_id, kwargs, mode):
+    n = 3
+    vec, sync = _pair(env_id, kwargs, mode, n)
+    assert isinstance(vec.unwrapped, UAVChaseVectorEnv)
+    assert vec.metadata["autoreset_mode"] == mode
+    o1, i1 = vec.reset(seed=7)
+    o2, i2 = sync.reset(seed=7)
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_array_equal(i1["prey_pos"], i2["prey_pos"])
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(500):
+        a = (0.3 * rng.uniform(-1, 1, (n, 3))).astype(np.float32)
+        r1, r2 = vec.step(a), sync.step(a)
+        for x, y in zip(r1[:4], r2[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        for key in ("chaser_pos", "prey_pos", "in_fov", "distance", "measurement_valid"):
+            np.testing.assert_array_equal(r1[4][key], r2[4][key])
+        np.testing.assert_array_equal(r1[4]["reward_terms"]["fov_cost"], r2[4]["reward_terms"]["fov_cost"])
+        done = r1[2] | r1[3]
+        if mode == AutoresetMode.SAME_STEP and done.any():
+            for i in np.flatnonzero(done):
+                np.testing.assert_array_equal(r1[4]["final_obs"][i], r2[4]["final_obs"][i])
+                assert r1[4]["final_info"]["distance"][i] == r2[4]["final_info"]["distance"][i]
+        ended += done.sum()
+        assert vec.observation_space.contains(r1[0])
+    assert ended >= 2  # the comparison crossed autoresets
+
+
+def test_seed_list_and_replay_option():
+    track = np.stack([np.linspace(0, 100, 200), np.linspace(0, 20, 200)], 1)
+    vec = UAVChaseVectorEnv(num_envs=2, max_episode_steps=400)
+    obs, info = vec.reset(seed=[5, 9], options={"prey_trajectory": track})
+    single = gym.make(HOVER)
+    so, _ = single.reset(seed=9, options={"prey_trajectory": track})
+    np.testing.assert_array_equal(obs[1], so)
+    np.testing.assert_allclose(info["prey_pos"], track[[0, 0]])
+    with pytest.raises(ValueError, match="seed"):
+        vec.reset(seed=[1, 2, 3])
+
+
+def test_reset_mask_in_disabled_mode():
+    vec = UAVChaseVectorEnv(num_envs=3, autoreset_mode="Disabled", episode_seconds=1.0)
+    vec.reset(seed=0)
+    for _ in range(10):
+        *_, trunc, _ = vec.step(np.zeros((3, 3), np.float32))
+    assert trunc.all()
+    with pytest.raises(RuntimeError, match="reset them first"):
+        vec.step(np.zeros((3, 3), np.float32))
+    obs, _ = vec.reset(options={"reset_mask": np.array([True, False, True])})
+    with pytest.raises(RuntimeError, match=r"\[1\]"):
+        vec.step(np.zeros((3, 3), np.float32))
+    # sub-env 0's second episode == a single env's second episode
+    single = gym.make(HOVER, episode_seconds=1.0)
+    single.reset(seed=0)
+    so, _ = single.reset()
+    np.testing.assert_array_equal(obs[0], so)
+
+
+@pytest.mark.parametrize(
+    "actions, msg",
+    [(np.zeros((2, 3)), "shape"), (np.full((4, 3), np.nan), "NaN"), (np.zeros(3), "shape")],
+)
+def test_bad_batched_actions(actions, msg):
+    vec = UAVChaseVectorEnv(num_envs=4)
+    vec.reset(seed=0)
+    before = vec.state.chaser_pos.copy()
+    with pytest.raises(ValueError, match=msg):
+        vec.step(actions)
+    np.testing.assert_array_equal(before, vec.state.chaser_pos)
+
+
+@pytest.mark.parametrize("kwargs, msg", [
+    ({"num_envs": 0}, "num_envs"),
+    ({"num_envs": 2, "autoreset_mode": "sometimes"}, "autoreset_mode"),
+    ({"num_envs": 2, "max_episode_steps": 0}, "max_episode_steps"),
+    ({"num_envs": 2, "delay": 0.33}, "delay"),
+])
+def test_bad_constructor_args(kwargs, msg):
+    with pytest.raises(ValueError, match=msg):
+        UAVChaseVectorEnv(**kwargs)
+
+
+def test_waypoint_helpers_batched():
+    vec = UAVChaseVectorEnv(num_envs=3)
+    _, info = vec.reset(seed=1)
+    wp = np.c_[info["chaser_pos"][:, :2] + [[5.0, 0.0]], np.full(3, 35.0)]
+    a = vec.waypoint_to_action(wp)
+    assert a.shape == (3, 3) and a.dtype == np.float32
+    np.testing.assert_allclose(vec.action_to_waypoint(a), wp, atol=1e-4)
+
+
+def test_state_memory_is_linear_in_n():
+    a = UAVChaseVectorEnv(num_envs=10).state.nbytes()
+    b = UAVChaseVectorEnv(num_envs=40).state.nbytes()
+    assert b / a == pytest.approx(4.0, rel=0.02)
