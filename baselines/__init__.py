@@ -1,0 +1,27 @@
+"""Reference policies and their evaluation for uav_chase_env.
+
+* ``baselines.policies``: the paper's controller and other classical policies, all with
+  Stable-Baselines3's ``predict`` interface;
+* ``baselines.registry``: :func:`make_policy` from a name or an SB3 run directory;
+* ``baselines.evaluate``: :func:`evaluate_policies` and the ``python -m baselines.evaluate`` CLI;
+* ``baselines.metrics``: the tracking metrics.
+"""
+
+from baselines.policies import (
+    ChasePolicy,
+    KalmanController,
+    NaiveController,
+    OrbitController,
+    PaperController,
+)
+from baselines.registry import POLICIES, make_policy
+
+__all__ = [
+    "POLICIES",
+    "ChasePolicy",
+    "KalmanController",
+    "NaiveController",
+    "OrbitController",
+    "PaperController",
+    "make_policy",
+]

@@ -1,0 +1,340 @@
+"""Evaluate chase policies on the same seeded episodes and report tracking metrics.
+
+Usage::
+
+    python -m baselines.evaluate --env HoverChase-v0 --policy paper naive kalman [RUN_DIR ...] \\
+        --episodes N --seed S [--env-kwargs key=value ...] [--json out.json]
+
+Episodes. Every policy runs the same ``N`` episodes: episode ``i`` is the registered env (the
+``gym.make`` one, with its ``max_episode_steps``) reset with seed ``seeds[i] = S + i``
+(:func:`episode_seeds`). They run on the project's vector env, ``UAVChaseVectorEnv`` with
+autoreset disabled, in chunks of at most ``chunk_size`` sub-envs; sub-env ``j`` of a chunk is
+exactly the single env reset with its seed, so results do not depend on the chunking.
+
+Metrics are defined in :mod:`baselines.metrics`. The JSON (``json.dumps(indent=2,
+sort_keys=True)``, floats rounded to 6 decimals, NaN as ``null``) is a deterministic function of
+the arguments: the same arguments give byte-identical files. The only non-deterministic number,
+env steps per wall-clock second, is printed in the table and kept out of the JSON.
+
+Bad input (unknown policy or env, missing or corrupt run directory, bad env kwarg) exits with
+status 2 and one ``error: ...`` line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+
+import uav_chase_env
+from baselines.metrics import EpisodeData, summarize
+from baselines.registry import POLICIES, make_policy, parse_assignments, policy_label
+
+DEFAULT_CHUNK = 64
+
+
+def episode_seeds(seed: int, episodes: int) -> list[int]:
+    """The documented seed list: ``[seed + i for i in range(episodes)]``."""
+    return [int(seed) + i for i in range(int(episodes))]
+
+
+def resolve_env_id(env: str) -> str:
+    """Full registered id of ``env`` (``HoverChase-v0`` or ``uav_chase_env/HoverChase-v0``).
+
+    Raises:
+        ValueError: if ``env`` is not one of the project's envs.
+    """
+    ids = list(uav_chase_env.ENV_IDS)
+    for full in ids:
+        if env in (full, full.split("/", 1)[1]):
+            return full
+    short = ", ".join(i.split("/", 1)[1] for i in ids)
+    raise ValueError(f"unknown env {env!r}: choose from {short} (optionally prefixed uav_chase_env/)")
+
+
+def make_eval_env(env_id: str, num_envs: int, env_kwargs: dict[str, Any] | None = None):
+    """The registered env's vector env with ``num_envs`` sub-envs and autoreset disabled."""
+    return gym.make_vec(
+        resolve_env_id(env_id),
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.DISABLED,
+        **dict(env_kwargs or {}),
+    )
+
+
+def _horizon(env) -> int:
+    u = env.unwrapped
+    k = u.config.n_steps
+    return min(k, u.max_episode_steps) if u.max_episode_steps else k
+
+
+def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[EpisodeData], int]:
+    """Run one episode per sub-env of ``env`` (``len(seeds)`` of them) with ``policy``.
+
+    Sub-envs that finish are reset (their new episodes are ignored) so the others can go on.
+
+    Returns:
+        The finished episodes in seed order and the number of recorded env steps.
+    """
+    n = env.num_envs
+    if len(seeds) != n:
+        raise ValueError(f"{len(seeds)} seeds for {n} sub-envs")
+    horizon = _horizon(env)
+    dt = env.unwrapped.config.dt
+    obs, _ = env.reset(seed=list(seeds))
+    if hasattr(policy, "reset"):
+        policy.reset(n)
+    rec = {k: np.zeros((horizon, n)) for k in ("in_fov", "nd", "z", "rew")}
+    length = np.full(n, horizon, dtype=np.int64)
+    terminated = np.zeros(n, dtype=bool)
+    done = np.zeros(n, dtype=bool)
+    starts = np.ones(n, dtype=bool)
+    state = None
+    steps = 0
+    for k in range(horizon):
+        action, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
+        obs, rew, term, trunc, info = env.step(action)
+        live = ~done
+        rec["in_fov"][k] = info["in_fov"]
+        rec["nd"][k] = info["distance"] / info["fov_radius"]
+        rec["z"][k] = info["chaser_pos"][:, 2]
+        rec["rew"][k] = rew
+        active = int(live.sum())
+        steps += active
+        ended = live & (term | trunc)
+        length[ended] = k + 1
+        terminated[ended] = term[ended]
+        done |= ended
+        starts = ended.copy()
+        if bar is not None:
+            bar.update(active + int(((horizon - k - 1) * ended).sum()))
+        if done.all():
+            break
+        if ended.any():
+            obs, _ = env.reset(options={"reset_mask": ended})
+    episodes = []
+    for j in range(n):
+        L = int(length[j])
+        episodes.append(EpisodeData(
+            seed=int(seeds[j]),
+            in_fov=rec["in_fov"][:L, j].astype(bool),
+            norm_distance=rec["nd"][:L, j].copy(),
+            altitude=rec["z"][:L, j].copy(),
+            reward=rec["rew"][:L, j].copy(),
+            terminated=bool(terminated[j]),
+            dt=dt,
+        ))
+    return episodes, steps
+
+
+def _jsonable(value: Any) -> Any:
+    """``value`` with non-finite floats as strings (``"inf"``) and arrays as lists, for JSON."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else str(float(value))
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _unique_labels(specs: list[str]) -> list[str]:
+    labels = [policy_label(s) for s in specs]
+    seen: set[str] = set()
+    for spec, label in zip(specs, labels, strict=True):
+        if label in seen:
+            raise ValueError(f"policy {spec!r} appears twice (as {label!r})")
+        seen.add(label)
+    return labels
+
+
+def evaluate_policies(
+    env_id: str,
+    policy_specs: list[str],
+    episodes: int,
+    seed: int,
+    env_kwargs: dict[str, Any] | None = None,
+    progress: bool = True,
+    chunk_size: int = DEFAULT_CHUNK,
+    timing: dict[str, float] | None = None,
+) -> dict[str, Any]:
+    """Run every policy on the same ``episodes`` seeded episodes and summarise them.
+
+    Args:
+        env_id: ``HoverChase-v0`` / ``FixedWingChase-v0`` (with or without ``uav_chase_env/``).
+        policy_specs: controller names or SB3 run directories (see :mod:`baselines.registry`).
+        episodes: number of episodes N (>= 1).
+        seed: base seed S; episode i uses seed S + i.
+        env_kwargs: keyword arguments of the env (``ChaseConfig`` fields).
+        progress: show a tqdm progress bar on stderr (when it is a terminal).
+        chunk_size: most sub-envs run at once.
+        timing: if given, filled with ``{label: env steps per second}`` (kept out of the result
+            because it is not deterministic).
+
+    Returns:
+        ``{"env", "env_kwargs", "episodes", "seed", "seeds", "policies": {label: summary}}``
+        with the summaries of :func:`baselines.metrics.summarize`; JSON-serialisable
+        (``env_kwargs`` echoed with non-finite floats as strings, e.g. ``"inf"``).
+
+    Raises:
+        ValueError: bad env id, env kwargs, policy spec or counts.
+    """
+    full_id = resolve_env_id(env_id)
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
+        raise ValueError(f"invalid episodes={episodes!r}: must be an integer >= 1")
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise ValueError(f"invalid chunk_size={chunk_size!r}: must be an integer >= 1")
+    if not policy_specs:
+        raise ValueError("no policy given")
+    labels = _unique_labels(list(policy_specs))
+    env_kwargs = dict(env_kwargs or {})
+    seeds = episode_seeds(seed, episodes)
+    chunks = [seeds[i : i + chunk_size] for i in range(0, len(seeds), chunk_size)]
+    envs: dict[int, Any] = {}
+
+    def env_for(n: int):
+        if n not in envs:
+            envs[n] = make_eval_env(full_id, n, env_kwargs)
+        return envs[n]
+
+    results: dict[str, Any] = {}
+    try:
+        first = env_for(len(chunks[0]))
+        horizon = _horizon(first)
+        policies = [make_policy(spec, first) for spec in policy_specs]
+        for label, policy in zip(labels, policies, strict=True):
+            bar = _progress_bar(label, episodes * horizon) if progress else None
+            eps: list[EpisodeData] = []
+            steps, t0 = 0, time.perf_counter()
+            try:
+                for chunk in chunks:
+                    got, s = run_episodes(policy, env_for(len(chunk)), chunk, bar)
+                    eps.extend(got)
+                    steps += s
+            finally:
+                if bar is not None:
+                    bar.close()
+            if timing is not None:
+                timing[label] = steps / max(time.perf_counter() - t0, 1e-9)
+            results[label] = summarize(eps)
+    finally:
+        for e in envs.values():
+            e.close()
+    return {
+        "env": full_id,
+        "env_kwargs": _jsonable(env_kwargs),
+        "episodes": int(episodes),
+        "seed": int(seed),
+        "seeds": seeds,
+        "policies": results,
+    }
+
+
+def _progress_bar(label: str, total: int):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # the bar is a convenience; evaluation works without it
+        return None
+    return tqdm(total=total, desc=label, unit="step", file=sys.stderr, disable=None, leave=False)
+
+
+def to_json(result: dict[str, Any]) -> str:
+    """The canonical JSON text of an evaluation result."""
+    return json.dumps(result, indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
+def format_table(result: dict[str, Any], timing: dict[str, float] | None = None) -> str:
+    """A plain-text table of the aggregate metrics, one row per policy."""
+    def f(x, spec):
+        return "-" if x is None else format(x, spec)
+
+    head = ["policy", "in-view (95% CI)", "mean d/r", "p95 d/r", "loss", "reacq [s]",
+            "mean z", "max z", "return", "steps/s"]
+    rows = []
+    for label, m in result["policies"].items():
+        ci = m["in_view_ci95"]
+        inview = f(m["in_view_fraction"], ".3f") + (
+            "" if ci is None else f" [{ci[0]:.3f}, {ci[1]:.3f}]")
+        rate = None if timing is None else timing.get(label)
+        rows.append([label, inview, f(m["mean_norm_distance"], ".3f"), f(m["p95_norm_distance"], ".3f"),
+                     f(m["loss_rate"], ".3f"), f(m["mean_reacquisition_time"], ".2f"),
+                     f(m["mean_altitude"], ".2f"), f(m["max_altitude"], ".2f"),
+                     f(m["mean_return"], ".1f"), f(rate, ".0f")])
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    lines = ["  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths,
+             strict=True))) for r in [head, *rows]]
+    title = (f"{result['env']}  episodes={result['episodes']}  seeds={result['seed']}.."
+             f"{result['seed'] + result['episodes'] - 1}"
+             + (f"  env_kwargs={result['env_kwargs']}" if result["env_kwargs"] else ""))
+    return "\n".join([title, lines[0], "-" * len(lines[0]), *lines[1:]])
+
+
+def build_parser() -> argparse.ArgumentParser:
+    def positive(s: str) -> int:
+        try:
+            v = int(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{s!r} is not an integer") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{s!r} must be >= 1")
+        return v
+
+    p = argparse.ArgumentParser(
+        prog="python -m baselines.evaluate",
+        description="Evaluate chase policies on the same seeded episodes (seed list S, S+1, ...).",
+    )
+    p.add_argument("--env", required=True,
+                   help="HoverChase-v0 or FixedWingChase-v0 (the uav_chase_env/ prefix is optional)")
+    p.add_argument("--policy", nargs="+", required=True, metavar="SPEC",
+                   help=f"controllers ({', '.join(POLICIES)}; NAME:key=value,... for options) "
+                        "and/or SB3 run directories")
+    p.add_argument("--episodes", type=positive, default=20, help="episodes per policy (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="base seed S: episode i uses seed S+i (default 0)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="env configuration fields, values parsed as YAML (0.5, true, [1, 2])")
+    p.add_argument("--json", metavar="PATH", help="write the results as JSON to PATH")
+    p.add_argument("--chunk-size", type=positive, default=DEFAULT_CHUNK,
+                   help=f"sub-envs run at once (default {DEFAULT_CHUNK}; does not change results)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        env_kwargs = parse_assignments(args.env_kwargs, "--env-kwargs entry")
+        timing: dict[str, float] = {}
+        result = evaluate_policies(
+            args.env, args.policy, args.episodes, args.seed, env_kwargs,
+            progress=not args.no_progress, chunk_size=args.chunk_size, timing=timing,
+        )
+        text = to_json(result)
+        if args.json:
+            with open(args.json, "w", encoding="utf-8") as fh:
+                fh.write(text)
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, TypeError, OSError, gym.error.Error) as exc:
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"error: {msg}", file=sys.stderr)
+        return 2
+    print(format_table(result, timing))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

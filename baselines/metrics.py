@@ -1,0 +1,136 @@
+"""Tracking metrics of evaluation episodes: per-episode rows and their aggregate.
+
+Definitions (every per-step quantity is read from the ``info`` returned by ``step``, i.e. the
+state after each of the episode's steps; the reset state is not counted):
+
+* **in-view fraction** of an episode: fraction of its steps with ``info["in_fov"]`` True.
+  Aggregate: the mean over episodes, with a 95 % confidence interval from the normal
+  approximation, ``mean +- 1.96 s / sqrt(n)`` (``s`` the sample standard deviation over the
+  ``n`` episodes; clipped to [0, 1]; ``null`` for a single episode).
+* **normalised distance**: ``info["distance"] / info["fov_radius"]`` (planar distance over the
+  footprint radius ``z tan(alpha/2)``; <= 1 means in view). Per episode its mean and 95th
+  percentile over the steps; aggregate: the mean of the episode means, and the 95th percentile
+  over all steps of all episodes pooled.
+* **loss of track**: the episode terminated, i.e. the prey stayed out of view for
+  ``lost_time``. ``loss_rate`` is the fraction of episodes that did.
+* **reacquisition time**: the duration (steps x dt) of an out-of-view spell that ended back in
+  view within the episode (a spell still running at the episode end is not a reacquisition).
+  Per episode the mean over its spells; aggregate the mean over all spells of all episodes.
+  ``null`` when there is none.
+* **altitude**: chaser altitude ``info["chaser_pos"][2]``; mean over steps (aggregate: mean of
+  episode means) and maximum (aggregate: maximum over episodes).
+* **return**: sum of the rewards of the episode; aggregate: mean.
+
+Floats are rounded to 6 decimals (:func:`clean`) so the JSON is stable and compact; NaN becomes
+``None`` (JSON ``null``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: z-value of the two-sided 95 % normal interval.
+Z95 = 1.959963984540054
+DECIMALS = 6
+
+
+@dataclass
+class EpisodeData:
+    """Per-step records of one finished episode (arrays of length ``steps``)."""
+
+    seed: int
+    in_fov: np.ndarray
+    norm_distance: np.ndarray
+    altitude: np.ndarray
+    reward: np.ndarray
+    terminated: bool
+    dt: float
+
+    @property
+    def steps(self) -> int:
+        return int(self.in_fov.shape[0])
+
+
+def clean(x: float | None) -> float | None:
+    """A JSON-safe float: rounded to :data:`DECIMALS`, NaN/inf -> ``None``."""
+    if x is None:
+        return None
+    x = float(x)
+    if not math.isfinite(x):
+        return None
+    return round(x, DECIMALS) + 0.0  # + 0.0 turns -0.0 into 0.0
+
+
+def reacquisition_spells(in_fov: np.ndarray, dt: float) -> np.ndarray:
+    """Durations [s] of the out-of-view spells that ended back in view."""
+    out = ~np.asarray(in_fov, dtype=bool)
+    if out.size == 0:
+        return np.zeros(0)
+    padded = np.concatenate([[False], out, [False]]).astype(np.int8)
+    edges = np.diff(padded)
+    begins = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1)  # first in-view step after the spell (or len)
+    closed = ends < out.size  # ended back in view inside the episode
+    return (ends[closed] - begins[closed]) * dt
+
+
+def episode_row(ep: EpisodeData) -> dict:
+    """The per-episode JSON row of ``ep`` (see the module docstring)."""
+    spells = reacquisition_spells(ep.in_fov, ep.dt)
+    return {
+        "seed": int(ep.seed),
+        "steps": ep.steps,
+        "terminated": bool(ep.terminated),
+        "in_view_fraction": clean(np.mean(ep.in_fov)),
+        "mean_norm_distance": clean(np.mean(ep.norm_distance)),
+        "p95_norm_distance": clean(np.percentile(ep.norm_distance, 95)),
+        "reacquisitions": int(spells.size),
+        "mean_reacquisition_time": clean(spells.mean()) if spells.size else None,
+        "mean_altitude": clean(np.mean(ep.altitude)),
+        "max_altitude": clean(np.max(ep.altitude)),
+        "return": clean(np.sum(ep.reward)),
+    }
+
+
+def mean_ci95(values: np.ndarray) -> tuple[float, float | None]:
+    """Mean and the half-width of its normal-approximation 95 % interval (``None`` if n < 2)."""
+    v = np.asarray(values, dtype=np.float64)
+    mean = float(v.mean())
+    if v.size < 2:
+        return mean, None
+    return mean, float(Z95 * v.std(ddof=1) / math.sqrt(v.size))
+
+
+def summarize(episodes: list[EpisodeData]) -> dict:
+    """Aggregate metrics of a policy over ``episodes`` plus the per-episode rows.
+
+    Returns:
+        dict with ``in_view_fraction``, ``in_view_ci95`` ([low, high] or ``None``),
+        ``mean_norm_distance``, ``p95_norm_distance``, ``loss_rate``,
+        ``mean_reacquisition_time``, ``reacquisitions``, ``mean_altitude``, ``max_altitude``,
+        ``mean_return``, ``n_episodes`` and ``episodes`` (rows of :func:`episode_row`).
+    """
+    if not episodes:
+        raise ValueError("no episodes to summarize")
+    rows = [episode_row(ep) for ep in episodes]
+    ivf = np.array([np.mean(ep.in_fov) for ep in episodes])
+    m, half = mean_ci95(ivf)
+    spells = np.concatenate([reacquisition_spells(ep.in_fov, ep.dt) for ep in episodes])
+    pooled = np.concatenate([ep.norm_distance for ep in episodes])
+    return {
+        "n_episodes": len(episodes),
+        "in_view_fraction": clean(m),
+        "in_view_ci95": None if half is None else [clean(max(m - half, 0.0)), clean(min(m + half, 1.0))],
+        "mean_norm_distance": clean(np.mean([np.mean(ep.norm_distance) for ep in episodes])),
+        "p95_norm_distance": clean(np.percentile(pooled, 95)),
+        "loss_rate": clean(np.mean([ep.terminated for ep in episodes])),
+        "reacquisitions": int(spells.size),
+        "mean_reacquisition_time": clean(spells.mean()) if spells.size else None,
+        "mean_altitude": clean(np.mean([np.mean(ep.altitude) for ep in episodes])),
+        "max_altitude": clean(np.max([np.max(ep.altitude) for ep in episodes])),
+        "mean_return": clean(np.mean([np.sum(ep.reward) for ep in episodes])),
+        "episodes": rows,
+    }

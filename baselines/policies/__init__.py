@@ -1,0 +1,24 @@
+"""Classical chase policies with Stable-Baselines3's ``predict`` interface.
+
+* :class:`PaperController`: the paper's FIR predictor, tracking law (7) and altitude law (12).
+* :class:`NaiveController`: flies to the newest measurement.
+* :class:`KalmanController`: a delay-aware constant-acceleration Kalman filter feeding the same laws.
+* :class:`OrbitController`: fixed-wing loiter around the predicted prey.
+
+Build each from the env it will act in, e.g. ``PaperController(env)``.
+"""
+
+from baselines.policies.base import ChasePolicy, config_of
+from baselines.policies.kalman import KalmanController
+from baselines.policies.naive import NaiveController
+from baselines.policies.orbit import OrbitController
+from baselines.policies.paper import PaperController
+
+__all__ = [
+    "ChasePolicy",
+    "KalmanController",
+    "NaiveController",
+    "OrbitController",
+    "PaperController",
+    "config_of",
+]

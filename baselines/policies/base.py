@@ -1,0 +1,278 @@
+"""Common machinery of the classical controllers: configuration, batching, SB3's ``predict``.
+
+Every controller is built from the env it will act in (single or vector env, wrapped or not, an
+SB3 ``VecEnv``, or a :class:`~uav_chase_env.config.ChaseConfig`) and reads only the public
+configuration from it (``dt``, delay, time constants, FOV, limits); at run time it sees the
+observation alone. It works in the chaser-centred frame of the observation: it computes a
+waypoint relative to the chaser's current planar position and turns it into an action with the
+env's own mapping, :func:`uav_chase_env.core.chaser.waypoint_to_action` with ``origin = (0, 0)``.
+
+Interface (the same as Stable-Baselines3's, so evaluation treats classical and learned policies
+alike): ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``
+for a single observation ``(D,)`` or a batch ``(N, D)``. Internally everything is batch-first.
+Per-env estimator state lives in the controller and is reset where ``episode_start[i]`` is True;
+``episode_start=None`` means "episode start" on the first call after construction or
+:meth:`ChasePolicy.reset` (or when the batch size changes) and "continuing" afterwards. The
+returned ``state`` is passed through unchanged (``None`` for these controllers, like SB3's
+non-recurrent policies). After each call ``last_prediction`` holds the ``(N, 2)`` estimated
+current prey position relative to the chaser (what a renderer may draw).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from uav_chase_env.config import ChaseConfig
+from uav_chase_env.core import chaser, observation
+
+
+def config_of(env: Any) -> ChaseConfig:
+    """The :class:`ChaseConfig` of ``env``.
+
+    Accepts a ``ChaseConfig``, a single or vector uav_chase_env environment (wrapped or not, via
+    ``env.unwrapped.config``) or a Stable-Baselines3 ``VecEnv`` of them (via ``get_attr``).
+
+    Raises:
+        ValueError: if no chase configuration can be found.
+    """
+    if isinstance(env, ChaseConfig):
+        return env
+    cfg = getattr(getattr(env, "unwrapped", None), "config", None)
+    if not isinstance(cfg, ChaseConfig) and hasattr(env, "get_attr"):
+        try:
+            cfg = env.get_attr("config", indices=[0])[0]
+        except Exception:  # noqa: BLE001 - any failure means "not a chase env"
+            cfg = None
+    if not isinstance(cfg, ChaseConfig):
+        raise ValueError(
+            f"cannot build a controller from {type(env).__name__}: expected a uav_chase_env "
+            "environment (single or vector, wrapped or not) or a ChaseConfig"
+        )
+    return cfg
+
+
+def check_number(name: str, value: Any, low: float = 0.0, strict: bool = False) -> float:
+    """``value`` as a float, or ``ValueError`` naming ``name`` if it is not a finite number
+    ``>= low`` (``> low`` when ``strict``)."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    v = float(value) if ok else float("nan")
+    if not np.isfinite(v) or v < low or (strict and v == low):
+        raise ValueError(
+            f"invalid {name}={value!r}: must be a finite number {'>' if strict else '>='} {low:g}"
+        )
+    return v
+
+
+def chaser_displacement(
+    prev_obs: np.ndarray, obs: np.ndarray, history_len: int, dt: float, pos_bound: float
+) -> np.ndarray:
+    """Planar chaser displacement ``(N, 2)`` between two consecutive observations.
+
+    Slot ``i`` of the previous observation is slot ``i + 1`` of the current one (the same
+    delivered measurement), and both are measured prey positions minus the chaser position of
+    their time, so their difference is the chaser's displacement exactly (wind included). Where
+    no measurement is valid in both, fall back to dead reckoning ``T v_chaser(previous)``.
+    """
+    a = observation.slot_view(prev_obs, history_len)[:, :-1]
+    b = observation.slot_view(obs, history_len)[:, 1:]
+    lim = 0.999 * pos_bound  # clipped relative positions do not tell the displacement
+    both = (
+        (a[..., 4] > 0.5) & (b[..., 4] > 0.5)
+        & (np.abs(a[..., :2]) < lim).all(-1) & (np.abs(b[..., :2]) < lim).all(-1)
+    )
+    cnt = both.sum(axis=1)
+    diff = np.where(both[..., None], a[..., :2] - b[..., :2], 0.0).sum(axis=1)
+    dead = dt * prev_obs[:, 0:2]
+    return np.where((cnt > 0)[:, None], diff / np.maximum(cnt, 1)[:, None], dead)
+
+
+def tracking_waypoint(
+    pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, tau_x: float, tau_v: float
+) -> np.ndarray:
+    """The corrected tracking law (7): ``x_ref = x_p + tau_x v_p + tau_x tau_v a_p``.
+
+    Substituting it into the error equation (6) cancels every prey term, leaving
+    ``dx(k+1) = dx + T dv``, ``dv(k+1) = -(T/(tau_x tau_v)) dx + (1 - T/tau_v) dv``: exponential
+    tracking (see ``shared/DESIGN.md``). The printed (7) in the extracted paper text carries the
+    factors of (6) and does not cancel them; this is the derived law.
+    """
+    return pos + tau_x * vel + (tau_x * tau_v) * acc
+
+
+class ChasePolicy:
+    """Base class: SB3-style ``predict`` over a batch-first control step.
+
+    Subclasses implement :meth:`_start` (reset the per-env state of the sub-envs ``idx``) and
+    :meth:`_control` (return the relative waypoints ``(N, 3)`` and the prediction ``(N, 2)``).
+
+    Args:
+        env: the env the controller will act in (or its ``ChaseConfig``), see :func:`config_of`.
+
+    Attributes:
+        config: the env's configuration.
+        last_prediction: ``(N, 2)`` estimated current prey position relative to the chaser after
+            the last ``predict`` (``None`` before the first call).
+        last_estimate: dict of the last estimate of the prey now, ``pos`` (relative to the
+            chaser), ``vel``, ``acc``, each ``(N, 2)``, for controllers that estimate them
+            (``None`` otherwise or before the first call).
+    """
+
+    #: Name used in tables and JSON.
+    name = "base"
+
+    def __init__(self, env: Any) -> None:
+        cfg = config_of(env)
+        self.config = cfg
+        self.dt = cfg.dt
+        self.history_len = cfg.history_len
+        self.obs_dim = observation.obs_size(cfg.history_len)
+        self.cp = chaser.ChaserParams(cfg)
+        self.last_prediction: np.ndarray | None = None
+        self.last_estimate: dict[str, np.ndarray] | None = None
+        self.n_envs: int | None = None
+        self._fresh = True
+        self._prev_obs: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ public API
+    def reset(self, n_envs: int | None = None) -> None:
+        """Forget all per-env state; the next ``predict`` starts new episodes everywhere.
+
+        Args:
+            n_envs: batch size to prepare for (default: keep the current one, if any).
+        """
+        if n_envs is not None:
+            if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
+                raise ValueError(f"invalid n_envs={n_envs!r}: must be an integer >= 1")
+            self.n_envs = int(n_envs)
+            self._allocate(self.n_envs)
+        self._fresh = True
+        self._prev_obs = None
+        self.last_prediction = None
+        self.last_estimate = None
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Actions for one observation ``(D,)`` or a batch ``(N, D)`` (SB3's signature).
+
+        Args:
+            observation: observation(s) of the env the controller was built for.
+            state: passed through (these controllers keep their state internally).
+            episode_start: ``(N,)`` flags, True where a new episode starts with this
+                observation; ``None`` = start on the first call after construction/``reset``.
+            deterministic: ignored (the controllers are deterministic).
+
+        Returns:
+            ``(action, state)``: action ``(3,)`` or ``(N, 3)`` float32 in [-1, 1].
+
+        Raises:
+            ValueError: on an observation of the wrong size or with non-finite values, or
+                ``episode_start`` of the wrong length.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        if single:
+            obs = obs[None]
+        if obs.ndim != 2 or obs.shape[1] != self.obs_dim:
+            raise ValueError(
+                f"observation has shape {np.shape(observation)}, expected ({self.obs_dim},) or "
+                f"(N, {self.obs_dim}) for history_len={self.history_len}"
+            )
+        if not np.isfinite(obs).all():
+            raise ValueError("observation contains NaN or inf")
+        n = obs.shape[0]
+        if self.n_envs != n:
+            self.reset(n)
+        if episode_start is None:
+            start = np.full(n, self._fresh)
+        else:
+            start = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if start.shape != (n,):
+                raise ValueError(f"episode_start has {start.size} entries for {n} observations")
+            start = start | self._fresh
+        prev = self._prev_obs
+        if prev is None:
+            start = np.ones(n, dtype=bool)
+            shift = np.zeros((n, 2))
+        else:
+            shift = chaser_displacement(prev, obs, self.history_len, self.dt, self.config.obs_pos_bound)
+            shift[start] = 0.0
+        idx = np.flatnonzero(start)
+        if idx.size:
+            self._start(idx, obs[idx])
+        wp, pred = self._control(obs, start, shift)
+        self._fresh = False
+        self._prev_obs = obs.copy()
+        self.last_prediction = pred
+        action = chaser.waypoint_to_action(wp, np.zeros((n, 2)), self.cp).astype(np.float32)
+        return (action[0] if single else action), state
+
+    # ------------------------------------------------------------------ subclass hooks
+    def _allocate(self, n: int) -> None:
+        """Allocate per-env state arrays for ``n`` envs."""
+        raise NotImplementedError
+
+    def _start(self, idx: np.ndarray, obs: np.ndarray) -> None:
+        """Reset the state of sub-envs ``idx`` whose first observations are ``obs``."""
+        raise NotImplementedError
+
+    def _control(
+        self, obs: np.ndarray, start: np.ndarray, shift: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Waypoints ``(N, 3)`` relative to the chaser (planar) / absolute (altitude), and the
+        estimated current prey position ``(N, 2)`` relative to the chaser.
+
+        Args:
+            obs: ``(N, D)`` observations (float64).
+            start: ``(N,)`` True where this observation starts an episode.
+            shift: ``(N, 2)`` chaser planar displacement since the previous call (0 at starts).
+        """
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(airframe={self.config.airframe!r}, dt={self.dt})"
+
+
+class AltitudeLaw:
+    """The paper's altitude law, eqs. (11)-(12), integrated per env.
+
+    Gradient descent on ``J = 2 |dx|^2 / (z^2 tan^2(alpha/2))`` gives
+    ``dz/dt = gamma 4 |dx|^2 / (z^3 tan^2(alpha/2))``; ``dx`` is the controller's ESTIMATED
+    planar error (it never knows the truth) and ``z`` the measured altitude (observation entry 3).
+    The set point starts at the altitude observed at the episode start and integrates
+    ``z_ref += T dz/dt`` each step (including the first), clipped to the altitude band. The rate
+    is never negative, so the law never commands a descent (the paper: chases are short).
+
+    Args:
+        cfg: the env configuration (``fov_deg``, ``dt``, band).
+        gamma: the gain [m^2/s] (paper: 1; with |dx| in m and z in m, dz/dt is in m/s).
+    """
+
+    def __init__(self, cfg: ChaseConfig, gamma: float = 1.0) -> None:
+        self.gamma = check_number("gamma", gamma)
+        self.dt = cfg.dt
+        self.tan_sq = cfg.tan_half_fov**2
+        self.lo, self.hi = cfg.alt_min, cfg.alt_max
+        self.z_ref = np.zeros(0)
+
+    def allocate(self, n: int) -> None:
+        self.z_ref = np.zeros(n)
+
+    def start(self, idx: np.ndarray, altitude: np.ndarray) -> None:
+        self.z_ref[idx] = np.clip(altitude, self.lo, self.hi)
+
+    def rate(self, dx: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """``dz/dt`` of eq. (12) for planar errors ``dx`` ``(N, 2)`` at altitudes ``z`` ``(N,)``."""
+        d2 = np.einsum("nd,nd->n", dx, dx)
+        return self.gamma * 4.0 * d2 / (np.maximum(z, 1e-6) ** 3 * self.tan_sq)
+
+    def step(self, dx: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Advance the set points one step and return them ``(N,)``."""
+        self.z_ref = np.minimum(self.z_ref + self.dt * self.rate(dx, z), self.hi)
+        return self.z_ref.copy()

@@ -1,0 +1,79 @@
+"""The paper's controller (Ariyur & Fregene, ACC 2008, Section IV) as a policy."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from baselines.policies import estimation
+from baselines.policies.base import AltitudeLaw, ChasePolicy, tracking_waypoint
+
+
+class PaperController(ChasePolicy):
+    """FIR predictor, tracking law (7) and altitude law (12) of the paper.
+
+    Each step:
+
+    1. eq. (9): the acceleration ``a_hat`` from the FIR ``c = (17, 8, 4, 2, 1)/32`` on the
+       measured velocities (:func:`baselines.policies.estimation.fir_acceleration`; where fewer
+       than two measurements are usable the previous estimate is held);
+    2. eq. (10): the newest valid measurement propagated over its actual age with ``a_hat`` held
+       constant (:func:`~baselines.policies.estimation.predict_over_delay`), the estimate of the
+       prey's current position and velocity;
+    3. the corrected law (7), ``x_ref = x_p + tau_x v_p + tau_x tau_v a_p``
+       (:func:`~baselines.policies.base.tracking_waypoint`; derivation in ``shared/DESIGN.md``:
+       the printed (7) is garbled), on the estimates;
+    4. the altitude law (12) on the ESTIMATED planar error with gain ``gamma``
+       (:class:`~baselines.policies.base.AltitudeLaw`).
+
+    When no measurement is valid in the whole observation window (a long dropout, or a
+    FOV-gated sensor that lost the prey) the previous estimate is propagated with the same double
+    integrator, ``x += T v``, ``v += T a_hat``, and moved into the chaser's new frame.
+
+    Args:
+        env: the env it will act in (single or vector, wrapped or not) or its ``ChaseConfig``.
+        gamma: altitude-law gain (paper: 1).
+    """
+
+    name = "paper"
+
+    def __init__(self, env: Any, gamma: float = 1.0) -> None:
+        super().__init__(env)
+        cfg = self.config
+        self.tau_x, self.tau_v = cfg.tau_x, cfg.tau_v
+        self.altitude = AltitudeLaw(cfg, gamma)
+        self._pos = self._vel = self._acc = np.zeros((0, 2))
+
+    @property
+    def gamma(self) -> float:
+        return self.altitude.gamma
+
+    def _allocate(self, n: int) -> None:
+        self._pos, self._vel, self._acc = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+        self.altitude.allocate(n)
+
+    def _start(self, idx: np.ndarray, obs: np.ndarray) -> None:
+        # The track is handed over established: without any measurement, assume the prey below.
+        self._pos[idx] = 0.0
+        self._vel[idx] = obs[:, 0:2]
+        self._acc[idx] = 0.0
+        self.altitude.start(idx, obs[:, 3])
+
+    def _control(self, obs, start, shift):
+        dt = self.dt
+        # Propagate the previous estimate into the current frame (used only where no
+        # measurement is valid now); at a start there is nothing to propagate.
+        prop_pos = np.where(start[:, None], self._pos, self._pos + dt * self._vel - shift)
+        prop_vel = np.where(start[:, None], self._vel, self._vel + dt * self._acc)
+        est = estimation.paper_estimate(obs, self.history_len, dt, acc_fallback=self._acc)
+        has = est["has_meas"][:, None]
+        self._pos = np.where(has, est["pos"], prop_pos)
+        self._vel = np.where(has, est["vel"], prop_vel)
+        self._acc = est["acc"]
+        self.last_estimate = {"pos": self._pos.copy(), "vel": self._vel.copy(), "acc": self._acc.copy()}
+        wp = np.empty((obs.shape[0], 3))
+        wp[:, :2] = tracking_waypoint(self._pos, self._vel, self._acc, self.tau_x, self.tau_v)
+        # Planar error: estimated prey position minus the chaser's (0 in this frame).
+        wp[:, 2] = self.altitude.step(self._pos, obs[:, 3])
+        return wp, self._pos.copy()
