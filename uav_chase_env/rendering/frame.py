@@ -1,0 +1,71 @@
+"""The frame dict the envs hand to the renderer, and the helpers that build parts of it.
+
+A frame describes one step of sub-env 0, every position in world metres:
+
+| key | value |
+|---|---|
+| ``t`` | time since reset [s] |
+| ``step`` | steps since reset |
+| ``chaser_pos``, ``chaser_vel`` | ``(3,)`` chaser position (x, y, altitude) and velocity |
+| ``prey_pos`` | ``(2,)`` true prey position |
+| ``prey_track`` | ``(K+1, 2)`` true prey positions of the whole episode (index = step) |
+| ``measurements`` | ``(k, 2)`` the valid measured prey positions in the observation, newest first |
+| ``measurement_ages`` | ``(k,)`` their ages [s] |
+| ``fov_radius`` | radius of the camera footprint on the ground [m] |
+| ``in_fov`` | whether the prey is inside the footprint |
+| ``waypoint`` | ``(3,)`` the commanded waypoint |
+| ``prediction`` | ``(k, 2)`` the policy's predicted prey position(s) or ``None`` |
+
+Only ``chaser_pos``, ``prey_pos``, ``fov_radius`` and ``in_fov`` are required by
+:class:`~uav_chase_env.rendering.ChaseRenderer`; the others are drawn when present.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+REQUIRED_KEYS = ("chaser_pos", "prey_pos", "fov_radius", "in_fov")
+
+
+def world_prediction(relative: Any, chaser_pos: np.ndarray) -> np.ndarray | None:
+    """World positions ``(k, 2)`` of a chaser-relative prediction, or ``None``.
+
+    Args:
+        relative: ``None``, or the policy's predicted prey position(s) relative to the chaser's
+            planar position, ``(2,)`` or ``(k, 2)`` [m] (what ``env.unwrapped.policy_prediction``
+            holds when an evaluator sets it).
+        chaser_pos: ``(2,)`` or ``(3,)`` chaser position [m].
+
+    Returns:
+        ``relative + chaser_pos[:2]`` with non-finite rows dropped (``None`` if none is left).
+
+    Raises:
+        ValueError: if ``relative`` is not numeric or not of shape ``(2,)`` / ``(k, 2)``.
+    """
+    if relative is None:
+        return None
+    try:
+        rel = np.asarray(relative, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"policy_prediction must be None or a numeric (2,) / (k, 2) array, got {type(relative).__name__}"
+        ) from None
+    if rel.shape == (2,):
+        rel = rel[None]
+    if rel.ndim != 2 or rel.shape[1] != 2:
+        raise ValueError(f"policy_prediction must have shape (2,) or (k, 2), got {rel.shape}")
+    rel = rel[np.isfinite(rel).all(axis=1)]
+    if rel.shape[0] == 0:
+        return None
+    return rel + np.asarray(chaser_pos, dtype=np.float64)[:2]
+
+
+def check_frame(frame: dict[str, Any]) -> None:
+    """Raise ``ValueError`` naming the first required key missing from ``frame``."""
+    if not isinstance(frame, dict):
+        raise ValueError(f"frame must be a dict, got {type(frame).__name__}")
+    missing = [k for k in REQUIRED_KEYS if k not in frame]
+    if missing:
+        raise ValueError(f"frame is missing key(s) {missing}; required: {list(REQUIRED_KEYS)}")
