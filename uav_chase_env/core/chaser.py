@@ -1,6 +1,8 @@
 """Chaser dynamics, batch-first: hover-capable (eq. (2)) and fixed-wing (loitering autopilot).
 
-All functions take arrays with a leading batch axis ``N`` and return new arrays.
+The ``*_cols`` functions are the dynamics, written once over columns (one value per sub-env:
+``(N,)`` arrays or Python floats, see ``core.ops``); ``hover_step`` / ``fixed_wing_step`` are their
+``(N, 3)``-array form.
 
 Hover-capable chaser: eq. (2) of the paper per axis,
 
@@ -15,8 +17,10 @@ Fixed-wing chaser. Model (2) with a minimum-speed clamp is not an aircraft (it c
 velocity loop and diverge into huge loops; DESIGN.md, "Known traps"), so the fixed wing is a
 coordinated-turn autopilot that can really loiter:
 
-* airspeed V held in [speed_min, speed_max]; its set point is the position loop of (2),
-  ``V_cmd = |x_ref - x| / tau_x``, reached with the velocity-loop lag ``tau_v`` and |dV/dt| <= a_max;
+* airspeed V held in [speed_min, speed_max]; its set point is the position loop of (2) along
+  the flight path (thrust acts along it), ``V_cmd = (x_ref - x) . (cos psi, sin psi) / tau_x``,
+  reached with the velocity-loop lag ``tau_v`` and |dV/dt| <= a_max; a waypoint behind the
+  aircraft asks for the minimum speed, hence the tightest turn;
 * heading psi steered toward the waypoint with time constant ``tau_psi`` and turn rate bounded by
   the coordinated-turn limit |psi_dot| <= a_max / V (lateral acceleration V psi_dot <= a_max), so
   the minimum turn radius is speed_min^2 / a_max (62.5 m with the paper's numbers);
@@ -32,6 +36,7 @@ import math
 import numpy as np
 
 from uav_chase_env.config import ChaseConfig
+from uav_chase_env.core.ops import NUMPY
 
 
 class ChaserParams:
@@ -81,35 +86,87 @@ def waypoint_to_action(waypoint: np.ndarray, origin_xy: np.ndarray, p: ChaserPar
 
 
 # --------------------------------------------------------------------------- vertical channel
-def _band(z: np.ndarray, vz: np.ndarray, p: ChaserParams) -> tuple[np.ndarray, np.ndarray]:
+def _band(xp, z, vz, p: ChaserParams):
     """Altitude band: clamp z, and stop the vertical motion where it was clamped."""
-    zc = np.minimum(np.maximum(z, p.z_lo), p.z_hi)
-    return zc, np.where(zc != z, 0.0, vz)
+    zc = xp.clip(z, p.z_lo, p.z_hi)
+    return zc, xp.where(zc != z, 0.0, vz)
 
 
 # --------------------------------------------------------------------------- hover
+def hover_cols(xp, p: ChaserParams, px, py, pz, vx, vy, vz, wx, wy, wz, windx=None, windy=None):
+    """One step of eq. (2) per axis within the envelope, in column form (see ``core.ops``).
+
+    Returns the new ``(px, py, pz, vx, vy, vz)``.
+    """
+    ux = p.k_pos * (wx - px) - p.inv_tau_v * vx
+    uy = p.k_pos * (wy - py) - p.inv_tau_v * vy
+    uz = p.k_pos * (wz - pz) - p.inv_tau_v * vz
+    # |u| <= a_max (3-D): scale down, keeping the direction. The sum is ordered (x + z) + y,
+    # the order the earlier einsum-based version used, so results are unchanged.
+    u_sq = (ux * ux + uz * uz) + uy * uy
+    scale = xp.where(u_sq > p.a_max * p.a_max, p.a_max / xp.sqrt(xp.maximum(u_sq, 1e-30)), 1.0)
+    npx = px + p.dt * vx
+    npy = py + p.dt * vy
+    npz = pz + p.dt * vz
+    if windx is not None:
+        npx = npx + p.dt * windx
+        npy = npy + p.dt * windy
+    k = p.dt * scale
+    nvx = vx + k * ux
+    nvy = vy + k * uy
+    nvz = vz + k * uz
+    h_sq = nvx * nvx + nvy * nvy
+    hs = xp.where(h_sq > p.v_max * p.v_max, p.v_max / xp.sqrt(xp.maximum(h_sq, 1e-30)), 1.0)
+    nvx = nvx * hs
+    nvy = nvy * hs
+    nvz = xp.clip(nvz, -p.climb_max, p.climb_max)
+    npz, nvz = _band(xp, npz, nvz, p)
+    return npx, npy, npz, nvx, nvy, nvz
+
+
 def hover_step(
     pos: np.ndarray, vel: np.ndarray, waypoint: np.ndarray, wind: np.ndarray | None, p: ChaserParams
 ) -> tuple[np.ndarray, np.ndarray]:
     """One step of eq. (2) per axis within the envelope. Shapes ``(N, 3)``; wind ``(N, 2)``."""
-    u = p.k_pos * (waypoint - pos) - p.inv_tau_v * vel
-    # |u| <= a_max (3-D): scale down, keeping the direction.
-    u_sq = np.einsum("ij,ij->i", u, u)
-    scale = np.where(u_sq > p.a_max * p.a_max, p.a_max / np.sqrt(np.maximum(u_sq, 1e-30)), 1.0)
-    new_pos = pos + p.dt * vel
-    if wind is not None:
-        new_pos[:, :2] += p.dt * wind
-    new_vel = vel + (p.dt * scale)[:, None] * u
-    h_sq = new_vel[:, 0] ** 2 + new_vel[:, 1] ** 2
-    hs = np.where(h_sq > p.v_max * p.v_max, p.v_max / np.sqrt(np.maximum(h_sq, 1e-30)), 1.0)
-    new_vel[:, 0] *= hs
-    new_vel[:, 1] *= hs
-    new_vel[:, 2] = np.minimum(np.maximum(new_vel[:, 2], -p.climb_max), p.climb_max)
-    new_pos[:, 2], new_vel[:, 2] = _band(new_pos[:, 2], new_vel[:, 2], p)
-    return new_pos, new_vel
+    w = (None, None) if wind is None else (wind[:, 0], wind[:, 1])
+    out = hover_cols(NUMPY, p, *pos.T, *vel.T, *waypoint.T, *w)
+    return np.stack(out[:3], -1), np.stack(out[3:], -1)
 
 
 # --------------------------------------------------------------------------- fixed wing
+def fixed_wing_cols(xp, p: ChaserParams, px, py, pz, speed, heading, vz, wx, wy, wz, windx=None, windy=None):
+    """One step of the loitering autopilot in column form (see ``core.ops``).
+
+    Returns the new ``(px, py, pz, airspeed, heading, vertical speed)``.
+    """
+    dt = p.dt
+    ex = wx - px
+    ey = wy - py
+    # Heading loop with the coordinated-turn rate limit a_max / V.
+    err = xp.mod(xp.arctan2(ey, ex) - heading + math.pi, 2 * math.pi) - math.pi
+    r_max = p.a_max / speed
+    rate = xp.clip(p.inv_tau_psi * err, -r_max, r_max)
+    # Speed loop: thrust acts along the flight path, so the position loop of (2) sees the
+    # along-track error (x_ref - x) . (cos psi, sin psi); the velocity loop gives the lag. A
+    # waypoint behind (turning round) asks for v_min: the tightest turn the airframe can fly.
+    ch, sh = xp.cos(heading), xp.sin(heading)
+    v_cmd = xp.clip(p.inv_tau_x * (ex * ch + ey * sh), p.v_min, p.v_max)
+    dv = xp.clip(p.inv_tau_v * (v_cmd - speed), -p.a_max, p.a_max)
+    npx = px + dt * speed * ch
+    npy = py + dt * speed * sh
+    if windx is not None:
+        npx = npx + dt * windx
+        npy = npy + dt * windy
+    new_speed = xp.clip(speed + dt * dv, p.v_min, p.v_max)
+    new_heading = xp.mod(heading + dt * rate + math.pi, 2 * math.pi) - math.pi
+    # Vertical channel of eq. (2).
+    uz = xp.clip(p.k_pos * (wz - pz) - p.inv_tau_v * vz, -p.a_max, p.a_max)
+    z = pz + dt * vz
+    nvz = xp.clip(vz + dt * uz, -p.climb_max, p.climb_max)
+    npz, nvz = _band(xp, z, nvz, p)
+    return npx, npy, npz, new_speed, new_heading, nvz
+
+
 def fixed_wing_step(
     pos: np.ndarray,
     speed: np.ndarray,
@@ -123,33 +180,16 @@ def fixed_wing_step(
 
     Returns new (pos, airspeed, heading, vertical speed).
     """
-    dt = p.dt
-    ex = waypoint[:, 0] - pos[:, 0]
-    ey = waypoint[:, 1] - pos[:, 1]
-    dist = np.hypot(ex, ey)
-    # Heading loop with the coordinated-turn rate limit a_max / V.
-    err = np.mod(np.arctan2(ey, ex) - heading + math.pi, 2 * math.pi) - math.pi
-    r_max = p.a_max / speed
-    rate = np.minimum(np.maximum(p.inv_tau_psi * err, -r_max), r_max)
-    # Speed loop: position loop of (2) gives the set point, velocity loop the lag.
-    v_cmd = np.minimum(np.maximum(p.inv_tau_x * dist, p.v_min), p.v_max)
-    dv = np.minimum(np.maximum(p.inv_tau_v * (v_cmd - speed), -p.a_max), p.a_max)
-    new_pos = np.empty_like(pos)
-    new_pos[:, 0] = pos[:, 0] + dt * speed * np.cos(heading)
-    new_pos[:, 1] = pos[:, 1] + dt * speed * np.sin(heading)
-    if wind is not None:
-        new_pos[:, :2] += dt * wind
-    new_speed = np.minimum(np.maximum(speed + dt * dv, p.v_min), p.v_max)
-    new_heading = np.mod(heading + dt * rate + math.pi, 2 * math.pi) - math.pi
-    # Vertical channel of eq. (2).
-    uz = p.k_pos * (waypoint[:, 2] - pos[:, 2]) - p.inv_tau_v * vz
-    uz = np.minimum(np.maximum(uz, -p.a_max), p.a_max)
-    z = pos[:, 2] + dt * vz
-    new_vz = np.minimum(np.maximum(vz + dt * uz, -p.climb_max), p.climb_max)
-    new_pos[:, 2], new_vz = _band(z, new_vz, p)
-    return new_pos, new_speed, new_heading, new_vz
+    w = (None, None) if wind is None else (wind[:, 0], wind[:, 1])
+    px, py, pz, spd, head, nvz = fixed_wing_cols(NUMPY, p, *pos.T, speed, heading, vz, *waypoint.T, *w)
+    return np.stack([px, py, pz], -1), spd, head, nvz
+
+
+def fixed_wing_velocity_cols(xp, speed, heading, vz):
+    """Ground-frame velocity columns ``(vx, vy, vz)`` of the fixed wing (no wind)."""
+    return speed * xp.cos(heading), speed * xp.sin(heading), vz
 
 
 def fixed_wing_velocity(speed: np.ndarray, heading: np.ndarray, vz: np.ndarray) -> np.ndarray:
     """Ground-frame velocity ``(N, 3)`` of the fixed wing (no wind)."""
-    return np.stack([speed * np.cos(heading), speed * np.sin(heading), vz], axis=-1)
+    return np.stack(fixed_wing_velocity_cols(NUMPY, speed, heading, vz), axis=-1)

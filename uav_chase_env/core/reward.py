@@ -21,36 +21,52 @@ from __future__ import annotations
 
 import numpy as np
 
+from uav_chase_env.core.ops import NUMPY
+
 J_CAP = 4.0
 TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 
 
+def fov_cols(xp, cx, cy, cz, px, py, tan_half_fov):
+    """Planar distance ``d``, footprint radius ``r`` and the in-view flag, in column form."""
+    d = xp.hypot(cx - px, cy - py)
+    r = cz * tan_half_fov
+    return d, r, d <= r
+
+
 def fov_geometry(chaser_pos: np.ndarray, prey_pos: np.ndarray, tan_half_fov: float):
     """Planar distance ``d``, footprint radius ``r`` and the in-view flag, each ``(N,)``."""
-    d = np.hypot(chaser_pos[:, 0] - prey_pos[:, 0], chaser_pos[:, 1] - prey_pos[:, 1])
-    r = chaser_pos[:, 2] * tan_half_fov
-    return d, r, d <= r
+    return fov_cols(NUMPY, chaser_pos[:, 0], chaser_pos[:, 1], chaser_pos[:, 2], prey_pos[:, 0],
+                    prey_pos[:, 1], tan_half_fov)
+
+
+def terms_cols(xp, d, r, in_fov, z, a, last_a, alt_min, alt_band) -> dict:
+    """The raw reward terms in column form; ``a`` and ``last_a`` are 3-tuples of columns."""
+    ratio = d / r
+    jx, jy, jz = a[0] - last_a[0], a[1] - last_a[1], a[2] - last_a[2]
+    return {
+        "in_view": xp.to_float(in_fov),
+        "fov_cost": -xp.minimum(2.0 * ratio * ratio, J_CAP),
+        "altitude": -(z - alt_min) / alt_band,
+        # (x + z) + y: the summation order of the earlier einsum, kept so results are unchanged
+        "smoothness": -((jx * jx + jz * jz) + jy * jy) / 12.0,
+    }
 
 
 def reward_terms(d, r, in_fov, z, action, last_action, alt_min, alt_band) -> dict[str, np.ndarray]:
     """The raw reward terms, each ``(N,)`` float64."""
-    ratio = d / r
-    jump = action - last_action
-    return {
-        "in_view": in_fov.astype(np.float64),
-        "fov_cost": -np.minimum(2.0 * ratio * ratio, J_CAP),
-        "altitude": -(z - alt_min) / alt_band,
-        "smoothness": -np.einsum("ij,ij->i", jump, jump) / 12.0,
-    }
+    return terms_cols(NUMPY, d, r, in_fov, z, action.T, last_action.T, alt_min, alt_band)
 
 
-def combine(terms: dict[str, np.ndarray], weights) -> np.ndarray:
-    """Weighted sum of the terms."""
+def combine(terms: dict, weights):
+    """Weighted sum of the terms (arrays or Python floats alike)."""
     total = 0.0
+    used = False
     for name in TERMS:
         w = weights[name]
         if w != 0.0:
             total = total + w * terms[name]
-    if np.isscalar(total):
-        total = np.zeros_like(terms["in_view"])
+            used = True
+    if not used:
+        total = 0.0 * terms["in_view"]
     return total

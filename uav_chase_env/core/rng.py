@@ -18,6 +18,8 @@ OOPSLA 2014), which passes BigCrush when used as a counter-based generator. Unif
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -30,9 +32,12 @@ _TWO_M53 = 1.0 / 9007199254740992.0  # 2**-53
 
 def _mix(z: np.ndarray) -> np.ndarray:
     """SplitMix64 finaliser, elementwise on uint64 (wrap-around arithmetic is intended)."""
-    z = (z ^ (z >> _S30)) * _M1
-    z = (z ^ (z >> _S27)) * _M2
-    return z ^ (z >> _S31)
+    z = z ^ (z >> _S30)  # a new array: the input is never modified
+    z *= _M1
+    z ^= z >> _S27
+    z *= _M2
+    z ^= z >> _S31
+    return z
 
 
 def hash_u64(keys: np.ndarray, stream: int, n: int) -> np.ndarray:
@@ -54,9 +59,38 @@ def hash_u64(keys: np.ndarray, stream: int, n: int) -> np.ndarray:
 
 def uniform(keys: np.ndarray, stream: int, shape: tuple[int, ...]) -> np.ndarray:
     """Uniform draws on [0, 1), shape ``(M, *shape)``."""
-    n = int(np.prod(shape)) if shape else 1
-    u = (hash_u64(keys, stream, n) >> _S11).astype(np.float64) * _TWO_M53
+    n = math.prod(shape)
+    u = _to_unit(hash_u64(keys, stream, n))
     return u.reshape((u.shape[0], *shape))
+
+
+def stream_salt(stream: int) -> np.uint64:
+    """The 64-bit salt that ``hash_u64`` mixes into draws of ``stream``."""
+    return _mix(np.asarray([stream], dtype=np.uint64) * _STREAM_MUL + _GOLDEN)[0]
+
+
+def uniform_at(keys: np.ndarray, salts: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """Uniform draws of several streams at chosen positions, in one batched pass.
+
+    Each element is the draw that ``uniform(key, stream, shape)`` puts at flat position
+    ``index`` of that key's row, where ``salt = stream_salt(stream)``; the three arguments
+    broadcast together.
+    Lets a caller draw only the entries it needs (for example one step's measurement noise)
+    with exactly the values a full-episode draw would give.
+
+    Args:
+        keys: uint64 episode keys, broadcastable against ``index`` (e.g. ``(M, 1, 1)``).
+        salts: uint64 stream salts, broadcastable against ``index`` (e.g. ``(C, 1, 1)``).
+        index: non-negative integer flat positions (e.g. ``(C, M, B)``).
+    """
+    counter = (index.astype(np.uint64) + np.uint64(1)) * _GOLDEN
+    return _to_unit(_mix(keys ^ (salts + counter)))
+
+
+def _to_unit(h: np.ndarray) -> np.ndarray:
+    """Top 53 bits of uint64 draws as floats on [0, 1). They fit in int64, whose conversion to
+    float64 is exact and much faster in NumPy than uint64's."""
+    return (h >> _S11).view(np.int64).astype(np.float64) * _TWO_M53
 
 
 def normal(keys: np.ndarray, stream: int, shape: tuple[int, ...]) -> np.ndarray:

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from uav_chase_env.core import rng
+from uav_chase_env.core.ops import NUMPY
 from uav_chase_env.core.rng import Stream
 
 SCENARIO_DEFAULTS: dict[str, dict[str, Any]] = {
@@ -117,6 +118,13 @@ def validate_options(scenario: str, options: Mapping[str, Any]) -> dict[str, Any
             out[key] = float(value)
     if scenario == "paper" and out["v_turn"] > out["v_max"]:
         raise ValueError("invalid scenario_options['v_turn']: must be <= v_max")
+    if scenario == "paper" and out["block"] < 2.0 * out["v_turn"] ** 2 / out["accel"]:
+        # A one-block leg between two turns is trimmed by a turn radius v_turn^2/accel at each
+        # end; a shorter block would give it a negative length (and a time-reversed schedule).
+        raise ValueError(
+            f"invalid scenario_options['block']={out['block']!r}: must be >= 2 v_turn^2 / accel "
+            f"= {2.0 * out['v_turn'] ** 2 / out['accel']:g} m (two turn radii)"
+        )
     if scenario in ("stop_and_go",) and out["v_min"] > out["v_max"]:
         raise ValueError("invalid scenario_options['v_min']: must be <= v_max")
     if scenario == "evasive" and out["cruise_speed"] > out["v_max"]:
@@ -188,32 +196,90 @@ def velocities_from_positions(pos: np.ndarray, dt: float) -> np.ndarray:
 
 def _trapezoid_distance(tau, v0, v_pk, accel, t_acc, t_cruise):
     """Distance after ``tau`` s on a straight: v0 -> v_pk at +accel, cruise, back to v0."""
-    d_acc = v0 * t_acc + 0.5 * accel * t_acc**2
     ta = np.minimum(tau, t_acc)
     s = v0 * ta + 0.5 * accel * ta**2
-    tc = np.clip(tau - t_acc, 0.0, t_cruise)
+    tc = np.minimum(np.maximum(tau - t_acc, 0.0), t_cruise)
     s = s + v_pk * tc
-    td = np.clip(tau - t_acc - t_cruise, 0.0, t_acc)
+    td = np.minimum(np.maximum(tau - t_acc - t_cruise, 0.0), t_acc)
     s = s + np.where(tau > t_acc + t_cruise, v_pk * td - 0.5 * accel * td**2, 0.0)
-    del d_acc
     return s
 
 
 def _piece_lookup(t_start: np.ndarray, times: np.ndarray) -> np.ndarray:
     """Index of the piece active at each time: ``(M, J)`` starts, ``(L,)`` times -> ``(M, L)``.
 
-    Batched ``searchsorted``: rows are offset so the flattened starts stay sorted.
+    Piece ``j`` is active from the first time ``>= t_start[j]``; the active piece is the number
+    of started pieces minus one (clipped to ``[0, J-1]``). Rows are offset by a span so that one
+    flat ``searchsorted`` serves all episodes: it finds, for each of the M*J starts (few), its
+    first sample among the M*L times (many), and a per-row histogram + cumulative sum turns
+    those into the piece index of every sample.
     """
     m, j = t_start.shape
+    n = times.shape[0]
     span = float(max(times[-1], np.max(t_start))) + 1.0
     offs = (np.arange(m) * span)[:, None]
     flat = (t_start + offs).ravel()
     q = (times[None, :] + offs).ravel()
-    idx = np.searchsorted(flat, q, side="right") - 1
-    return (idx.reshape(m, -1) - (np.arange(m) * j)[:, None]).clip(0, j - 1)
+    first = np.searchsorted(q, flat, side="left").reshape(m, j) - (np.arange(m) * n)[:, None]
+    counts = np.diff(np.concatenate([first, np.full((m, 1), n)], 1), axis=1)
+    if first[:, 0].any() or (counts < 0).any():  # not reached by valid tracks: general path
+        bins = (first + (np.arange(m) * (n + 1))[:, None]).ravel()
+        started = np.cumsum(np.bincount(bins, minlength=m * (n + 1)).reshape(m, n + 1)[:, :n], axis=1)
+        return np.minimum(np.maximum(started - 1, 0), j - 1)
+    # Piece 0 starts at sample 0 and starts are sorted: piece j covers samples
+    # [first_j, first_{j+1}), so one `repeat` writes every sample's piece.
+    return np.repeat(np.tile(np.arange(j), m), counts.ravel()).reshape(m, n)
+
+
+def _gather_rows(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``a[m, idx[m, ...]]`` for ``(M, J)`` ``a`` and integer ``idx`` ``(M, ...)``, flattened."""
+    m, j = a.shape
+    return a.ravel()[(idx + (np.arange(m) * j).reshape((m,) + (1,) * (idx.ndim - 1))).ravel()]
 
 
 # --------------------------------------------------------------------------- paper road grid
+def _paper_route(u: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """Corners ``(M, n_legs+1, 2)`` and leg directions ``(M, n_legs, 2)`` of random routes.
+
+    Legs alternate east (1..max_east_blocks blocks) and north/south (1..max_vertical_blocks,
+    staying within the rows). The row after a vertical leg depends on the row before it, so the
+    vertical legs are resolved as transition tables over every possible row (vectorised), then
+    chained by one gather per vertical leg.
+    """
+    m, n_legs, _ = u.shape
+    block, n_rows = opt["block"], opt["n_rows"]
+    row0 = np.floor(u[:, 0, 2] * n_rows).astype(np.int64)
+    direc = np.zeros((m, n_legs, 2))
+    disp = np.zeros((m, n_legs + 1, 2))
+    disp[:, 0, 1] = row0 * block  # corner 0; the cumulative sum below adds the legs
+    east = np.arange(n_legs) if n_rows == 1 else np.arange(0, n_legs, 2)
+    k_e = 1 + np.floor(u[:, east, 0] * opt["max_east_blocks"]).astype(np.int64)
+    direc[:, east, 0] = 1.0
+    disp[:, east + 1, 0] = k_e * block
+    if n_rows > 1:
+        vert = np.arange(1, n_legs, 2)
+        s = np.arange(n_rows)
+        up_room, down_room = n_rows - 1 - s, s
+        u0, u1 = u[:, vert, 0][..., None], u[:, vert, 1][..., None]
+        go_up = np.where(up_room == 0, False, np.where(down_room == 0, True, u1 < 0.5))
+        room = np.where(go_up, up_room, down_room)
+        k_tab = 1 + np.floor(u0 * np.minimum(room, opt["max_vertical_blocks"])).astype(np.int64)
+        sgn_tab = np.where(go_up, 1.0, -1.0)
+        next_tab = s + (sgn_tab * k_tab).astype(np.int64)
+        ar = np.arange(m)
+        before = np.empty((m, vert.shape[0]), dtype=np.int64)
+        row = row0
+        for j in range(vert.shape[0]):  # a dozen vertical legs, vectorised over episodes
+            before[:, j] = row
+            row = next_tab[ar, j, row]
+        k = k_tab[ar[:, None], np.arange(vert.shape[0]), before]
+        sgn = sgn_tab[ar[:, None], np.arange(vert.shape[0]), before]
+        direc[:, vert, 1] = sgn
+        disp[:, vert + 1] = direc[:, vert] * (k * block)[..., None]
+    # Corners are sums of whole blocks: exact in floating point, in any order.
+    return np.cumsum(disp, axis=1), direc
+
+
 def paper_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
     """Routes over the road grid, ``(M, n_samples, 2)`` positions [m]."""
     m = keys.shape[0]
@@ -222,30 +288,7 @@ def paper_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, 
     duration = n_samples * dt
     n_legs = int(math.ceil(duration * v_max / block)) + 3
     u = rng.uniform(keys, Stream.ROUTE, (n_legs, 3))
-
-    # Corners: legs alternate east / vertical; a vertical leg stays within the rows.
-    n_rows = opt["n_rows"]
-    row = np.floor(u[:, 0, 2] * n_rows).astype(np.int64)
-    corner = np.zeros((m, n_legs + 1, 2))
-    corner[:, 0, 1] = row * block
-    direc = np.zeros((m, n_legs, 2))
-    for leg in range(n_legs):  # loop over legs (a few dozen), vectorised over episodes
-        if leg % 2 == 0 or n_rows == 1:
-            k = 1 + np.floor(u[:, leg, 0] * opt["max_east_blocks"]).astype(np.int64)
-            direc[:, leg] = (1.0, 0.0)
-            corner[:, leg + 1] = corner[:, leg] + np.stack([k * block, np.zeros(m)], 1)
-        else:
-            up_room, down_room = n_rows - 1 - row, row
-            go_up = np.where(up_room == 0, False, np.where(down_room == 0, True, u[:, leg, 1] < 0.5))
-            room = np.where(go_up, up_room, down_room)
-            k = 1 + np.floor(u[:, leg, 0] * np.minimum(room, opt["max_vertical_blocks"])).astype(np.int64)
-            sgn = np.where(go_up, 1.0, -1.0)
-            row = row + (sgn * k).astype(np.int64)
-            direc[:, leg] = np.stack([np.zeros(m), sgn], 1)
-            corner[:, leg + 1] = corner[:, leg] + direc[:, leg] * (k * block)[:, None]
-    if n_rows == 1:
-        # Only one street: fuse into a single long east leg (no turns).
-        direc[:] = (1.0, 0.0)
+    corner, direc = _paper_route(u, opt)
 
     # Pieces: straight(leg 0), arc(0->1), straight(leg 1), ... (2*n_legs - 1 pieces).
     seg_len = np.linalg.norm(corner[:, 1:] - corner[:, :-1], axis=-1)
@@ -267,34 +310,34 @@ def paper_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, 
     dur[:, 1::2] = t_arc
     t_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dur, 1)[:, :-1]], 1)
 
+    # Per-leg geometry: where each straight starts, and each arc's centre and start angle.
+    start = corner[:, :-1] + direc * trim_start[..., None]
+    d0, c = direc[:, :-1], corner[:, 1:-1]
+    left = np.stack([-d0[..., 1], d0[..., 0]], -1)
+    centre = c - radius * d0 + radius * turns[..., None] * left
+    r0 = (c - radius * d0) - centre
+    theta0 = np.arctan2(r0[..., 1], r0[..., 0])
+    omega = turns * (v_t / radius)
+
+    # Per sample: each one evaluates only the formula of its own piece (straight or arc).
     times = np.arange(n_samples) * dt
     piece = _piece_lookup(t_start, times)
-    tau = times[None, :] - np.take_along_axis(t_start, piece, 1)
+    tau = (times[None, :] - _gather_rows(t_start, piece).reshape(m, n_samples)).ravel()
     leg = piece // 2
-    is_arc = (piece % 2) == 1
-
-    def g(a):  # gather per-leg quantity at (M, L)
-        return np.take_along_axis(a, leg, 1)
-
-    # Straight pieces.
-    s = _trapezoid_distance(tau, v_t, g(v_pk), acc, g(t_acc), g(t_cr))
-    d_leg = np.stack([g(direc[..., 0]), g(direc[..., 1])], -1)
-    start = np.take_along_axis(corner[:, :-1], leg[..., None], 1) + d_leg * g(trim_start)[..., None]
-    p_str = start + d_leg * s[..., None]
-
-    # Arc pieces (leg -> leg+1 around corner `leg+1`).
-    leg_a = np.minimum(leg, n_legs - 2)
-    d0 = np.take_along_axis(direc, leg_a[..., None], 1)
-    d1 = np.take_along_axis(direc, (leg_a + 1)[..., None], 1)
-    c = np.take_along_axis(corner, (leg_a + 1)[..., None], 1)
-    turn = np.take_along_axis(turns, leg_a, 1)[..., None]
-    left = np.stack([-d0[..., 1], d0[..., 0]], -1)
-    centre = c - radius * d0 + radius * turn * left
-    r0 = (c - radius * d0) - centre
-    theta = np.arctan2(r0[..., 1], r0[..., 0]) + turn[..., 0] * (v_t / radius) * tau
-    p_arc = centre + radius * np.stack([np.cos(theta), np.sin(theta)], -1)
-    del d1
-    return np.where(is_arc[..., None], p_arc, p_str)
+    is_arc = ((piece % 2) == 1).ravel()
+    out = np.empty((2, m * n_samples))  # column-major: 1-D gathers and scatters are fastest
+    st = np.flatnonzero(~is_arc)
+    flat_s = leg.ravel()[st] + (st // n_samples) * n_legs
+    s = _trapezoid_distance(tau[st], v_t, v_pk.ravel()[flat_s], acc, t_acc.ravel()[flat_s],
+                            t_cr.ravel()[flat_s])
+    for ax in (0, 1):
+        out[ax, st] = start[..., ax].ravel()[flat_s] + direc[..., ax].ravel()[flat_s] * s
+    ac = np.flatnonzero(is_arc)
+    flat_a = leg.ravel()[ac] + (ac // n_samples) * (n_legs - 1)
+    theta = theta0.ravel()[flat_a] + omega.ravel()[flat_a] * tau[ac]
+    out[0, ac] = centre[..., 0].ravel()[flat_a] + radius * np.cos(theta)
+    out[1, ac] = centre[..., 1].ravel()[flat_a] + radius * np.sin(theta)
+    return np.moveaxis(out.reshape(2, m, n_samples), 0, -1)
 
 
 # --------------------------------------------------------------------------- random
@@ -394,22 +437,45 @@ def evasive_init(keys: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, 
     return vel, weave
 
 
+def evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, opt):
+    """Acceleration ``(ax, ay)`` of the evasive prey in column form (see ``core.ops``)."""
+    dx, dy = ppx - cx, ppy - cy
+    dist = xp.hypot(dx, dy)
+    speed = xp.hypot(pvx, pvy)
+    safe = xp.maximum(speed, 1e-6)
+    moving = speed > 1e-6
+    dsafe = xp.maximum(dist, 1e-6)
+    fx = xp.where(moving, pvx / safe, dx / dsafe)
+    fy = xp.where(moving, pvy / safe, dy / dsafe)
+    lx, ly = -fy, fx
+    a_max = opt["accel_max"]
+    side = xp.where(lx * dx + ly * dy >= 0, 1.0, -1.0)
+    # Cruise: hold cruise speed, weave gently.
+    c_fwd = xp.clip(opt["cruise_speed"] - speed, -1.0, 1.0) * 0.5 * a_max
+    c_left = 0.4 * a_max * xp.sin(w_freq * time + w_phase)
+    cruise_x, cruise_y = c_fwd * fx + c_left * lx, c_fwd * fy + c_left * ly
+    flee_x = a_max * (0.8 * side * lx + 0.6 * fx)
+    flee_y = a_max * (0.8 * side * ly + 0.6 * fy)
+    b = -xp.minimum(a_max, speed / 0.1)
+    react = dist < opt["react_radius"]
+    brake = dist < opt["brake_radius"]
+    ax = xp.where(brake, b * fx, xp.where(react, flee_x, cruise_x))
+    ay = xp.where(brake, b * fy, xp.where(react, flee_y, cruise_y))
+    return ax, ay
+
+
 def evasive_accel(prey_pos, prey_vel, chaser_xy, time, weave, opt) -> np.ndarray:
     """Acceleration ``(N, 2)`` of the evasive prey given the chaser's ground position."""
-    d = prey_pos - chaser_xy
-    dist = np.hypot(d[:, 0], d[:, 1])
-    speed = np.hypot(prey_vel[:, 0], prey_vel[:, 1])
-    safe = np.maximum(speed, 1e-6)[:, None]
-    fwd = np.where(speed[:, None] > 1e-6, prey_vel / safe, d / np.maximum(dist, 1e-6)[:, None])
-    left = np.stack([-fwd[:, 1], fwd[:, 0]], -1)
-    a_max = opt["accel_max"]
-    side = np.where((left * d).sum(-1) >= 0, 1.0, -1.0)[:, None]
-    # Cruise: hold cruise speed, weave gently.
-    a_cruise = (
-        np.clip(opt["cruise_speed"] - speed, -1.0, 1.0)[:, None] * 0.5 * a_max * fwd
-        + 0.4 * a_max * np.sin(weave[:, 0] * time + weave[:, 1])[:, None] * left
-    )
-    a_flee = a_max * (0.8 * side * left + 0.6 * fwd)
-    brake = -np.minimum(a_max, speed / 0.1)[:, None] * fwd
-    a = np.where((dist < opt["react_radius"])[:, None], a_flee, a_cruise)
-    return np.where((dist < opt["brake_radius"])[:, None], brake, a)
+    ax, ay = evasive_accel_cols(NUMPY, prey_pos[:, 0], prey_pos[:, 1], prey_vel[:, 0], prey_vel[:, 1],
+                                chaser_xy[:, 0], chaser_xy[:, 1], time, weave[:, 0], weave[:, 1], opt)
+    return np.stack([ax, ay], -1)
+
+
+def evasive_prey_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, dt, opt):
+    """One step of eq. (1) for the evasive prey: new ``(px, py, vx, vy)``, speed-limited."""
+    ax, ay = evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, opt)
+    nvx, nvy = pvx + dt * ax, pvy + dt * ay
+    sp = xp.hypot(nvx, nvy)
+    vmax = opt["v_max"]
+    k = xp.where(sp > vmax, vmax / xp.maximum(sp, 1e-12), 1.0)
+    return ppx + dt * pvx, ppy + dt * pvy, nvx * k, nvy * k

@@ -1,8 +1,10 @@
 """The chase as batch-first state and functions: ``reset`` a subset of sub-envs, ``step`` all.
 
 Both :class:`uav_chase_env.envs.UAVChaseEnv` (N = 1) and
-:class:`uav_chase_env.envs.UAVChaseVectorEnv` (any N) call exactly these functions, so the
-physics, sensing, reward and termination are written once.
+:class:`uav_chase_env.envs.UAVChaseVectorEnv` (any N) go through :func:`_advance`, which holds
+the step's physics, reward and termination, written once over columns (``core.ops``): the
+vector env (:func:`step`) passes ``(N,)`` arrays, the single env (:func:`step_single`) Python
+floats, which spares it NumPy's per-call overhead. Both give bit-identical results.
 
 Timeline of one sub-env. ``t`` counts steps since reset. The prey track is stored from
 ``n_preroll`` samples before t = 0 (index ``P + t`` is time t), so the first observation already
@@ -11,6 +13,11 @@ holds H delayed measurements. The measurement delivered at step ``s`` was captur
 prey reacts to the chaser's current position), the chaser moves, ``t`` advances, the FOV is
 evaluated on the new true state, the measurement of step ``t`` is delivered, and the reward and
 episode end are computed.
+
+Memory. Per sub-env the state holds the prey track (``L`` samples of position and velocity),
+the FOV history, the last ``H`` delivered measurements (a ring), one block of pre-drawn
+sensing rows and, with wind, the episode's wind. Sensing rows are drawn in blocks as the
+episode reaches them (``sensing.draw_rows``), not all at reset.
 """
 
 from __future__ import annotations
@@ -22,9 +29,18 @@ import numpy as np
 
 from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core import chaser, observation, reward, rng, scenarios, sensing
+from uav_chase_env.core.ops import NUMPY, SCALAR
 from uav_chase_env.core.rng import Stream
 
 _NEVER = -(10**9)
+
+#: Ring slot columns: measured (x, y, vx, vy), validity 0/1, age at delivery [s].
+_SLOT_VALID, _SLOT_AGE = 4, 5
+
+
+#: Sensing rows drawn per refill: amortises the refill's NumPy calls over this many steps (the
+#: single env's hot path), while an episode that ends early wastes fewer than this many rows.
+SENSING_BLOCK_ROWS = 32
 
 
 class Model:
@@ -44,14 +60,23 @@ class Model:
         self.R = self.K + self.H + 1  # delivery rows per episode
         self.fixed_wing = cfg.airframe == "fixed_wing"
         self.evasive = cfg.scenario == "evasive"
+        self.gated = cfg.fov_gated
         self.tan = cfg.tan_half_fov
         self.alt_band = cfg.alt_max - cfg.alt_min
         self.weights = dict(cfg.reward_weights)
+        self.n_lost = cfg.n_lost
         self.obs_low, self.obs_high = observation.obs_bounds(cfg)
         self.obs_dim = self.obs_low.shape[0]
         self.slot_age_step = (np.arange(self.H) * cfg.dt)[None, :]  # ages grow by dt per slot
         self.hist_order = np.arange(self.H - 1, -1, -1)  # newest first
+        self.obs_low64 = self.obs_low.astype(np.float64)[:, None]  # (D, 1) for `observe`
+        self.obs_high64 = self.obs_high.astype(np.float64)[:, None]
+        # Scratch of the N = 1 observation (see `_observe_one`): offsets C and multipliers V.
+        self.one_c = np.zeros(self.H * 6)
+        self.one_c[5::6] = -np.arange(self.H) * cfg.dt
+        self.one_v = np.ones(self.H * 6)
         self.wind_on = cfg.wind_speed > 0 or cfg.gust_std > 0
+        self.plan = sensing.SensingPlan(cfg)
 
 
 class ChaseState:
@@ -67,14 +92,19 @@ class ChaseState:
         self.chaser_vel = np.zeros((n, 3))
         self.fw_speed = np.zeros(n)
         self.fw_heading = np.zeros(n)
-        self.prey_pos = np.zeros((n, m.L, 2))
-        self.prey_vel = np.zeros((n, m.L, 2))
+        self.prey = np.zeros((n, m.L, 4))  # position (x, y), velocity (vx, vy) per sample
         self.in_fov_hist = np.ones((n, m.L), dtype=bool)
-        self.meas = np.zeros((n, m.R, 4))
-        self.meas_valid = np.zeros((n, m.R), dtype=bool)
-        self.drop = np.zeros((n, m.R), dtype=bool)
-        self.jit = np.zeros((n, m.R), dtype=np.int64)
-        self.base_age = np.zeros((n, m.R))
+        # The last H delivered measurements, column-major (slot, column, sub-env) so NumPy
+        # works along long rows; each written twice (at q and q + H) so that the newest-first
+        # history is always the contiguous window ring[head : head + H].
+        self.ring = np.zeros((2 * m.H, 6, n))
+        self.head = 0
+        self.obs_work = np.zeros((m.obs_dim, n))  # float64 scratch of `observe` (transposed)
+        self.rel = np.zeros((4, n))  # (chaser x, chaser y, 0, 0) scratch of `observe`
+        self.block = SENSING_BLOCK_ROWS
+        self.sense = np.zeros((sensing.BLOCK_COLS, n, self.block))  # column-major block
+        self.sense_start = np.zeros(n, dtype=np.int64)  # row of sense[:, 0]
+        self.drop_run = np.full(n, -1, dtype=np.int64)  # running end of dropout bursts
         self.last_valid_c = np.full(n, _NEVER, dtype=np.int64)
         self.last_action = np.zeros((n, 3))
         self.waypoint = np.zeros((n, 3))
@@ -82,6 +112,16 @@ class ChaseState:
         self.weave = np.zeros((n, 2))
         self.wind = np.zeros((n, m.K + 1, 2)) if m.wind_on else None
         self.ar = np.arange(n)
+
+    @property
+    def prey_pos(self) -> np.ndarray:
+        """``(N, L, 2)`` view: the prey's planar position per track sample."""
+        return self.prey[..., :2]
+
+    @property
+    def prey_vel(self) -> np.ndarray:
+        """``(N, L, 2)`` view: the prey's planar velocity per track sample."""
+        return self.prey[..., 2:]
 
     def nbytes(self) -> int:
         """Bytes held by the state arrays."""
@@ -119,15 +159,17 @@ def reset(
     else:
         pos = scenarios.exogenous_tracks(cfg.scenario, keys, m.L, m.dt, cfg.scenario_options)
         state.ep_len[idx] = m.K
-    state.prey_pos[idx] = pos
+    prey = np.empty((k, m.L, 4))
+    prey[..., :2] = pos
     if m.evasive and track is None:
-        state.prey_vel[idx] = v0[:, None, :]
+        prey[..., 2:] = v0[:, None, :]
     else:
-        state.prey_vel[idx] = scenarios.velocities_from_positions(state.prey_pos[idx], m.dt)
+        prey[..., 2:] = scenarios.velocities_from_positions(np.ascontiguousarray(pos), m.dt)
+    state.prey[idx] = prey
 
     # Chaser: above the prey at alt_start, matching its velocity, optionally perturbed.
-    p0 = state.prey_pos[idx, m.P]
-    v_p = state.prey_vel[idx, m.P]
+    p0 = prey[:, m.P, :2]
+    v_p = prey[:, m.P, 2:]
     u = rng.uniform(keys, Stream.INIT, (4,))
     rad = cfg.init_offset * np.sqrt(u[:, 0])
     ang = 2 * math.pi * u[:, 1]
@@ -150,15 +192,26 @@ def reset(
     state.in_fov_hist[idx, m.P] = inside
     state.oov[idx] = np.where(inside, 0, 1)
 
-    # Sensing plan, then deliver the H pre-roll measurements.
-    draws = sensing.draw_sensing(keys, m.R, cfg)
-    state.meas[idx] = draws["noise"]
-    state.drop[idx] = draws["drop"]
-    state.jit[idx] = draws["jit"]
-    state.base_age[idx] = (m.n + draws["jit"]) * m.dt
-    state.last_valid_c[idx] = _NEVER
-    rows = np.broadcast_to(np.arange(m.H), (k, m.H))
-    _deliver(state, model, idx[:, None], rows)
+    # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
+    pre, carry = sensing.draw_rows(m.plan, keys, np.zeros(k, dtype=np.int64), m.H,
+                                   np.full(k, -1, dtype=np.int64))
+    state.drop_run[idx] = carry
+    state.sense_start[idx] = m.H - state.block
+    rows = np.arange(m.H)
+    jit = pre[sensing.JIT].astype(np.int64)  # (k, H)
+    c = m.P + rows - (m.H - 1) - m.n - jit  # capture index into the track
+    sub = idx[:, None]
+    slots = np.empty((k, m.H, 6))
+    slots[..., :4] = np.moveaxis(pre[sensing.NOISE], 0, -1) + state.prey[sub, c]
+    valid = pre[sensing.DROP] == 0.0
+    if m.gated:
+        valid &= state.in_fov_hist[sub, c]
+    slots[..., _SLOT_VALID] = valid
+    slots[..., _SLOT_AGE] = (m.n + jit) * m.dt
+    ring_pos = (state.head + (m.H - 1 - rows)) % m.H  # row H-1 is the newest slot
+    for pos in (ring_pos, ring_pos + m.H):  # the two copies
+        state.ring[pos[:, None], :, idx[None, :]] = slots.transpose(1, 0, 2)
+    state.last_valid_c[idx] = np.maximum(_NEVER, np.where(valid, c, _NEVER).max(axis=1))
 
     # Hold-position action as the "previous" action (smoothness term at the first step).
     hold = np.concatenate([cpos[:, :2], np.full((k, 1), cfg.alt_start)], 1)
@@ -183,23 +236,12 @@ def _draw_wind(keys: np.ndarray, model: Model) -> np.ndarray:
     return mean[:, None, :] + cfg.gust_std * g
 
 
-def _deliver(state: ChaseState, model: Model, idx: np.ndarray, rows: np.ndarray) -> None:
-    """Deliver measurement rows ``rows`` for sub-envs ``idx`` (broadcastable index arrays).
-
-    Adds the true delayed prey state to the pre-drawn noise, sets validity and advances the
-    newest-valid capture index.
-    """
-    m = model
-    c = m.P + rows - (m.H - 1) - m.n - state.jit[idx, rows]  # capture index into the track
-    state.meas[idx, rows, :2] += state.prey_pos[idx, c]
-    state.meas[idx, rows, 2:] += state.prey_vel[idx, c]
-    valid = ~state.drop[idx, rows]
-    if m.cfg.fov_gated:
-        valid &= state.in_fov_hist[idx, c]
-    state.meas_valid[idx, rows] = valid
-    newest = np.where(valid, c, _NEVER).max(axis=-1) if c.ndim > 1 else np.where(valid, c, _NEVER)
-    flat_idx = idx[:, 0] if idx.ndim > 1 else idx
-    state.last_valid_c[flat_idx] = np.maximum(state.last_valid_c[flat_idx], newest)
+def _refill(state: ChaseState, model: Model, idx: np.ndarray, first_row: np.ndarray) -> None:
+    """Draw the next block of sensing rows, starting at ``first_row``, for sub-envs ``idx``."""
+    block, carry = sensing.draw_rows(model.plan, state.key[idx], first_row, state.block, state.drop_run[idx])
+    state.sense[:, idx] = block
+    state.sense_start[idx] = first_row
+    state.drop_run[idx] = carry
 
 
 # --------------------------------------------------------------------------- observation
@@ -207,27 +249,58 @@ def observe(state: ChaseState, model: Model, out: np.ndarray | None = None) -> n
     """Observations ``(N, D)`` float32 of the current state (see ``observation``)."""
     m = model
     n = state.n
+    if n == 1 and out is None:
+        return _observe_one(state, m)
     if out is None:
         out = np.empty((n, m.obs_dim), dtype=np.float32)
-    rows = state.t[:, None] + m.hist_order[None, :]  # (N, H) newest first
-    ar = state.ar[:, None]
-    meas = state.meas[ar, rows]  # (N, H, 4)
-    valid = state.meas_valid[ar, rows]
-    slots = out[:, observation.N_OWN:].reshape(n, m.H, observation.SLOT)
-    vf = valid.astype(np.float64)
-    slots[..., 0] = (meas[..., 0] - state.chaser_pos[:, None, 0]) * vf
-    slots[..., 1] = (meas[..., 1] - state.chaser_pos[:, None, 1]) * vf
-    slots[..., 2] = meas[..., 2] * vf
-    slots[..., 3] = meas[..., 3] * vf
-    slots[..., 4] = vf
-    slots[..., 5] = state.base_age[ar, rows] + m.slot_age_step
-    out[:, 0:3] = state.chaser_vel
-    out[:, 3] = state.chaser_pos[:, 2]
-    out[:, 4:7] = state.last_action
-    out[:, 7] = (m.P + state.t - state.last_valid_c) * m.dt
-    np.minimum(out, m.obs_high, out=out)
-    np.maximum(out, m.obs_low, out=out)
+    win = state.ring[state.head : state.head + m.H]  # (H, 6, N) newest first, a view
+    # Built transposed (entry, sub-env) in float64, clipped, then cast and transposed once:
+    # clipping before or after the (monotone) float32 rounding gives the same result, as the
+    # bounds are float32 values.
+    work = state.obs_work
+    slots = work[observation.N_OWN:].reshape(m.H, observation.SLOT, n)
+    rel = state.rel
+    rel[:2] = state.chaser_pos[:, :2].T
+    # (measured - chaser) * valid for positions, (measured - 0) * valid for velocities.
+    np.subtract(win[:, :4], rel, out=slots[:, :4])
+    slots[:, :4] *= win[:, _SLOT_VALID : _SLOT_VALID + 1]
+    slots[:, 4] = win[:, _SLOT_VALID]
+    np.add(win[:, _SLOT_AGE], m.slot_age_step.T, out=slots[:, 5])
+    work[0:3] = state.chaser_vel.T
+    work[3] = state.chaser_pos[:, 2]
+    work[4:7] = state.last_action.T
+    work[7] = (m.P + state.t - state.last_valid_c) * m.dt
+    np.minimum(work, m.obs_high64, out=work)
+    np.maximum(work, m.obs_low64, out=work)
+    out[...] = work.T
     return out
+
+
+def _observe_one(state: ChaseState, m: Model) -> np.ndarray:
+    """``observe`` for N = 1 with basic slicing (the same arithmetic, fewer NumPy calls).
+
+    With one sub-env the ring window is a contiguous run of H * 6 values in observation
+    order, so the slot block is ``(window - C) * V`` with ``C = (x, y, 0, 0, 0, -i dt)`` and
+    ``V = (valid, valid, valid, valid, 1, 1)`` per slot: ``(m - x) valid``, ``(v - 0) valid``,
+    ``valid`` and ``age + i dt`` exactly as in the general path.
+    """
+    h6 = state.head * 6
+    win = state.ring.reshape(-1)[h6 : h6 + 6 * m.H]
+    c, v = m.one_c, m.one_v
+    x, y, z = state.chaser_pos[0].tolist()
+    c[0::6] = x
+    c[1::6] = y
+    v.reshape(m.H, 6)[:, :4] = win[_SLOT_VALID::6, None]
+    work = state.obs_work.reshape(-1)
+    np.subtract(win, c, out=work[observation.N_OWN :])
+    work[observation.N_OWN :] *= v
+    vx, vy, vz = state.chaser_vel[0].tolist()
+    a0, a1, a2 = state.last_action[0].tolist()
+    work[: observation.N_OWN] = (vx, vy, vz, z, a0, a1, a2,
+                                 (m.P + int(state.t[0]) - int(state.last_valid_c[0])) * m.dt)
+    np.minimum(work, m.obs_high64[:, 0], out=work)
+    np.maximum(work, m.obs_low64[:, 0], out=work)
+    return work.astype(np.float32)[None]
 
 
 # --------------------------------------------------------------------------- step
@@ -240,79 +313,223 @@ def check_action(action: Any, n: int, batched: bool) -> np.ndarray:
     want = (n, 3) if batched else (3,)
     if a.shape != want:
         raise ValueError(f"action has shape {a.shape}, expected {want}")
-    if not np.isfinite(a).all():
+    # A few entries: Python's isfinite on a list beats two NumPy calls.
+    finite = all(map(math.isfinite, a.ravel().tolist())) if a.size <= 12 else np.isfinite(a).all()
+    if not finite:
         raise ValueError("action contains NaN or inf")
     a = np.minimum(np.maximum(a, -1.0), 1.0)
     return a.reshape(n, 3)
 
 
-def step(state: ChaseState, model: Model, action: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+def check_action_single(action: Any) -> list[float]:
+    """:func:`check_action` for a single ``(3,)`` action, returned as three Python floats."""
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"action must be numeric, got {type(action).__name__}") from None
+    if a.shape != (3,):
+        raise ValueError(f"action has shape {a.shape}, expected (3,)")
+    vals = a.tolist()
+    if not all(map(math.isfinite, vals)):
+        raise ValueError("action contains NaN or inf")
+    return [-1.0 if v < -1.0 else (1.0 if v > 1.0 else v) for v in vals]
+
+
+def _advance(xp, m: Model, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, weave, wind, oov):
+    """The step's physics, reward and termination, written once over columns.
+
+    ``xp`` is ``ops.NUMPY`` (columns are ``(N,)`` arrays) or ``ops.SCALAR`` (Python floats).
+
+    Args:
+        t: steps since reset, before this step; ``ep_len``: the episode's horizon.
+        a, last_a: this and the previous (clipped) action, 3-tuples.
+        cpos, cvel: chaser position and velocity, 3-tuples.
+        fw: ``(airspeed, heading)`` of the fixed wing, or ``None`` for the hover chaser.
+        prey_now: ``(x, y, vx, vy)`` of the prey now (used by the evasive prey only).
+        prey_next: ``(x, y, vx, vy)`` of an exogenous prey after the step (the track), or
+            ``None`` for the evasive prey, which is integrated here.
+        weave: ``(frequency, phase)`` of the evasive prey; ``wind``: ``(wx, wy)`` or ``None``.
+        oov: consecutive out-of-view steps so far.
+
+    Returns:
+        A dict of the new columns (see the keys at the end).
+    """
+    p, cfg = m.cp, m.cfg
+    cx, cy, cz = cpos
+    wp = (cx + p.max_offset * a[0], cy + p.max_offset * a[1], p.mid_band + p.half_band * a[2])
+    if prey_next is None:  # the evasive prey reacts to where the chaser is now
+        prey_next = scenarios.evasive_prey_cols(xp, *prey_now, cx, cy, t * m.dt, *weave, m.dt,
+                                                cfg.scenario_options)
+    w = (None, None) if wind is None else wind
+    if fw is not None:
+        npx, npy, npz, spd, head, nvz = chaser.fixed_wing_cols(
+            xp, p, cx, cy, cz, fw[0], fw[1], cvel[2], *wp, *w
+        )
+        vel = chaser.fixed_wing_velocity_cols(xp, spd, head, nvz)
+        fw = (spd, head)
+        pos = (npx, npy, npz)
+    else:
+        out = chaser.hover_cols(xp, p, cx, cy, cz, *cvel, *wp, *w)
+        pos, vel = out[:3], out[3:]
+    t = t + 1
+    d, r, inside = reward.fov_cols(xp, pos[0], pos[1], pos[2], prey_next[0], prey_next[1], m.tan)
+    terms = reward.terms_cols(xp, d, r, inside, pos[2], a, last_a, cfg.alt_min, m.alt_band)
+    rew = reward.combine(terms, m.weights)
+    oov = xp.where(inside, 0, oov + 1)
+    return {
+        "t": t, "wp": wp, "pos": pos, "vel": vel, "fw": fw, "prey": prey_next, "d": d, "r": r,
+        "inside": inside, "terms": terms, "reward": rew, "oov": oov,
+        "terminated": oov >= m.n_lost, "truncated": t >= ep_len,
+    }
+
+
+def step(
+    state: ChaseState, model: Model, action: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
     """Advance all N sub-envs by one step with a validated, clipped ``(N, 3)`` action.
 
     Returns:
         reward ``(N,)``, terminated ``(N,)``, truncated ``(N,)`` and the info arrays.
     """
-    m, cfg = model, model.cfg
+    m = model
     ar, t = state.ar, state.t
-    wp = chaser.action_to_waypoint(action, state.chaser_pos[:, :2], m.cp)
-    state.waypoint = wp
-
     i_now = m.P + t
+    prey_now = prey_next = None
     if m.evasive:
-        ppos = state.prey_pos[ar, i_now]
-        pvel = state.prey_vel[ar, i_now]
-        acc = scenarios.evasive_accel(
-            ppos, pvel, state.chaser_pos[:, :2], t * m.dt, state.weave, cfg.scenario_options
-        )
-        nvel = pvel + m.dt * acc
-        sp = np.hypot(nvel[:, 0], nvel[:, 1])
-        vmax = cfg.scenario_options["v_max"]
-        nvel *= np.where(sp > vmax, vmax / np.maximum(sp, 1e-12), 1.0)[:, None]
-        state.prey_pos[ar, i_now + 1] = ppos + m.dt * pvel
-        state.prey_vel[ar, i_now + 1] = nvel
-
-    wind = state.wind[ar, t] if m.wind_on else None
-    if m.fixed_wing:
-        pos, spd, head, vz = chaser.fixed_wing_step(
-            state.chaser_pos, state.fw_speed, state.fw_heading, state.chaser_vel[:, 2], wp, wind, m.cp
-        )
-        state.fw_speed, state.fw_heading = spd, head
-        state.chaser_vel = chaser.fixed_wing_velocity(spd, head, vz)
-        state.chaser_pos = pos
+        prey_now = state.prey[ar, i_now].T
     else:
-        state.chaser_pos, state.chaser_vel = chaser.hover_step(
-            state.chaser_pos, state.chaser_vel, wp, wind, m.cp
-        )
-
+        prey_next = state.prey[ar, i_now + 1].T
+    fw = (state.fw_speed, state.fw_heading) if m.fixed_wing else None
+    wind = state.wind[ar, t].T if m.wind_on else None
+    o = _advance(NUMPY, m, t, state.ep_len, action.T, state.last_action.T, state.chaser_pos.T,
+                 state.chaser_vel.T, fw, prey_now, prey_next, state.weave.T, wind, state.oov)
+    wp = np.stack(o["wp"], -1)
+    state.waypoint = wp
+    state.chaser_pos = np.stack(o["pos"], -1)
+    state.chaser_vel = np.stack(o["vel"], -1)
+    if m.fixed_wing:
+        state.fw_speed, state.fw_heading = o["fw"]
+    i_new = i_now + 1
+    if m.evasive:
+        state.prey[ar, i_new] = np.stack(o["prey"], -1)
     t += 1
-    i_now = i_now + 1
-    prey_pos = state.prey_pos[ar, i_now]
-    d, r, inside = reward.fov_geometry(state.chaser_pos, prey_pos, m.tan)
-    state.in_fov_hist[ar, i_now] = inside
-    _deliver(state, model, ar, t + (m.H - 1))
-
-    terms = reward.reward_terms(
-        d, r, inside, state.chaser_pos[:, 2], action, state.last_action, cfg.alt_min, m.alt_band
-    )
-    rew = reward.combine(terms, m.weights)
+    inside = o["inside"]
+    state.in_fov_hist[ar, i_new] = inside
     state.last_action = action
-    state.oov = np.where(inside, 0, state.oov + 1)
-    terminated = state.oov >= cfg.n_lost
-    truncated = t >= state.ep_len
+    state.oov = o["oov"]
+    valid = _deliver(state, m, t)
     info = {
         "chaser_pos": state.chaser_pos,
         "chaser_vel": state.chaser_vel,
-        "prey_pos": prey_pos,
-        "prey_vel": state.prey_vel[ar, i_now],
+        "prey_pos": np.stack(o["prey"][:2], -1),
+        "prey_vel": np.stack(o["prey"][2:], -1),
         "in_fov": inside,
-        "fov_radius": r,
-        "distance": d,
-        "measurement_valid": state.meas_valid[ar, t + (m.H - 1)],
+        "fov_radius": o["r"],
+        "distance": o["d"],
+        "measurement_valid": valid,
         "waypoint": wp,
         "time": t * m.dt,
-        "reward_terms": terms,
+        "reward_terms": o["terms"],
     }
-    return rew, terminated, truncated, info
+    return o["reward"], o["terminated"], o["truncated"], info
+
+
+def _deliver(state: ChaseState, m: Model, t: np.ndarray) -> np.ndarray:
+    """Deliver the measurement of step ``t`` (row ``t + H - 1``) for all sub-envs; its validity."""
+    ar = state.ar
+    j = t + (m.H - 1) - state.sense_start
+    need = j >= state.block
+    if need.any():
+        idx = np.flatnonzero(need)
+        _refill(state, m, idx, state.sense_start[idx] + j[idx])
+        j[idx] = 0
+    row = state.sense[:, ar, j]  # (6, N)
+    jit = row[sensing.JIT].astype(np.int64)
+    c = m.P + t - m.n - jit
+    valid = row[sensing.DROP] == 0.0
+    if m.gated:
+        valid &= state.in_fov_hist[ar, c]
+    state.head = h = (state.head - 1) % m.H
+    slot = state.ring[h]  # (6, N)
+    np.add(row[sensing.NOISE], state.prey[ar, c].T, out=slot[:4])
+    slot[_SLOT_VALID] = valid
+    slot[_SLOT_AGE] = (m.n + jit) * m.dt
+    state.ring[h + m.H] = slot
+    np.maximum(state.last_valid_c, np.where(valid, c, _NEVER), out=state.last_valid_c)
+    return valid
+
+
+def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[float, bool, bool, dict]:
+    """:func:`step` for one sub-env (N = 1) on Python floats: the same :func:`_advance`.
+
+    ``action`` is the output of :func:`check_action_single`.
+
+    Returns:
+        reward, terminated, truncated (Python scalars) and the single env's info dict.
+    """
+    m = model
+    t = int(state.t[0])
+    i_now = m.P + t
+    prey_now = prey_next = None
+    if m.evasive:
+        prey_now = state.prey[0, i_now].tolist()
+    else:
+        prey_next = state.prey[0, i_now + 1].tolist()
+    fw = (float(state.fw_speed[0]), float(state.fw_heading[0])) if m.fixed_wing else None
+    wind = state.wind[0, t].tolist() if m.wind_on else None
+    a = action
+    o = _advance(SCALAR, m, t, int(state.ep_len[0]), a, state.last_action[0].tolist(),
+                 state.chaser_pos[0].tolist(), state.chaser_vel[0].tolist(), fw, prey_now, prey_next,
+                 state.weave[0].tolist(), wind, int(state.oov[0]))
+    state.waypoint[0] = wp = o["wp"]
+    state.chaser_pos[0] = pos = o["pos"]
+    state.chaser_vel[0] = vel = o["vel"]
+    if m.fixed_wing:
+        state.fw_speed[0], state.fw_heading[0] = o["fw"]
+    t += 1
+    i_new = i_now + 1
+    prey = o["prey"]
+    if m.evasive:
+        state.prey[0, i_new] = prey
+    state.t[0] = t
+    inside = o["inside"]
+    state.in_fov_hist[0, i_new] = inside
+    state.last_action[0] = a
+    state.oov[0] = o["oov"]
+    valid = _deliver_single(state, m, t)
+    info = {
+        "chaser_pos": np.array(pos),
+        "chaser_vel": np.array(vel),
+        "prey_pos": np.array(prey[:2]),
+        "prey_vel": np.array(prey[2:]),
+        "in_fov": inside,
+        "fov_radius": o["r"],
+        "distance": o["d"],
+        "measurement_valid": valid,
+        "waypoint": np.array(wp),
+        "time": t * m.dt,
+        "reward_terms": o["terms"],
+    }
+    return o["reward"], o["terminated"], o["truncated"], info
+
+
+def _deliver_single(state: ChaseState, m: Model, t: int) -> bool:
+    """:func:`_deliver` for N = 1 with Python scalars (same arithmetic: one addition)."""
+    j = t + (m.H - 1) - int(state.sense_start[0])
+    if j >= state.block:
+        _refill(state, m, state.ar, state.sense_start + j)
+        j = 0
+    nx, ny, nvx, nvy, drop, jit = state.sense[:, 0, j].tolist()
+    jit = int(jit)
+    c = m.P + t - m.n - jit
+    valid = drop == 0.0 and (not m.gated or bool(state.in_fov_hist[0, c]))
+    px, py, vx, vy = state.prey[0, c].tolist()
+    state.head = h = (state.head - 1) % m.H
+    state.ring[h, :, 0] = state.ring[h + m.H, :, 0] = (nx + px, ny + py, nvx + vx, nvy + vy,
+                                                       float(valid), (m.n + jit) * m.dt)
+    if valid and c > state.last_valid_c[0]:
+        state.last_valid_c[0] = c
+    return valid
 
 
 def reset_info(state: ChaseState, model: Model, idx: np.ndarray | None = None) -> dict:
@@ -320,19 +537,19 @@ def reset_info(state: ChaseState, model: Model, idx: np.ndarray | None = None) -
     m = model
     ar = state.ar if idx is None else idx
     i_now = m.P + state.t[ar]
-    prey_pos = state.prey_pos[ar, i_now]
+    prey = state.prey[ar, i_now]
     cpos = state.chaser_pos[ar]
-    d, r, inside = reward.fov_geometry(cpos, prey_pos, m.tan)
+    d, r, inside = reward.fov_geometry(cpos, prey, m.tan)
     zeros = np.zeros(len(ar))
     return {
         "chaser_pos": cpos,
         "chaser_vel": state.chaser_vel[ar],
-        "prey_pos": prey_pos,
-        "prey_vel": state.prey_vel[ar, i_now],
+        "prey_pos": prey[:, :2],
+        "prey_vel": prey[:, 2:],
         "in_fov": inside,
         "fov_radius": r,
         "distance": d,
-        "measurement_valid": state.meas_valid[ar, state.t[ar] + (m.H - 1)],
+        "measurement_valid": state.ring[state.head, _SLOT_VALID, ar] > 0,
         "waypoint": state.waypoint[ar],
         "time": state.t[ar] * m.dt,
         "reward_terms": {name: zeros.copy() for name in reward.TERMS},

@@ -171,15 +171,13 @@ class UAVChaseEnv(gym.Env):
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
-        a = sim.check_action(action, 1, batched=False)
-        rew, term, trunc, info = sim.step(self._state, self._model, a)
-        terminated, truncated = bool(term[0]), bool(trunc[0])
+        a = sim.check_action_single(action)
+        rew, terminated, truncated, info = sim.step_single(self._state, self._model, a)
         self._needs_reset = terminated or truncated
         obs = sim.observe(self._state, self._model)[0]
-        info = _scalar_info(info)
         if self.render_mode == "human":
             self.render()
-        return obs, float(rew[0]), terminated, truncated, info
+        return obs, rew, terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:
@@ -187,6 +185,8 @@ class UAVChaseEnv(gym.Env):
                 "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
             )
             return None
+        if self._base_key is None:
+            raise gym.error.ResetNeeded("call reset() before render()")
         if self._renderer is None:
             from uav_chase_env.rendering import ChaseRenderer
 
@@ -237,20 +237,33 @@ class UAVChaseEnv(gym.Env):
         return self._state.prey_pos[0, m.P : m.P + int(self._state.ep_len[0]) + 1].copy()
 
     def _frame(self) -> dict[str, Any]:
-        """What a renderer needs to draw the current step."""
+        """What a renderer needs to draw the current step (all positions in world metres).
+
+        ``prediction`` is built from the optional attribute ``policy_prediction``: a caller
+        (evaluator, enjoy script) may set it to the policy's predicted prey position(s)
+        *relative to the chaser*, ``(2,)`` or ``(k, 2)``, or ``None``; it is drawn in world
+        coordinates (chaser planar position added). Non-finite rows are dropped.
+        """
+        from uav_chase_env.rendering.frame import world_prediction
+
         s, m = self._state, self._model
-        i = m.P + int(s.t[0])
+        step = int(s.t[0])
+        i = m.P + step
         slots = observation.slot_view(sim.observe(s, m)[0], m.H)
+        valid = slots[:, 4] > 0
         return {
-            "t": float(s.t[0] * m.dt),
+            "t": float(step * m.dt),
+            "step": step,
             "chaser_pos": s.chaser_pos[0].copy(),
+            "chaser_vel": s.chaser_vel[0].copy(),
             "prey_pos": s.prey_pos[0, i].copy(),
             "prey_track": self.prey_track(),
-            "measurements": slots[:, :2][slots[:, 4] > 0] + s.chaser_pos[0, :2],
+            "measurements": slots[:, :2][valid] + s.chaser_pos[0, :2],
+            "measurement_ages": slots[:, 5][valid].astype(np.float64),
             "fov_radius": float(s.chaser_pos[0, 2] * m.tan),
             "in_fov": bool(s.in_fov_hist[0, i]),
             "waypoint": s.waypoint[0].copy(),
-            "prediction": getattr(self, "policy_prediction", None),
+            "prediction": world_prediction(getattr(self, "policy_prediction", None), s.chaser_pos[0]),
         }
 
     # ------------------------------------------------------------------ copying

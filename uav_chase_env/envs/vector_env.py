@@ -231,25 +231,45 @@ class UAVChaseVectorEnv(VectorEnv):
         return self._state
 
     def render(self):
+        """Draw sub-env 0 (``rgb_array``: an ``(H, W, 3)`` uint8 frame).
+
+        An optional attribute ``policy_prediction`` (``(N, 2)`` chaser-relative predicted prey
+        positions, or ``None``) is drawn for sub-env 0, as in the single env.
+        """
         if self.render_mode is None:
             return None
+        if not self._started:
+            raise RuntimeError("call reset() before render()")
+        from uav_chase_env.core import observation
+        from uav_chase_env.rendering.frame import world_prediction
+
         if self._renderer is None:
             from uav_chase_env.rendering import ChaseRenderer
 
             self._renderer = ChaseRenderer(self.config, self.render_mode)
             self._renderer.reset()
         s, m = self._state, self._model
-        i = m.P + int(s.t[0])
+        step = int(s.t[0])
+        i = m.P + step
+        slots = observation.slot_view(sim.observe(s, m)[0], m.H)
+        valid = slots[:, 4] > 0
+        pred = getattr(self, "policy_prediction", None)
+        if pred is not None:
+            pred = np.asarray(pred, dtype=np.float64)
+            pred = pred[0] if pred.ndim == 2 and pred.shape[0] == self.num_envs else pred
         return self._renderer.render({
-            "t": float(s.t[0] * m.dt),
+            "t": float(step * m.dt),
+            "step": step,
             "chaser_pos": s.chaser_pos[0].copy(),
+            "chaser_vel": s.chaser_vel[0].copy(),
             "prey_pos": s.prey_pos[0, i].copy(),
             "prey_track": s.prey_pos[0, m.P: m.P + int(s.ep_len[0]) + 1].copy(),
-            "measurements": np.zeros((0, 2)),
+            "measurements": slots[:, :2][valid] + s.chaser_pos[0, :2],
+            "measurement_ages": slots[:, 5][valid].astype(np.float64),
             "fov_radius": float(s.chaser_pos[0, 2] * m.tan),
             "in_fov": bool(s.in_fov_hist[0, i]),
             "waypoint": s.waypoint[0].copy(),
-            "prediction": None,
+            "prediction": world_prediction(pred, s.chaser_pos[0]),
         })
 
     def close_extras(self, **kwargs: Any) -> None:

@@ -1,0 +1,320 @@
+"""Throughput of the chase envs against Gymnasium's CartPole, measured in one run.
+
+Usage::
+
+    python benchmarks/bench_env.py [--quick] [--json out.json] [--sizes 1,64,1024]
+
+Timed, after warm-up, with actions pre-sampled from each env's action space (seeded):
+
+* the single env raw (``UAVChaseEnv`` / ``CartPoleEnv`` instances) and through ``gym.make``
+  (Gymnasium's default wrappers), resetting when an episode ends;
+* the native vector envs (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) at
+  N = 1, 64, 1024, 4096, 8192 against ``CartPoleVectorEnv`` at the same N, both with
+  Gymnasium's default next-step autoreset.
+
+Each measurement is the best of a few repeats (the machine is shared; the best is the least
+disturbed). The ratio is (our time per env-step) / (CartPole's time per env-step) at the same
+setting: the targets are ratio <= 4. The script also reports the state memory per sub-env
+(``ChaseState.nbytes() / N``) and the resident-memory growth of building, resetting and
+stepping a vector env, per sub-env.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.envs.classic_control.cartpole import CartPoleEnv, CartPoleVectorEnv
+
+import uav_chase_env
+from uav_chase_env import UAVChaseEnv
+
+IDS = {"hover": "uav_chase_env/HoverChase-v0", "fixed_wing": "uav_chase_env/FixedWingChase-v0"}
+FULL_SIZES = (1, 64, 1024, 4096, 8192)
+QUICK_SIZES = (1, 64)
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line on stderr (exit status 2)."""
+
+    def error(self, message: str) -> None:  # pragma: no cover - exercised through the CLI
+        sys.stderr.write(f"bench_env.py: error: {message}\n")
+        raise SystemExit(2)
+
+
+# --------------------------------------------------------------------------- machine
+def machine_info() -> dict[str, Any]:
+    """CPU model, cores, Python/NumPy/Gymnasium versions and the BLAS in use."""
+    cpu = platform.processor() or "unknown"
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    info: dict[str, Any] = {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "gymnasium": gym.__version__,
+        "uav_chase_env": uav_chase_env.__version__,
+        "platform": platform.platform(),
+        "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
+    }
+    try:  # optional: which BLAS / thread pools NumPy loaded
+        from threadpoolctl import threadpool_info
+
+        info["threadpools"] = [
+            {k: p.get(k) for k in ("internal_api", "version", "num_threads", "architecture")}
+            for p in threadpool_info()
+        ]
+    except ImportError:
+        info["threadpools"] = None
+    return info
+
+
+# --------------------------------------------------------------------------- timing
+def _best_time(run: Callable[[], None], repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        gc.collect()
+        t0 = time.perf_counter()
+        run()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def time_single(env: gym.Env, actions: list, warmup: int, repeats: int) -> tuple[float, float]:
+    """Seconds per step of a single env over ``actions``, resetting at episode ends, and the
+    mean episode length [steps] seen while timing."""
+    env.reset(seed=0)
+    step, reset = env.step, env.reset
+    ends = [0]
+
+    def run(acts=actions):
+        for a in acts:
+            _, _, term, trunc, _ = step(a)
+            if term or trunc:
+                reset()
+                ends[0] += 1
+
+    run(actions[:warmup])
+    ends[0] = 0
+    sec = _best_time(run, repeats) / len(actions)
+    return sec, repeats * len(actions) / max(ends[0], 1)
+
+
+def time_vector(env: gym.vector.VectorEnv, actions: list, warmup: int, repeats: int) -> float:
+    """Seconds per batched step of a vector env over ``actions`` (cycled)."""
+    env.reset(seed=0)
+    step = env.step
+
+    def run(acts=actions):
+        for a in acts:
+            step(a)
+
+    run(actions[:warmup])
+    return _best_time(run, repeats) / len(actions)
+
+
+def _single_actions(space: gym.Space, n: int, seed: int) -> list:
+    space.seed(seed)
+    acts = [space.sample() for _ in range(n)]
+    # CartPole's Discrete space samples NumPy ints; plain ints are its cheapest input.
+    return [int(a) for a in acts] if isinstance(space, gym.spaces.Discrete) else acts
+
+
+def _vector_actions(space: gym.Space, n_batches: int, seed: int) -> list:
+    space.seed(seed)
+    return [space.sample() for _ in range(n_batches)]
+
+
+# --------------------------------------------------------------------------- memory
+def _proc_status_bytes(field: str) -> int:
+    with open("/proc/self/status", encoding="utf-8") as fh:
+        for line in fh:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) * 1024
+    raise OSError(f"{field} not in /proc/self/status")
+
+
+def _memory_child(env_id: str, n: int, steps: int) -> dict[str, float]:
+    """Run in a fresh process: resident and peak memory growth of one ``n``-env vector env."""
+    gc.collect()
+    rss0 = _proc_status_bytes("VmRSS")
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+    env.reset(seed=0)
+    acts = _vector_actions(env.action_space, 8, seed=1)
+    for k in range(steps):
+        env.step(acts[k % len(acts)])
+    gc.collect()
+    rss1 = _proc_status_bytes("VmRSS")
+    peak = _proc_status_bytes("VmHWM")
+    state = env.unwrapped.state.nbytes()
+    return {
+        "n": n,
+        "state_bytes_per_env": state / n,
+        "rss_growth_bytes_per_env": (rss1 - rss0) / n,
+        "peak_growth_bytes_per_env": (peak - rss0) / n,
+    }
+
+
+def memory_per_subenv(env_id: str, n: int, steps: int) -> dict[str, float] | None:
+    """State bytes, resident and peak-resident growth per sub-env, measured in a subprocess
+    (so that memory freed by earlier measurements cannot hide the growth). ``None`` where
+    ``/proc`` is unavailable."""
+    if not os.path.exists("/proc/self/status"):
+        return None
+    cmd = [sys.executable, os.path.abspath(__file__), "--memory-child", f"{env_id},{n},{steps}"]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+# --------------------------------------------------------------------------- the benchmark
+def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int) -> dict[str, Any]:
+    """Time every configuration; returns a JSON-friendly dict of rows."""
+    n_single = 600 if quick else 20_000
+    warm_single = 100 if quick else 2_000
+    rows: list[dict[str, Any]] = []
+
+    def add(name: str, kind: str, n: int, sec_per_step: float, ref_sec_per_step: float | None,
+            episode: float | None = None) -> None:
+        per_env = sec_per_step / n
+        rows.append({
+            "mean_episode_steps": episode,
+            "name": name,
+            "kind": kind,
+            "num_envs": n,
+            "us_per_env_step": per_env * 1e6,
+            "env_steps_per_s": 1.0 / per_env,
+            "ratio_vs_cartpole": None if ref_sec_per_step is None else sec_per_step / ref_sec_per_step,
+        })
+
+    # Single env: raw and through gym.make, CartPole as the reference of each.
+    cp_raw, ep = time_single(CartPoleEnv(), _single_actions(CartPoleEnv().action_space, n_single, 0),
+                             warm_single, repeats)
+    add("CartPole-v1 raw", "single", 1, cp_raw, None, ep)
+    cp_make, ep = time_single(gym.make("CartPole-v1"), _single_actions(
+        gym.make("CartPole-v1").action_space, n_single, 0), warm_single, repeats)
+    add("CartPole-v1 gym.make", "single", 1, cp_make, None, ep)
+    for airframe, env_id in IDS.items():
+        raw = UAVChaseEnv(airframe=airframe)
+        t_raw, ep = time_single(raw, _single_actions(raw.action_space, n_single, 0), warm_single, repeats)
+        add(f"{airframe} raw", "single", 1, t_raw, cp_raw, ep)
+        made = gym.make(env_id)
+        t_make, ep = time_single(made, _single_actions(made.action_space, n_single, 0), warm_single,
+                                 repeats)
+        add(f"{airframe} gym.make", "single", 1, t_make, cp_make, ep)
+
+    # Vector envs: same N for CartPole's native vector env and ours.
+    for n in sizes:
+        n_steps = max(20 if quick else 100, min(2_000, (1_000 if quick else 400_000) // n))
+        warm = max(5, n_steps // 10)
+        cp = CartPoleVectorEnv(num_envs=n)
+        t_cp = time_vector(cp, _cycle(_vector_actions(cp.action_space, 64, 0), n_steps), warm, repeats)
+        cp.close()
+        add("CartPoleVectorEnv", "vector", n, t_cp, None)
+        for airframe, env_id in IDS.items():
+            env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+            t = time_vector(env, _cycle(_vector_actions(env.action_space, 64, 0), n_steps), warm, repeats)
+            env.close()
+            add(f"{airframe} vector", "vector", n, t, t_cp)
+
+    mem_n = max(sizes)
+    memory = []
+    for airframe, env_id in IDS.items():
+        mem = memory_per_subenv(env_id, mem_n, 20 if quick else 200)
+        if mem is not None:
+            memory.append(dict(mem, airframe=airframe))
+    return {"machine": machine_info(), "quick": quick, "repeats": repeats, "rows": rows, "memory": memory}
+
+
+def _cycle(items: list, n: int) -> list:
+    return [items[k % len(items)] for k in range(n)]
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """The results as a plain-text table (plus the machine and memory lines)."""
+    m = result["machine"]
+    pools = m.get("threadpools")
+    blas = ", ".join(f"{p['internal_api']} {p['version']} ({p['num_threads']} threads)" for p in pools) \
+        if pools else "threadpoolctl not installed"
+    lines = [
+        f"machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, NumPy {m['numpy']}, "
+        f"Gymnasium {m['gymnasium']}; BLAS: {blas}; OPENBLAS_CORETYPE={m['OPENBLAS_CORETYPE']}",
+        f"mode: {'quick' if result['quick'] else 'full'}, best of {result['repeats']} repeats",
+        "episode: mean episode length [steps] while timing (single envs; each end costs a reset)",
+        "",
+        f"{'configuration':<24} {'N':>6} {'env-steps/s':>14} {'us/env-step':>12} {'ours/CartPole':>14}"
+        f" {'episode':>8}",
+        "-" * 83,
+    ]
+    for r in result["rows"]:
+        ratio = "" if r["ratio_vs_cartpole"] is None else f"{r['ratio_vs_cartpole']:.2f}x"
+        ep = "" if r["mean_episode_steps"] is None else f"{r['mean_episode_steps']:.0f}"
+        lines.append(f"{r['name']:<24} {r['num_envs']:>6} {r['env_steps_per_s']:>14,.0f} "
+                     f"{r['us_per_env_step']:>12.3f} {ratio:>14} {ep:>8}")
+    lines.append("")
+    for mem in result["memory"]:
+        lines.append(
+            f"memory ({mem['airframe']}, N={mem['n']}): state {mem['state_bytes_per_env'] / 1024:.1f} KiB "
+            f"per sub-env; resident growth {mem['rss_growth_bytes_per_env'] / 1024:.1f} KiB, "
+            f"peak {mem['peak_growth_bytes_per_env'] / 1024:.1f} KiB per sub-env"
+        )
+    return "\n".join(lines)
+
+
+def _parse_sizes(text: str) -> tuple[int, ...]:
+    try:
+        sizes = tuple(int(s) for s in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--sizes must be comma-separated integers, got {text!r}") from None
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f"--sizes must be integers >= 1, got {text!r}")
+    return sizes
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _OneLineParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="few steps, N in {1, 64}: a smoke run")
+    parser.add_argument("--json", metavar="PATH", help="also write the results as JSON to PATH")
+    parser.add_argument("--sizes", type=_parse_sizes, default=None,
+                        help="comma-separated vector sizes (default 1,64,1024,4096,8192; quick 1,64)")
+    parser.add_argument("--repeats", type=int, default=None, help="repeats per measurement (best kept)")
+    parser.add_argument("--memory-child", help=argparse.SUPPRESS)  # internal: ID,N,STEPS
+    args = parser.parse_args(argv)
+    if args.memory_child:
+        env_id, n, steps = args.memory_child.rsplit(",", 2)
+        print(json.dumps(_memory_child(env_id, int(n), int(steps))))
+        return 0
+    sizes = args.sizes or (QUICK_SIZES if args.quick else FULL_SIZES)
+    repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
+    if repeats < 1:
+        parser.error("--repeats must be >= 1")
+    if args.json:
+        parent = os.path.dirname(os.path.abspath(args.json))
+        if not os.path.isdir(parent):
+            parser.error(f"--json: directory {parent!r} does not exist")
+    result = run_benchmark(args.quick, sizes, repeats)
+    print(format_table(result))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(result, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,84 @@
+"""Fraction of PPO training wall time spent stepping the env through the SB3 adapter.
+
+Usage::
+
+    python benchmarks/bench_ppo.py [--env HoverChase-v0] [--n-envs 32] [--timesteps 65536]
+        [--vec-env native|dummy|subproc] [--net 64 64] [--threads 1]
+
+Trains PPO with the hover hyperparameters of ``train/hyperparams/ppo.yml`` (network from
+``--net``) behind ``VecMonitor`` + ``VecNormalize`` exactly as ``train.train`` does, and times
+every ``step_wait`` of the innermost vec env (for the native adapter its own counter; for the
+SB3 fallbacks a wrapper). Prints one line per run and a JSON summary; the target is an env share
+below 10 % for the native adapter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor, VecNormalize
+
+from train.hyperparams import build_algo_kwargs, load_hyperparams
+from train.vec_adapter import make_vec_env
+
+
+class _Timed(VecEnvWrapper):
+    """Times ``step_wait`` of the wrapped vec env (for SB3's Dummy/Subproc fallbacks)."""
+
+    def __init__(self, venv) -> None:
+        super().__init__(venv)
+        self.step_seconds = 0.0
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        t0 = time.perf_counter()
+        out = self.venv.step_wait()
+        self.step_seconds += time.perf_counter() - t0
+        return out
+
+
+def bench(env: str, n_envs: int, timesteps: int, kind: str, net: list[int], seed: int = 0) -> dict:
+    hp = load_hyperparams("ppo", env)
+    hp["policy_kwargs"] = dict(hp.get("policy_kwargs") or {}, net_arch=net)
+    inner = make_vec_env(env, n_envs, seed=seed, kind=kind)
+    timed = inner if kind == "native" else _Timed(inner)
+    venv = VecNormalize(VecMonitor(timed), gamma=hp.get("gamma", 0.99))
+    model = PPO(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu", **build_algo_kwargs(hp))
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=timesteps)
+    wall = time.perf_counter() - t0
+    env_s = timed.step_seconds
+    venv.close()
+    return {"env": env, "vec_env": kind, "n_envs": n_envs, "timesteps": int(model.num_timesteps),
+            "n_steps": hp["n_steps"], "net": net, "wall_s": round(wall, 2), "env_step_s": round(env_s, 3),
+            "env_fraction": round(env_s / wall, 4), "steps_per_s": round(model.num_timesteps / wall)}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--env", default="HoverChase-v0")
+    p.add_argument("--n-envs", type=int, default=32)
+    p.add_argument("--timesteps", type=int, default=65_536)
+    p.add_argument("--vec-env", nargs="+", default=["native"], choices=["native", "dummy", "subproc"])
+    p.add_argument("--net", type=int, nargs="+", default=[64, 64])
+    p.add_argument("--threads", type=int, default=1)
+    args = p.parse_args()
+    torch.set_num_threads(args.threads)
+    results = []
+    for kind in args.vec_env:
+        r = bench(args.env, args.n_envs, args.timesteps, kind, args.net)
+        results.append(r)
+        print(f"{kind:8s} n_envs={r['n_envs']} {r['timesteps']} steps in {r['wall_s']:.1f} s "
+              f"({r['steps_per_s']} steps/s): env stepping {r['env_step_s']:.2f} s = "
+              f"{100 * r['env_fraction']:.1f}% of training time")
+    print(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()

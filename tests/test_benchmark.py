@@ -1,0 +1,53 @@
+"""The benchmark script runs end to end in --quick mode (no timing assertions: timings are the
+machine's business, the script's correctness is ours)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_env.py"
+
+
+def _run(*args, timeout=120):
+    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "bench.json"
+    proc = _run("--quick", "--sizes", "1,8", "--json", str(out))
+    return proc, out
+
+
+def test_quick_run_prints_table_and_writes_json(quick):
+    proc, out = quick
+    assert proc.returncode == 0, proc.stderr
+    text = proc.stdout
+    assert "machine:" in text and "NumPy" in text and "cores" in text
+    for name in ("CartPole-v1 gym.make", "hover gym.make", "fixed_wing raw", "CartPoleVectorEnv",
+                 "hover vector", "fixed_wing vector"):
+        assert name in text
+    data = json.loads(out.read_text())
+    rows = data["rows"]
+    names = {(r["name"], r["num_envs"]) for r in rows}
+    assert ("hover vector", 8) in names and ("CartPoleVectorEnv", 8) in names
+    for r in rows:
+        assert r["env_steps_per_s"] > 0 and r["us_per_env_step"] > 0
+        is_ref = r["name"].startswith("CartPole")
+        assert (r["ratio_vs_cartpole"] is None) == is_ref
+        if not is_ref:
+            assert r["ratio_vs_cartpole"] > 0
+    assert data["machine"]["numpy"] and data["machine"]["cores"] >= 1
+    for mem in data["memory"]:
+        assert mem["n"] == 8 and mem["state_bytes_per_env"] > 0
+
+
+def test_bad_arguments_exit_nonzero_with_one_line():
+    proc = _run("--sizes", "0,abc")
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--sizes" in lines[0] and "Traceback" not in proc.stderr

@@ -1,0 +1,87 @@
+"""Elementwise operations for the column-form dynamics: NumPy arrays or plain Python floats.
+
+The dynamics, the reward and the measurement arithmetic are written once, over *columns*
+(one value per sub-env: a ``(N,)`` array, or a Python float when N = 1) and an ``xp`` argument
+that is one of the two namespaces below. The vector env passes arrays and :data:`NUMPY`; the
+single env passes floats and :data:`SCALAR`, which avoids NumPy's per-call overhead (about a
+microsecond per call on a 3-element array) on the hot path.
+
+Both give bit-identical results: ``+ - * /``, comparisons, ``sqrt``, ``cos``, ``sin`` and ``%``
+are IEEE-754 / libm operations that Python floats and NumPy's float64 loops compute the same
+way (``tests/test_core_ops.py`` checks this on random inputs). ``hypot`` and ``arctan2`` are
+not: NumPy's SIMD kernels round differently from Python's ``math`` module, so the scalar
+namespace calls NumPy's own ufuncs for those two.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class _NumpyOps:
+    """Array namespace (any N)."""
+
+    minimum = staticmethod(np.minimum)
+    maximum = staticmethod(np.maximum)
+    where = staticmethod(np.where)
+    sqrt = staticmethod(np.sqrt)
+    hypot = staticmethod(np.hypot)
+    arctan2 = staticmethod(np.arctan2)
+    cos = staticmethod(np.cos)
+    sin = staticmethod(np.sin)
+    mod = staticmethod(np.mod)
+
+    @staticmethod
+    def clip(x, lo, hi):
+        return np.minimum(np.maximum(x, lo), hi)
+
+    @staticmethod
+    def to_float(flag):
+        """A boolean column as 0.0 / 1.0."""
+        return flag.astype(np.float64)
+
+
+def _minimum(a, b):
+    return b if b < a else a
+
+
+def _maximum(a, b):
+    return b if b > a else a
+
+
+def _where(cond, a, b):
+    return a if cond else b
+
+
+def _clip(x, lo, hi):
+    return lo if x < lo else (hi if x > hi else x)
+
+
+def _hypot(a, b):
+    return float(np.hypot(a, b))
+
+
+def _arctan2(a, b):
+    return float(np.arctan2(a, b))
+
+
+class _ScalarOps:
+    """Python-float namespace (N = 1, one value per column)."""
+
+    minimum = staticmethod(_minimum)
+    maximum = staticmethod(_maximum)
+    where = staticmethod(_where)
+    clip = staticmethod(_clip)
+    sqrt = staticmethod(math.sqrt)
+    hypot = staticmethod(_hypot)
+    arctan2 = staticmethod(_arctan2)
+    cos = staticmethod(math.cos)
+    sin = staticmethod(math.sin)
+    mod = staticmethod(lambda a, b: a % b)
+    to_float = staticmethod(float)
+
+
+NUMPY = _NumpyOps()
+SCALAR = _ScalarOps()
