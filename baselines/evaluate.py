@@ -33,6 +33,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 import uav_chase_env
+from baselines.cli import ArgumentParser, positive_int
 from baselines.metrics import EpisodeData, summarize
 from baselines.registry import POLICIES, make_policy, parse_assignments, policy_label
 
@@ -283,16 +284,7 @@ def format_table(result: dict[str, Any], timing: dict[str, float] | None = None)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    def positive(s: str) -> int:
-        try:
-            v = int(s)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{s!r} is not an integer") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{s!r} must be >= 1")
-        return v
-
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m baselines.evaluate",
         description="Evaluate chase policies on the same seeded episodes (seed list S, S+1, ...).",
     )
@@ -301,12 +293,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", nargs="+", required=True, metavar="SPEC",
                    help=f"controllers ({', '.join(POLICIES)}; NAME:key=value,... for options) "
                         "and/or SB3 run directories")
-    p.add_argument("--episodes", type=positive, default=20, help="episodes per policy (default 20)")
+    p.add_argument("--episodes", type=positive_int, default=20, help="episodes per policy (default 20)")
     p.add_argument("--seed", type=int, default=0, help="base seed S: episode i uses seed S+i (default 0)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="env configuration fields, values parsed as YAML (0.5, true, [1, 2])")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON to PATH")
-    p.add_argument("--chunk-size", type=positive, default=DEFAULT_CHUNK,
+    p.add_argument("--chunk-size", type=positive_int, default=DEFAULT_CHUNK,
                    help=f"sub-envs run at once (default {DEFAULT_CHUNK}; does not change results)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p

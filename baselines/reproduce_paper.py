@@ -24,7 +24,6 @@ not tuned to match the paper: this reports what the faithful model gives.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -35,12 +34,15 @@ import gymnasium as gym
 import numpy as np
 
 import uav_chase_env  # noqa: F401  (registers the ids)
+from baselines.cli import ArgumentParser, positive_int
 from baselines.policies import PaperController
 from baselines.policies.estimation import FIR_WEIGHTS, paper_estimate
 
 CHASERS = {
     "hover": ("uav_chase_env/HoverChase-v0", "fig2_hover_chase.png", "fig3_hover_altitude.png"),
-    "fixed_wing": ("uav_chase_env/FixedWingChase-v0", "fig4_fixed_wing_chase.png", "fig5_fixed_wing_altitude.png"),
+    "fixed_wing": (
+        "uav_chase_env/FixedWingChase-v0", "fig4_fixed_wing_chase.png", "fig5_fixed_wing_altitude.png"
+    ),
 }
 #: What Section V reports (read off Figs. 3 and 5 and the text).
 PAPER_REPORTED = {
@@ -173,13 +175,15 @@ def reproduce(out: str, seed: int = 0, episodes: int = 20) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.reproduce_paper", description=__doc__.split("\n")[0])
+    parser = ArgumentParser(
+        prog="python -m baselines.reproduce_paper", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--out", required=True, help="folder for the PNG figures and summary.json")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the figure's chase and first of the seed list")
-    parser.add_argument("--episodes", type=int, default=20, help="seeded chases for the statistics (>= 1)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the figure's chase and first of the seed list")
+    parser.add_argument("--episodes", type=positive_int, default=20,
+                        help="seeded chases for the statistics (>= 1)")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error("--episodes must be >= 1")
     try:
         summary = reproduce(args.out, args.seed, args.episodes)
     except (ValueError, OSError, ImportError) as exc:

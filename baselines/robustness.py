@@ -23,7 +23,6 @@ The same grid runs distributed with ``python -m train.sweep eval`` (one Ray task
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -31,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.cli import ArgumentParser, positive_int
 from baselines.evaluate import evaluate_policies
 
 DELAYS = (0.0, 0.25, 0.5, 1.0)
@@ -126,14 +126,15 @@ def write_heatmaps(study: dict[str, Any], out: str) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.robustness", description=__doc__.split("\n")[0])
+    parser = ArgumentParser(
+        prog="python -m baselines.robustness", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--out", required=True, help="output folder (JSON, markdown, heatmaps)")
-    parser.add_argument("--episodes", type=int, default=20, help="episodes per cell and policy (>= 1)")
+    parser.add_argument("--episodes", type=positive_int, default=20,
+                        help="episodes per cell and policy (>= 1)")
     parser.add_argument("--seed", type=int, default=2000, help="first seed of the episode list")
     parser.add_argument("--progress", action="store_true", help="show progress bars")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error("--episodes must be >= 1")
     try:
         study = run_study(args.episodes, args.seed, args.progress)
         os.makedirs(args.out, exist_ok=True)

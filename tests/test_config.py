@@ -1,5 +1,6 @@
 """ChaseConfig: defaults from the paper, validation naming the field, unknown keys."""
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -78,7 +79,7 @@ def test_fixed_wing_needs_positive_min_speed():
 def test_config_is_frozen_and_round_trips():
     cfg = ChaseConfig.from_kwargs("fixed_wing", delay=1.0, scenario="random",
                                   scenario_options={"v_max": 15.0})
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.delay = 0.2  # type: ignore[misc]
     d = cfg.to_dict()
     again = ChaseConfig(**d)

@@ -44,7 +44,8 @@ def test_noise_free_measurement_is_the_delayed_truth():
         np.testing.assert_allclose(s[:, 5], 0.7 + 0.1 * np.arange(8), atol=1e-6)
         assert s[:, 4].all()
         # older slots are older deliveries
-        np.testing.assert_allclose(s[3, :2] + info["chaser_pos"][:2], hist[k - n - 3][1]["prey_pos"], atol=1e-4)
+        older = hist[k - n - 3][1]["prey_pos"]
+        np.testing.assert_allclose(s[3, :2] + info["chaser_pos"][:2], older, atol=1e-4)
 
 
 def test_noise_variance_matches_config():
@@ -97,7 +98,8 @@ def test_delay_jitter_ages():
     for obs, _ in _run(env, 100, action=_follow)[1:]:
         s = _slots(obs, env)
         ages.append(s[0, 5])
-        assert ((s[:, 5] - 0.1 * np.arange(8) >= 0.3 - 1e-6) & (s[:, 5] - 0.1 * np.arange(8) <= 0.7 + 1e-6)).all()
+        extra = s[:, 5] - 0.1 * np.arange(8)  # delay + jitter of each slot
+        assert ((extra >= 0.3 - 1e-6) & (extra <= 0.7 + 1e-6)).all()
     assert len(set(np.round(ages, 3))) == 5  # 0.3, 0.4, ..., 0.7 all occur
 
 

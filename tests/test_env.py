@@ -83,7 +83,9 @@ def _rollout(env, seed, steps, episodes=2):
     return np.concatenate([np.ravel(o) for o in out])
 
 
-@pytest.mark.parametrize("kwargs", VARIANTS[:3] + VARIANTS[5:], ids=["default", "noisy", "dropouts", "evasive"])
+@pytest.mark.parametrize(
+    "kwargs", VARIANTS[:3] + VARIANTS[5:], ids=["default", "noisy", "dropouts", "evasive"]
+)
 def test_seeded_determinism_across_episodes(env_id, kwargs):
     a = _rollout(gym.make(env_id, **kwargs), 5, 120)
     b = _rollout(gym.make(env_id, **kwargs), 5, 120)
@@ -103,12 +105,12 @@ def test_reset_with_seed_restarts_the_sequence():
 
 
 def test_uses_no_global_random_state():
-    np.random.seed(0)
+    np.random.seed(0)  # noqa: NPY002  (the global state must not matter)
     import random
 
     random.seed(0)
     a = _rollout(gym.make(HOVER, dropout_prob=0.1), 1, 50)
-    np.random.seed(99)
+    np.random.seed(99)  # noqa: NPY002
     random.seed(99)
     b = _rollout(gym.make(HOVER, dropout_prob=0.1), 1, 50)
     np.testing.assert_array_equal(a, b)
@@ -180,7 +182,7 @@ def test_terminates_after_lost_time_out_of_view(env_id):
     env.reset(seed=0)
     away = np.array([-1.0, -1.0, -1.0], np.float32)  # fly away south-west, low
     out_steps = 0
-    for k in range(400):
+    for _ in range(400):
         _, _, term, trunc, info = env.step(away)
         out_steps = 0 if info["in_fov"] else out_steps + 1
         if term:

@@ -27,7 +27,9 @@ def _pair(env_id, kwargs, mode, n):
 
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next", "same"])
-@pytest.mark.parametrize("env_id, kwargs", CONFIGS, ids=["hover", "fw", "fw-evasive-gated", "random-wind", "stopgo"])
+@pytest.mark.parametrize(
+    "env_id, kwargs", CONFIGS, ids=["hover", "fw", "fw-evasive-gated", "random-wind", "stopgo"]
+)
 def test_matches_sync_vector_env_across_autoresets(env_id, kwargs, mode):
     n = 3
     vec, sync = _pair(env_id, kwargs, mode, n)

@@ -25,6 +25,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from baselines.cli import ArgumentParser, positive_int
+
 EXIT_FAILED_CELLS = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
@@ -33,21 +35,10 @@ _EPILOG = ("exit status: 0 all done; 1 some cells/trials failed (others still ra
            "2 bad arguments; 130 interrupted (finished work is kept: rerun to continue)")
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error (no usage dump) and exit status 2."""
-
-    def error(self, message: str):  # noqa: D401 - argparse's hook
-        self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {message}\n")
+_Parser = ArgumentParser  # one-line errors, exit status 2
 
 
-def _positive(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{s!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{s!r} must be >= 1")
-    return v
+_positive = positive_int  # the integer >= 1 type of baselines.evaluate
 
 
 def _add_ray_args(p: argparse.ArgumentParser) -> None:

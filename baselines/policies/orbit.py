@@ -17,9 +17,9 @@ class OrbitController(ChasePolicy):
     Why: a fixed wing cannot hover over a slow prey. Its minimum turn radius is
     ``R_min = speed_min^2 / accel_max`` (62.5 m with the paper's numbers), larger than the camera
     footprint at 30 m (52 m), so the paper's law (waypoint ahead of the prey) makes it overshoot
-    and fly wide loops at full speed: the autopilot's speed loop is ``V_cmd = |x_ref - x| / tau_x``,
-    so any waypoint farther than ``speed_min tau_x`` (6.25 m) asks for more than the minimum
-    speed and a wider turn. This controller instead
+    and fly wide loops: the autopilot's speed loop is ``V_cmd = e_along / tau_x`` (``e_along`` the
+    waypoint's along-track distance), so any waypoint more than ``speed_min tau_x`` (6.25 m) ahead
+    asks for more than the minimum speed and a wider turn. This controller instead
 
     * estimates the prey now with the delay-aware Kalman filter (or the paper's FIR predictor,
       ``estimator="paper"``) and predicts it ``lead`` seconds ahead (the orbit centre);
