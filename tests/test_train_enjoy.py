@@ -1,0 +1,50 @@
+"""``python -m train.enjoy``: headless runs and recordings."""
+
+from __future__ import annotations
+
+import pytest
+
+from train.enjoy import main
+from train.train import main as train_main
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("enjoy") / "run"
+    argv = ["--algo", "ppo", "--env", "HoverChase-v0", "--timesteps", "64", "--n-envs", "2",
+            "--out", str(run),
+            "--params", "n_steps=32", "batch_size=32", "n_epochs=1", "env_mix=null",
+            "policy_kwargs={net_arch: [8]}",
+            "--env-kwargs", "episode_seconds=1.0", "--eval-freq", "0", "--checkpoint-freq", "0",
+            "--eval-episodes", "1", "--no-progress-bar"]
+    assert train_main(argv) == 0
+    return run
+
+
+def test_headless_run_prints_episodes(tiny_run, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main([str(tiny_run), "--episodes", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "episode 0 (seed 1000)" in out and "episode 1 (seed 1001)" in out
+
+
+def test_record_gif(tiny_run, tmp_path):
+    pytest.importorskip("uav_chase_env.rendering")
+    out = tmp_path / "a.gif"
+    assert main([str(tiny_run), "--record", str(out), "--frame-skip", "3"]) == 0
+    assert out.stat().st_size > 1000 and out.read_bytes()[:3] == b"GIF"
+
+
+@pytest.mark.parametrize("argv,words", [(["--record", "x.avi"], ".mp4 or .gif"),
+                                        (["--episodes", "0"], "episodes"),
+                                        (["--env-kwargs", "warp=1"], "warp")])
+def test_bad_input(tiny_run, capsys, argv, words):
+    assert main([str(tiny_run), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and words in err
+
+
+def test_missing_run(capsys, tmp_path):
+    assert main([str(tmp_path / "nope")]) == 2
+    assert "does not exist" in capsys.readouterr().err

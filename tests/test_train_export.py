@@ -1,0 +1,56 @@
+"""``train.export`` (agent folders) and ``train.compare`` (held-out tables)."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+
+from train import rundir
+from train.compare import compare, markdown
+from train.export import export_run
+from train.export import main as export_main
+from train.train import main as train_main
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("export") / "run"
+    argv = ["--algo", "ppo", "--env", "HoverChase-v0", "--timesteps", "128", "--n-envs", "2",
+            "--out", str(run), "--params", "n_steps=32", "batch_size=32", "n_epochs=1", "env_mix=null",
+            "policy_kwargs={net_arch: [8]}", "--env-kwargs", "episode_seconds=1.0", "--eval-freq", "64",
+            "--checkpoint-freq", "0", "--eval-episodes", "1", "--no-progress-bar"]
+    assert train_main(argv) == 0
+    return run
+
+
+@pytest.mark.parametrize("best", [False, True])
+def test_export_writes_only_the_agent_files(tiny_run, tmp_path, best):
+    out = export_run(tiny_run, tmp_path / "agent", best=best)
+    assert sorted(p.name for p in out.iterdir()) == sorted([rundir.CONFIG, rundir.MODEL, rundir.VECNORM])
+    cfg = yaml.safe_load((out / rundir.CONFIG).read_text())
+    assert cfg["command"][0].startswith("python -m train.train --algo ppo")
+    assert ("selected_at_timesteps" in cfg) == best
+    from train.agent import load_run
+
+    load_run(out)
+
+
+def test_export_bad_run(tmp_path, capsys):
+    assert export_main([str(tmp_path / "nope"), str(tmp_path / "x")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_compare_table(tiny_run):
+    res = compare("HoverChase-v0", str(tiny_run), episodes=2, seed=1000, settings=["default", "delay"],
+                  policies=["paper", "naive"], extra_kwargs={"episode_seconds": 1.0})
+    assert set(res["settings"]) == {"default", "delay"}
+    assert res["settings"]["delay"]["env_kwargs"] == {"delay": 1.0, "episode_seconds": 1.0}
+    table = markdown(res)
+    assert table.count("\n") == 2 + 2 * 3 and "paper)" in table
+
+
+@pytest.mark.parametrize("seed,episodes", [(0, 5), (9_990, 20)])
+def test_compare_refuses_seeds_that_are_not_held_out(tiny_run, seed, episodes):
+    with pytest.raises(ValueError, match="held out"):
+        compare("HoverChase-v0", str(tiny_run), episodes=episodes, seed=seed, settings=["default"],
+                policies=["naive"])

@@ -1,0 +1,73 @@
+"""Hyperparameter files and their conversion into algorithm kwargs; CLI value parsing; seeds."""
+
+from __future__ import annotations
+
+import pytest
+import torch.nn as nn
+
+from train.common import ALGOS, check_env_kwargs, eval_seeds, parse_env_kwargs, training_seeds
+from train.hyperparams import build_algo_kwargs, load_hyperparams, normalize_kwargs
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+@pytest.mark.parametrize("env", ["HoverChase-v0", "FixedWingChase-v0"])
+def test_every_shipped_file_builds(algo, env):
+    hp = load_hyperparams(algo, env)
+    assert hp["n_envs"] >= 1 and hp["n_timesteps"] > 0
+    kw = build_algo_kwargs(hp)
+    assert not {"n_envs", "n_timesteps", "policy", "normalize", "env_mix"} & set(kw)
+    assert normalize_kwargs(hp) is not None
+
+
+def test_zoo_strings_and_schedules():
+    hp = {"policy_kwargs": "dict(net_arch=[8, 8], activation_fn=nn.ReLU, log_std_init=-2)",
+          "learning_rate": "lin_1e-3", "normalize": "dict(norm_obs=True, norm_reward=False)",
+          "action_noise": "normal_0.2"}
+    kw = build_algo_kwargs(hp)
+    assert kw["policy_kwargs"] == {"net_arch": [8, 8], "activation_fn": nn.ReLU, "log_std_init": -2}
+    assert kw["learning_rate"](1.0) == pytest.approx(1e-3) and kw["learning_rate"](0.5) == pytest.approx(5e-4)
+    assert kw["action_noise"]._sigma.tolist() == [0.2, 0.2, 0.2]
+    assert normalize_kwargs(hp) == {"norm_obs": True, "norm_reward": False}
+    tanh = build_algo_kwargs({"policy_kwargs": {"activation_fn": "tanh"}})["policy_kwargs"]["activation_fn"]
+    assert tanh is nn.Tanh
+
+
+@pytest.mark.parametrize("hp,words", [
+    ({"policy_kwargs": "__import__('os').system('true')"}, "policy_kwargs"),
+    ({"policy_kwargs": "dict(a=open('x'))"}, "unsupported"),
+    ({"policy_kwargs": {"activation_fn": "nope"}}, "activation_fn"),
+    ({"learning_rate": "cosine"}, "learning_rate"),
+    ({"action_noise": "ou_0.1"}, "action_noise"),
+])
+def test_bad_hyperparameters(hp, words):
+    with pytest.raises(ValueError, match=words):
+        build_algo_kwargs(hp)
+
+
+def test_missing_entries(tmp_path):
+    with pytest.raises(ValueError, match="no hyperparameters"):
+        load_hyperparams("ppo", "CartPole-v1")
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        load_hyperparams("dqn", "HoverChase-v0")
+    bad = tmp_path / "x.yml"
+    bad.write_text("HoverChase-v0: [unclosed")
+    with pytest.raises(ValueError, match="not valid YAML"):
+        load_hyperparams("ppo", "HoverChase-v0", bad)
+
+
+def test_env_kwargs_parsing():
+    assert parse_env_kwargs(["delay=1.0", "fov_gated=true", "reward_weights={fov_cost: 2}"]) == {
+        "delay": 1.0, "fov_gated": True, "reward_weights": {"fov_cost": 2}}
+    with pytest.raises(ValueError, match="key=value"):
+        parse_env_kwargs(["delay"])
+    with pytest.raises(ValueError, match="airframe"):
+        check_env_kwargs("HoverChase-v0", {"airframe": "fixed_wing"})
+
+
+def test_seed_ranges_do_not_overlap():
+    assert training_seeds(0, 4) == [0, 1, 2, 3] and training_seeds(0, 4, block=2) == [8, 9, 10, 11]
+    with pytest.raises(ValueError, match="training range"):
+        training_seeds(999, 2)
+    with pytest.raises(ValueError, match="training range"):
+        training_seeds(-1, 2)
+    assert min(eval_seeds(5)) == 10_000

@@ -1,0 +1,177 @@
+"""Training CLI: smoke runs of every algorithm, resume, Ctrl-C, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+from stable_baselines3.common.callbacks import BaseCallback
+
+from train import rundir
+from train.train import EXIT_INTERRUPTED, main
+
+TINY = {
+    "ppo": ["n_steps=64", "batch_size=64", "n_epochs=1", "env_mix=null", "policy_kwargs={net_arch: [16]}"],
+    "sac": ["learning_starts=64", "batch_size=32", "buffer_size=2000", "policy_kwargs={net_arch: [16]}"],
+    "td3": ["learning_starts=64", "batch_size=32", "buffer_size=2000", "policy_kwargs={net_arch: [16]}"],
+}
+
+
+def tiny_argv(algo: str, out, timesteps: int = 256, env: str = "HoverChase-v0") -> list[str]:
+    return ["--algo", algo, "--env", env, "--timesteps", str(timesteps), "--n-envs", "2", "--out", str(out),
+            "--params", *TINY[algo], "--env-kwargs", "episode_seconds=3.0",
+            "--eval-freq", "128", "--eval-episodes", "2", "--checkpoint-freq", "128", "--no-progress-bar"]
+
+
+def _config(run):
+    return yaml.safe_load((run / rundir.CONFIG).read_text())
+
+
+@pytest.mark.parametrize("algo,env", [("ppo", "HoverChase-v0"), ("sac", "FixedWingChase-v0"),
+                                      ("td3", "HoverChase-v0")])
+def test_smoke_training_writes_a_complete_run_folder(tmp_path, algo, env):
+    run = tmp_path / "run"
+    assert main(tiny_argv(algo, run, env=env)) == 0
+    for name in (rundir.CONFIG, rundir.COMMAND, rundir.MODEL, rundir.VECNORM, rundir.EVAL,
+                 rundir.EVALUATIONS, rundir.REFERENCE):
+        assert (run / name).is_file(), name
+    assert (run / rundir.REPLAY).is_file() == (algo != "ppo")
+    assert any((run / rundir.CHECKPOINTS).iterdir())
+    assert any((run / rundir.TENSORBOARD).rglob("events.out.tfevents.*"))
+    assert (run / rundir.BEST / rundir.MODEL).is_file()
+    cfg = _config(run)
+    assert cfg["algo"] == algo and cfg["env"] == "uav_chase_env/" + env
+    assert cfg["timesteps_done"] >= 256 and cfg["interrupted"] is False
+    assert cfg["env_kwargs"] == {"episode_seconds": 3.0}
+    assert cfg["history"][0]["training_seeds"] == [0, 1]
+    assert "--algo " + algo in (run / rundir.COMMAND).read_text()
+    ev = np.load(run / rundir.EVALUATIONS)
+    assert ev["results"].shape[1] == 2 and list(ev["timesteps"]) == sorted(ev["timesteps"])
+    ref = json.loads((run / rundir.REFERENCE).read_text())
+    assert ref["seeds"] == [10_000, 10_001] and np.isfinite(ref["paper_mean_return"])
+    final = json.loads((run / rundir.EVAL).read_text())
+    assert final["seeds"] == [10_000, 10_001] and set(final["policies"]) == {"learned:run", "paper"}
+
+
+def test_env_mix_trains_and_evaluates_every_setting(tmp_path):
+    run = tmp_path / "run"
+    argv = tiny_argv("ppo", run, timesteps=128)
+    argv[argv.index("env_mix=null")] = "env_mix=[{}, {delay: 1.0}]"
+    assert main(argv) == 0
+    final = json.loads((run / rundir.EVAL).read_text())
+    assert [s["env_kwargs"] for s in final["settings"]] == [
+        {"episode_seconds": 3.0}, {"episode_seconds": 3.0, "delay": 1.0}]
+    assert [s["seeds"] for s in final["settings"]] == [[10_000], [10_001]]
+    ref = json.loads((run / rundir.REFERENCE).read_text())
+    assert len(ref["settings"]) == 2 and ref["seeds"] == [10_000, 10_001]
+    assert _config(run)["hyperparams"]["env_mix"] == [{}, {"delay": 1.0}]
+
+
+def _vecnorm_count(run):
+    import pickle
+
+    with open(run / rundir.VECNORM, "rb") as f:
+        return pickle.load(f).obs_rms.count
+
+
+def test_resume_continues_timesteps_normalisation_and_evaluations(tmp_path):
+    run = tmp_path / "run"
+    assert main(tiny_argv("ppo", run, timesteps=256)) == 0
+    count0 = _vecnorm_count(run)
+    n_evals0 = len(np.load(run / rundir.EVALUATIONS)["timesteps"])
+    assert main(["--resume", str(run), "--timesteps", "512", "--no-progress-bar"]) == 0
+    cfg = _config(run)
+    assert cfg["timesteps_done"] == 512 and cfg["resumes"] == 1
+    # The statistics went on from the saved ones (not restarted): 256 more observations.
+    assert _vecnorm_count(run) == pytest.approx(count0 + 256, abs=2)
+    assert len(np.load(run / rundir.EVALUATIONS)["timesteps"]) > n_evals0
+    # The resumed block trains on fresh seeds of the training range.
+    assert [h["training_seeds"] for h in cfg["history"]] == [[0, 1], [2, 3]]
+    assert len((run / rundir.COMMAND).read_text().splitlines()) == 2
+    # Nothing left to do: a clear error, no traceback.
+    assert main(["--resume", str(run), "--no-progress-bar"]) == 2
+
+
+def test_resume_restores_the_replay_buffer(tmp_path):
+    from stable_baselines3 import SAC
+
+    run = tmp_path / "run"
+    assert main(tiny_argv("sac", run, timesteps=200)) == 0
+    assert main(["--resume", str(run), "--timesteps", "300", "--no-progress-bar"]) == 0
+    model = SAC.load(run / rundir.MODEL)
+    model.load_replay_buffer(run / rundir.REPLAY)
+    assert model.num_timesteps >= 300  # off-policy collection rounds up to whole train_freq rounds
+    # Every transition of both blocks is kept (2 sub-envs per buffer row).
+    assert model.replay_buffer.size() * 2 == model.num_timesteps
+
+
+class _CtrlC(BaseCallback):
+    def __init__(self, at: int) -> None:
+        super().__init__()
+        self.at = at
+
+    def _on_step(self) -> bool:
+        if self.n_calls >= self.at:
+            raise KeyboardInterrupt
+        return True
+
+
+def test_ctrl_c_saves_the_model_and_resume_finishes(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(tiny_argv("ppo", run, timesteps=512), callbacks=[_CtrlC(70)]) == EXIT_INTERRUPTED
+    assert "interrupted" in capsys.readouterr().err
+    cfg = _config(run)
+    assert cfg["interrupted"] is True and 0 < cfg["timesteps_done"] < 512
+    assert (run / rundir.MODEL).is_file() and (run / rundir.VECNORM).is_file()
+    assert not (run / rundir.EVAL).exists()
+    assert main(["--resume", str(run), "--no-progress-bar"]) == 0
+    assert _config(run)["timesteps_done"] >= 512 and _config(run)["interrupted"] is False
+
+
+def test_sigterm_of_a_background_job_saves_the_run(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    run = tmp_path / "run"
+    argv = tiny_argv("ppo", run, timesteps=10_000_000)
+    # Started like a shell's background job: SIGINT ignored, so only our handler can save it.
+    proc = subprocess.Popen([sys.executable, "-m", "train.train", *argv], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    deadline = time.time() + 60
+    while not any((run / rundir.TENSORBOARD).rglob("events.out.tfevents.*")) and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == EXIT_INTERRUPTED, err
+    assert "interrupted at" in err and (run / rundir.MODEL).is_file()
+    assert _config(run)["interrupted"] is True
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--algo", "ppo", "--env", "Pong-v0"], "unknown env"),
+    (["--algo", "ppo", "--env", "HoverChase-v0", "--env-kwargs", "delay=0.55"], "delay"),
+    (["--algo", "ppo", "--env", "HoverChase-v0", "--env-kwargs", "warp=9"], "warp"),
+    (["--algo", "ppo", "--env", "HoverChase-v0", "--params", "n_envs=0"], "n_envs"),
+    (["--algo", "ppo", "--env", "HoverChase-v0", "--seed", "990", "--n-envs", "32"], "training range"),
+    (["--algo", "ppo", "--env", "HoverChase-v0", "--params", "learning_rate=fast"], "learning_rate"),
+    (["--env", "HoverChase-v0"], "--algo"),
+    (["--resume", "/nonexistent/run"], "config.yml"),
+])
+def test_bad_input_is_one_clear_line(argv, words, capsys, tmp_path):
+    assert main([*argv, "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and words in err and "\n" not in err
+    assert not (tmp_path / "r" / rundir.MODEL).exists()
+
+
+def test_refuses_to_overwrite_a_run(tmp_path, capsys):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / rundir.CONFIG).write_text("algo: ppo\n")
+    assert main(tiny_argv("ppo", run)) == 2
+    assert "--resume" in capsys.readouterr().err

@@ -1,0 +1,102 @@
+"""The SB3 VecEnv adapter over the native vector env matches SB3's DummyVecEnv over single envs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from train.vec_adapter import ChaseVecEnv, make_vec_env
+
+KW = {"episode_seconds": 5.0, "lost_time": 0.3}  # short episodes: truncations and terminations
+
+
+def _rollout(venv, steps, seed=7):
+    rng = np.random.default_rng(seed)
+    venv.seed(3)
+    out = [venv.reset()]
+    for _ in range(steps):
+        a = rng.uniform(-1, 1, size=(venv.num_envs, 3)).astype(np.float32)
+        a[0] = (-1.0, -1.0, -1.0)  # flies off at low altitude: the prey is lost (termination)
+        obs, rew, done, infos = venv.step(a)
+        term = [(i, info["terminal_observation"], info["TimeLimit.truncated"]) for i, info in enumerate(infos)
+                if "terminal_observation" in info]
+        out.append((obs, rew, done, term))
+    return out
+
+
+@pytest.mark.parametrize("env_id", ["HoverChase-v0", "FixedWingChase-v0"])
+def test_native_matches_dummy(env_id):
+    native = make_vec_env(env_id, 3, env_kwargs=KW, kind="native")
+    dummy = make_vec_env(env_id, 3, env_kwargs=KW, kind="dummy")
+    a, b = _rollout(native, 110), _rollout(dummy, 110)
+    np.testing.assert_allclose(a[0], b[0], rtol=1e-6, atol=1e-5)
+    n_trunc = n_term = 0
+    for (o1, r1, d1, t1), (o2, r2, d2, t2) in zip(a[1:], b[1:], strict=True):
+        np.testing.assert_allclose(o1, o2, rtol=1e-6, atol=1e-4)
+        np.testing.assert_allclose(r1, r2, rtol=1e-6, atol=1e-6)
+        np.testing.assert_array_equal(d1, d2)
+        assert [(i, tr) for i, _, tr in t1] == [(i, tr) for i, _, tr in t2]
+        for (_, f1, _), (_, f2, _) in zip(t1, t2, strict=True):
+            np.testing.assert_allclose(f1, f2, rtol=1e-6, atol=1e-4)
+        n_trunc += sum(tr for _, _, tr in t1)
+        n_term += sum(not tr for _, _, tr in t1)
+    assert n_trunc + n_term > 0
+    if env_id == "HoverChase-v0":  # the hover chaser really flies off: terminations too
+        assert n_term > 0 and n_trunc > 0
+    assert r1.dtype == np.float32 and d1.dtype == bool
+    assert native.step_calls == 110 and native.step_seconds > 0
+
+
+def test_seeds_are_seed_plus_i():
+    v = make_vec_env("HoverChase-v0", 3, seed=10, kind="native")
+    single = make_vec_env("HoverChase-v0", 1, seed=12, kind="native")
+    np.testing.assert_array_equal(v.reset()[2], single.reset()[0])
+
+
+def test_mix_splits_sub_envs_over_settings():
+    mix = [{}, {"delay": 1.0}, {"pos_noise_var": 0.0}]
+    v = make_vec_env("HoverChase-v0", 5, seed=20, env_kwargs={"episode_seconds": 2.0}, mix=mix)
+    assert [sl.stop - sl.start for sl in v.slices] == [2, 2, 1]
+    obs = v.reset()
+    a = np.full((5, 3), 0.1, np.float32)
+    for _ in range(25):  # across the truncation at 20 steps
+        obs, rew, done, infos = v.step(a)
+    # Sub-env i is the single env of its setting seeded 20 + i.
+    for i, kw in [(1, {}), (2, {"delay": 1.0}), (4, {"pos_noise_var": 0.0})]:
+        single = make_vec_env("HoverChase-v0", 1, seed=20 + i, env_kwargs={"episode_seconds": 2.0, **kw})
+        single.reset()
+        for _ in range(25):
+            o, *_ = single.step(a[:1])
+        np.testing.assert_allclose(obs[i], o[0], rtol=1e-6, atol=1e-5)
+    with pytest.raises(ValueError, match="at least as many"):
+        make_vec_env("HoverChase-v0", 2, mix=mix)
+    with pytest.raises(ValueError, match="native"):
+        make_vec_env("HoverChase-v0", 3, mix=mix, kind="dummy")
+
+
+def test_fixed_seeds_replay_the_same_episodes():
+    v = ChaseVecEnv("HoverChase-v0", 2, KW, info_keys=("in_fov", "norm_distance"), fixed_seeds=[5, 6])
+    first = v.reset()
+    v.step(np.ones((2, 3), np.float32))
+    obs, _, _, infos = v.step(np.ones((2, 3), np.float32))
+    assert set(infos[0]) >= {"in_fov", "norm_distance"}
+    assert isinstance(infos[0]["in_fov"], bool)
+    np.testing.assert_array_equal(v.reset(), first)
+
+
+def test_attribute_access():
+    v = make_vec_env("HoverChase-v0", 2)
+    assert v.get_attr("render_mode") == [None, None]
+    assert v.env_is_wrapped(object) == [False, False]
+    assert v.get_attr("num_envs", indices=[1]) == [2]
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="vec env kind"):
+        make_vec_env("HoverChase-v0", 2, kind="ray")
+    with pytest.raises(ValueError, match="n_envs"):
+        make_vec_env("HoverChase-v0", 0)
+    with pytest.raises(ValueError, match="unknown env"):
+        make_vec_env("Pong-v5", 1)
+    with pytest.raises(ValueError, match="info key"):
+        ChaseVecEnv("HoverChase-v0", 1, info_keys=("prey_pos",))

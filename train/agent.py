@@ -1,0 +1,149 @@
+"""A trained run as an SB3-style policy on raw observations: :func:`load_run`.
+
+``baselines.evaluate`` passes run folders (``RUN_DIR`` or ``train/pretrained/<id>``) here, so
+learned agents are evaluated with exactly the seeds and metrics of the classical controllers.
+"""
+
+from __future__ import annotations
+
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from train import rundir
+from train.common import algo_class, resolve_env_id
+
+
+class LearnedPolicy:
+    """A trained SB3 model plus its frozen observation normalisation.
+
+    ``predict`` takes raw observations ``(D,)`` or ``(N, D)`` (as the env returns them),
+    normalises them with the statistics saved at training time (never updated here), and
+    returns the model's action ``(3,)`` / ``(N, 3)`` in ``[-1, 1]``.
+
+    Attributes:
+        model: the SB3 algorithm (``PPO`` / ``SAC`` / ``TD3``).
+        config: the run's ``config.yml``.
+        run_dir: the folder it was loaded from.
+        name: ``"<algo>:<folder name>"``, for tables.
+    """
+
+    def __init__(self, model, config: dict[str, Any], run_dir: Path, obs_rms=None,
+                 clip_obs: float = 10.0, epsilon: float = 1e-8) -> None:
+        self.model = model
+        self.config = config
+        self.run_dir = Path(run_dir)
+        self.name = f"{config['algo']}:{self.run_dir.name}"
+        self.obs_dim = int(np.prod(model.observation_space.shape))
+        if obs_rms is not None:
+            self._mean = np.asarray(obs_rms.mean, dtype=np.float64)
+            self._scale = 1.0 / np.sqrt(np.asarray(obs_rms.var, dtype=np.float64) + epsilon)
+        else:
+            self._mean = None
+            self._scale = None
+        self._clip = float(clip_obs)
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        """Observations as the network saw them in training (float32)."""
+        if self._mean is None:
+            return obs.astype(np.float32)
+        return np.clip((obs - self._mean) * self._scale, -self._clip, self._clip).astype(np.float32)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
+        """SB3-style ``(action, state)`` for raw single ``(D,)`` or batched ``(N, D)`` observations."""
+        x = np.asarray(obs, dtype=np.float64)
+        if x.ndim not in (1, 2) or x.shape[-1] != self.obs_dim:
+            raise ValueError(
+                f"observation shape {x.shape} does not fit this policy (expects ({self.obs_dim},) "
+                f"or (N, {self.obs_dim})); was it trained with other env kwargs?"
+            )
+        action, state = self.model.predict(self.normalize(x), state=state, episode_start=episode_start,
+                                           deterministic=deterministic)
+        return np.clip(action, -1.0, 1.0).astype(np.float32), state
+
+    def __repr__(self) -> str:
+        return f"LearnedPolicy({self.name!r}, env={self.config.get('env')!r})"
+
+
+def _load_vecnormalize(path: Path):
+    try:
+        with open(path, "rb") as f:
+            vn = pickle.load(f)
+    except Exception as e:  # unpickling garbage can raise nearly anything
+        if isinstance(e, (MemoryError, RecursionError)):
+            raise
+        raise ValueError(f"{path} is corrupt (cannot unpickle VecNormalize statistics): {e}") from None
+    rms = getattr(vn, "obs_rms", None)
+    if rms is None or not hasattr(rms, "mean") or not hasattr(rms, "var"):
+        raise ValueError(f"{path} is corrupt: it holds no VecNormalize observation statistics")
+    return vn
+
+
+def _load_model(path: Path, algo: str):
+    cls = algo_class(algo)
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path} is corrupt: not a zip archive (expected an SB3 {algo.upper()} model)")
+    try:
+        return cls.load(path, device="cpu")
+    except Exception as e:  # SB3 reports a bad archive as BadZipFile, KeyError, AssertionError, ...
+        if isinstance(e, (MemoryError, RecursionError)):
+            raise
+        raise ValueError(f"{path} is corrupt (cannot load an SB3 {algo.upper()} model): {e}") from None
+
+
+def _space_dim(env) -> int | None:
+    if env is None:
+        return None
+    space = getattr(env, "single_observation_space", None) or getattr(env, "observation_space", None)
+    return None if space is None else int(space.shape[-1])
+
+
+def load_run(run_dir: str | Path, env=None) -> LearnedPolicy:
+    """Load a run folder (``model.zip``, ``vecnormalize.pkl``, ``config.yml``) as a policy.
+
+    Args:
+        run_dir: a run folder written by ``train.train`` (or ``train/pretrained/<id>``).
+        env: optional single or vector env the policy will act in; its observation size is
+            checked against the model's.
+
+    Raises:
+        ValueError: the folder or a file is missing or corrupt (the message names the file),
+            or ``env`` does not match the model.
+    """
+    d = Path(run_dir)
+    if not d.is_dir():
+        raise ValueError(f"run folder {d} does not exist")
+    cfg = rundir.read_config(d)
+    model_path = d / rundir.MODEL
+    if not model_path.is_file():
+        raise ValueError(f"{model_path} does not exist (the run saved no model)")
+    vn = None
+    vn_path = d / rundir.VECNORM
+    if cfg.get("normalize", True) is not False:
+        if not vn_path.is_file():
+            raise ValueError(f"{vn_path} does not exist (the run was trained with VecNormalize)")
+        vn = _load_vecnormalize(vn_path)
+    model = _load_model(model_path, cfg["algo"])
+    dim = int(np.prod(model.observation_space.shape))
+    if vn is not None and np.shape(vn.obs_rms.mean) != (dim,):
+        raise ValueError(f"{vn_path} does not match {model_path}: statistics of shape "
+                         f"{np.shape(vn.obs_rms.mean)}, model observations ({dim},)")
+    env_dim = _space_dim(env)
+    if env_dim is not None and env_dim != dim:
+        raise ValueError(f"{d}: the model expects {dim}-dim observations but the env gives {env_dim} "
+                         f"(trained with env_kwargs {cfg.get('env_kwargs')})")
+    if env is not None:
+        spec = getattr(getattr(env, "unwrapped", env), "spec", None) or getattr(env, "spec", None)
+        if spec is not None and getattr(spec, "id", None):
+            try:
+                if resolve_env_id(spec.id)[0] != resolve_env_id(cfg["env"])[0]:
+                    import warnings
+
+                    warnings.warn(f"{d} was trained on {cfg['env']} but is run on {spec.id}", stacklevel=2)
+            except ValueError:
+                pass
+    return LearnedPolicy(model, cfg, d, None if vn is None else vn.obs_rms,
+                         getattr(vn, "clip_obs", 10.0), getattr(vn, "epsilon", 1e-8))

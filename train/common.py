@@ -1,0 +1,104 @@
+"""Shared constants and small helpers: algorithms, env ids, env kwargs, seed ranges.
+
+Seed ranges (kept disjoint so held-out results are never seen in training or model selection):
+
+* training: sub-env ``i`` of a run with ``--seed S`` is seeded ``S + i`` (a resumed run takes the
+  next block, ``S + k * n_envs + i``); all training seeds must lie in ``[0, TRAIN_SEED_END)``;
+* model selection (EvalCallback, ``eval.json``): seeds ``EVAL_SEED_START + j``, j < episodes;
+* held-out comparison (README tables): ``baselines.evaluate --seed HELDOUT_SEED_START``, i.e.
+  seeds in ``[HELDOUT_SEED_START, EVAL_SEED_START)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import yaml
+
+ALGOS = ("ppo", "sac", "td3")
+OFF_POLICY = ("sac", "td3")
+NAMESPACE = "uav_chase_env/"
+
+TRAIN_SEED_END = 1000
+HELDOUT_SEED_START = 1000
+EVAL_SEED_START = 10_000
+
+
+def algo_class(algo: str):
+    """The Stable-Baselines3 class of ``algo`` (``ppo``, ``sac`` or ``td3``)."""
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
+    import stable_baselines3 as sb3
+
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+
+
+def resolve_env_id(env: str) -> tuple[str, str]:
+    """``(full_id, short_id)`` of an env given as ``HoverChase-v0`` or ``uav_chase_env/HoverChase-v0``."""
+    import uav_chase_env
+
+    short = env[len(NAMESPACE):] if env.startswith(NAMESPACE) else env
+    full = NAMESPACE + short
+    if full not in uav_chase_env.ENV_IDS:
+        known = ", ".join(k[len(NAMESPACE):] for k in uav_chase_env.ENV_IDS)
+        raise ValueError(f"unknown env {env!r}; choose one of {known}")
+    return full, short
+
+
+def airframe_of(env_id: str) -> str:
+    """The airframe (``hover`` / ``fixed_wing``) an env id stands for."""
+    import uav_chase_env
+
+    return uav_chase_env.ENV_IDS[resolve_env_id(env_id)[0]]
+
+
+def parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
+    """``["delay=1.0", "fov_gated=true"]`` -> ``{"delay": 1.0, "fov_gated": True}``.
+
+    Values are parsed as YAML scalars/flow collections (``true``, ``1e-3``, ``{a: 1}``).
+    """
+    out: dict[str, Any] = {}
+    for item in items or ():
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"invalid env kwarg {item!r}: expected key=value")
+        try:
+            out[key] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise ValueError(f"invalid env kwarg {item!r}: cannot parse the value {raw!r}") from None
+    return out
+
+
+def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> None:
+    """Validate env kwargs against the config (ValueError naming the bad field)."""
+    from uav_chase_env.config import ChaseConfig
+
+    if "airframe" in env_kwargs:
+        raise ValueError("env kwarg 'airframe' is set by the env id; pick the id instead")
+    ChaseConfig.from_kwargs(airframe=airframe_of(env_id), **env_kwargs)
+
+
+def training_seeds(seed: int, n_envs: int, block: int = 0) -> list[int]:
+    """Seeds of the training sub-envs for resume block ``block`` (0 for a fresh run)."""
+    start = seed + block * n_envs
+    seeds = list(range(start, start + n_envs))
+    if seed < 0 or seeds[-1] >= TRAIN_SEED_END:
+        raise ValueError(
+            f"training seeds {seeds[0]}..{seeds[-1]} leave the training range [0, {TRAIN_SEED_END}): "
+            f"seeds >= {TRAIN_SEED_END} are reserved for held-out and model-selection evaluation"
+        )
+    return seeds
+
+
+def eval_seeds(n: int) -> list[int]:
+    """The fixed model-selection seeds (never used for training or the held-out tables)."""
+    return [EVAL_SEED_START + j for j in range(n)]
+
+
+def finite_or_none(x: float) -> float | None:
+    """JSON/YAML-safe float."""
+    x = float(x)
+    return x if math.isfinite(x) else None

@@ -1,0 +1,122 @@
+"""Held-out comparison of a learned agent with the classical controllers, over several settings.
+
+Usage::
+
+    python -m train.compare --env HoverChase-v0 --agent train/pretrained/HoverChase-v0 \\
+        [--episodes 50] [--seed 1000] [--settings default delay noise dropout fov_gated] \\
+        [--policies paper kalman naive orbit] [--json out.json] [--markdown out.md]
+
+Every setting is one ``baselines.evaluate.evaluate_policies`` call (same seeds and metrics for
+every policy). The seeds must be held out: in ``[HELDOUT_SEED_START, EVAL_SEED_START)``, i.e.
+never used for training (``< 1000``) nor for model selection (``>= 10000``). The markdown table
+marks whether the agent beats the paper controller on both in-view fraction (higher or equal)
+and mean normalised distance (lower). The mean planar distance in metres is added (computed by
+:func:`train.evaluation.evaluate_on_seeds` on the same seeds) because the normalised distance
+d / r also falls when a policy simply flies higher.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from train.common import EVAL_SEED_START, HELDOUT_SEED_START, parse_env_kwargs
+
+#: The harder settings of the results tables (env kwargs on top of the defaults).
+SETTINGS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "delay": {"delay": 1.0},
+    "noise": {"pos_noise_var": 20.0, "vel_noise_var": 20.0},
+    "dropout": {"dropout_prob": 0.1, "dropout_burst_mean": 0.5},
+    "fov_gated": {"fov_gated": True},
+    # All of the above at once: not a setting any agent was trained on.
+    "combined": {"delay": 1.0, "pos_noise_var": 20.0, "vel_noise_var": 20.0, "dropout_prob": 0.1,
+                 "dropout_burst_mean": 0.5, "fov_gated": True},
+}
+
+
+def compare(env: str, agent: str, episodes: int, seed: int, settings: Sequence[str],
+            policies: Sequence[str], extra_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Run the comparison; returns ``{"env", "agent", "seeds", "settings": {name: result}}``."""
+    from baselines.evaluate import evaluate_policies
+    from train.evaluation import evaluate_on_seeds
+
+    if seed < HELDOUT_SEED_START or seed + episodes > EVAL_SEED_START:
+        raise ValueError(f"seeds {seed}..{seed + episodes - 1} are not held out: use seeds in "
+                         f"[{HELDOUT_SEED_START}, {EVAL_SEED_START})")
+    unknown = [s for s in settings if s not in SETTINGS]
+    if unknown:
+        raise ValueError(f"unknown setting(s) {unknown}; known: {list(SETTINGS)}")
+    out: dict[str, Any] = {"env": env, "agent": agent, "episodes": episodes, "seed": seed, "settings": {}}
+    for name in settings:
+        kw = {**SETTINGS[name], **(extra_kwargs or {})}
+        t0 = time.perf_counter()
+        res = evaluate_policies(env, [agent, *policies], episodes=episodes, seed=seed, env_kwargs=kw,
+                                progress=False)
+        for spec, p in zip([agent, *policies], res["policies"].values(), strict=True):
+            p.pop("episodes", None)  # keep the summary small
+            # Planar distance in metres: d/r alone rewards flying higher (r grows with altitude).
+            p["mean_distance_m"] = evaluate_on_seeds(spec, env, kw, res["seeds"])["mean_distance"]
+        out["settings"][name] = {"env_kwargs": kw, "policies": res["policies"]}
+        print(f"{name}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return out
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """One table: a row per (setting, policy)."""
+    lines = ["| setting | policy | in-view | mean d/r | p95 d/r | mean d [m] | loss rate | mean z [m] "
+             "| return |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, s in result["settings"].items():
+        pols = s["policies"]
+        learned = next(k for k in pols if k.startswith("learned:"))
+        paper = pols.get("paper")
+        for label, m in pols.items():
+            tag = label
+            if label == learned and paper is not None:
+                win = (m["in_view_fraction"] >= paper["in_view_fraction"]
+                       and m["mean_norm_distance"] < paper["mean_norm_distance"])
+                tag = f"**{label}** ({'beats' if win else 'does not beat'} paper)"
+            lines.append(f"| {name} | {tag} | {m['in_view_fraction']:.3f} | {m['mean_norm_distance']:.3f} | "
+                         f"{m['p95_norm_distance']:.3f} | {m['mean_distance_m']:.2f} | "
+                         f"{m['loss_rate']:.2f} | {m['mean_altitude']:.1f} | "
+                         f"{m['mean_return']:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m train.compare", description=__doc__.split("\n\n")[0])
+    p.add_argument("--env", required=True)
+    p.add_argument("--agent", required=True, help="run folder of the learned agent")
+    p.add_argument("--episodes", type=int, default=50)
+    p.add_argument("--seed", type=int, default=HELDOUT_SEED_START)
+    p.add_argument("--settings", nargs="+", default=list(SETTINGS))
+    p.add_argument("--policies", nargs="+", default=["paper", "kalman", "naive", "orbit"])
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="extra env kwargs applied to every setting")
+    p.add_argument("--json", help="write the results here")
+    p.add_argument("--markdown", help="write the markdown table here")
+    args = p.parse_args(argv)
+    try:
+        res = compare(args.env, args.agent, args.episodes, args.seed, args.settings, args.policies,
+                      parse_env_kwargs(args.env_kwargs))
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    table = markdown(res)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(res, f, indent=2, sort_keys=True)
+    if args.markdown:
+        with open(args.markdown, "w") as f:
+            f.write(table)
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

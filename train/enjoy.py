@@ -1,0 +1,149 @@
+"""Watch or record a trained agent.
+
+Usage::
+
+    python -m train.enjoy RUN_DIR [--episodes N] [--record out.mp4|out.gif] [--seed S]
+        [--env-kwargs key=value ...] [--frame-skip K]
+
+Without ``--record`` it opens a window (``render_mode="human"``) when a display is available and
+otherwise just runs headless and prints the episode statistics. With ``--record`` it renders
+``rgb_array`` frames (no display needed) and writes an MP4 (imageio-ffmpeg) or a GIF.
+Episode ``j`` is a fresh env seeded ``seed + j`` (default seed 1000: the held-out range).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from train.common import HELDOUT_SEED_START, parse_env_kwargs
+
+RECORD_SUFFIXES = (".mp4", ".gif")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m train.enjoy", description="Watch or record a trained agent.")
+    p.add_argument("run_dir", help="run folder (model.zip, vecnormalize.pkl, config.yml)")
+    p.add_argument("--episodes", type=int, default=1, help="episodes to run (default 1)")
+    p.add_argument("--seed", type=int, default=HELDOUT_SEED_START, help="seed of the first episode")
+    p.add_argument("--record", metavar="OUT", help="write the frames to OUT (.mp4 or .gif)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="override env config fields of the run (e.g. delay=1.0)")
+    p.add_argument("--frame-skip", type=int, default=None,
+                   help="record every K-th frame (default 1 for mp4, 2 for gif)")
+    p.add_argument("--stochastic", action="store_true", help="sample actions instead of the mean")
+    return p
+
+
+class _Recorder:
+    """Streams frames into an MP4, or collects them for a GIF."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        import imageio.v2 as iio
+
+        self.path, self.fps = path, fps
+        self.frames: list[np.ndarray] = []
+        self.writer = None
+        if path.suffix.lower() == ".mp4":
+            self.writer = iio.get_writer(str(path), fps=fps, macro_block_size=1)
+
+    def add(self, frame: np.ndarray) -> None:
+        if self.writer is not None:
+            self.writer.append_data(frame)
+        else:
+            self.frames.append(frame)
+
+    def close(self) -> int:
+        if self.writer is not None:
+            self.writer.close()
+            return 1
+        import imageio.v3 as iio3
+
+        if self.frames:
+            iio3.imwrite(str(self.path), np.stack(self.frames), extension=".gif",
+                         duration=int(round(1000.0 / self.fps)), loop=0)
+        return len(self.frames)
+
+
+def run(args: argparse.Namespace) -> list[dict[str, float]]:
+    """Run the episodes; returns their statistics."""
+    import gymnasium as gym
+
+    from train.agent import load_run
+    from train.common import check_env_kwargs
+
+    if args.episodes < 1:
+        raise ValueError(f"invalid --episodes={args.episodes}: must be >= 1")
+    record = Path(args.record) if args.record else None
+    if record is not None and record.suffix.lower() not in RECORD_SUFFIXES:
+        raise ValueError(f"--record {record}: the file must end in .mp4 or .gif")
+    policy = load_run(args.run_dir)
+    env_kwargs = dict(policy.config.get("env_kwargs") or {})
+    env_kwargs.update(parse_env_kwargs(args.env_kwargs))
+    check_env_kwargs(policy.config["env"], env_kwargs)
+    has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    render_mode = "rgb_array" if record is not None else ("human" if has_display else None)
+    env = gym.make(policy.config["env"], render_mode=render_mode, **env_kwargs)
+    load_run(args.run_dir, env)  # checks the observation size against the env
+    skip = args.frame_skip or (2 if record is not None and record.suffix.lower() == ".gif" else 1)
+    if skip < 1:
+        raise ValueError(f"invalid --frame-skip={skip}: must be >= 1")
+    fps = env.metadata.get("render_fps", 10) / skip
+    recorder = None
+    stats = []
+    try:
+        for ep in range(args.episodes):
+            obs, _ = env.reset(seed=args.seed + ep)
+            ret, steps, in_view, done = 0.0, 0, 0, False
+            state, start = None, np.ones(1, dtype=bool)
+            while not done:
+                if render_mode is not None:
+                    try:
+                        frame = env.render()
+                    except ImportError as e:
+                        raise ValueError(f"rendering is not available ({e}); install the render extra"
+                                         ) from None
+                    if record is not None and steps % skip == 0:
+                        if recorder is None:
+                            recorder = _Recorder(record, fps)
+                        recorder.add(np.asarray(frame))
+                action, state = policy.predict(obs, state=state, episode_start=start,
+                                               deterministic=not args.stochastic)
+                start[:] = False
+                obs, r, term, trunc, info = env.step(action)
+                ret += float(r)
+                steps += 1
+                in_view += bool(info["in_fov"])
+                done = term or trunc
+            horizon = env.spec.max_episode_steps if env.spec is not None else steps
+            stats.append({"seed": args.seed + ep, "return": ret, "steps": steps,
+                          "in_view_fraction": in_view / max(horizon or steps, 1), "lost": bool(term)})
+            print(f"episode {ep} (seed {args.seed + ep}): return {ret:.1f}, {steps} steps, "
+                  f"in view {100 * stats[-1]['in_view_fraction']:.1f}%{', lost' if term else ''}")
+    finally:
+        env.close()
+        if recorder is not None:
+            recorder.close()
+            print(f"recorded {record}")
+    return stats
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        run(args)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,407 @@
+"""Train a waypoint policy with Stable-Baselines3 on the project's batched vector env.
+
+Usage::
+
+    python -m train.train --algo ppo --env HoverChase-v0 [--env-kwargs delay=1.0 ...]
+        [--timesteps N] [--n-envs K] [--seed S] [--out RUN_DIR] [--resume RUN_DIR]
+        [--vec-env {native,dummy,subproc}] [--params key=value ...]
+
+Hyperparameters come from ``train/hyperparams/<algo>.yml`` (``--params`` and the
+``--timesteps`` / ``--n-envs`` flags override them). The run folder layout is in
+:mod:`train.rundir`. Ctrl-C saves the model, the normalisation statistics (and the replay
+buffer) and exits with status 130 (so do ``kill -INT`` and ``kill -TERM``, also of a background
+job); ``--resume RUN_DIR`` continues to the target timesteps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from train import rundir
+from train.common import (
+    ALGOS,
+    OFF_POLICY,
+    algo_class,
+    check_env_kwargs,
+    eval_seeds,
+    parse_env_kwargs,
+    resolve_env_id,
+    training_seeds,
+)
+from train.hyperparams import build_algo_kwargs, json_safe, load_hyperparams, normalize_kwargs
+from train.vec_adapter import mix_groups
+
+EXIT_INTERRUPTED = 130
+DEFAULTS = {"eval_freq": 50_000, "eval_episodes": 20, "checkpoint_freq": 250_000}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m train.train", description=__doc__.split("\n\n")[0])
+    p.add_argument("--algo", choices=ALGOS, help="algorithm (required unless --resume)")
+    p.add_argument("--env", help="HoverChase-v0 or FixedWingChase-v0 (required unless --resume)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="env config fields, e.g. delay=1.0 fov_gated=true")
+    p.add_argument("--timesteps", type=int, help="total timesteps (default: the YAML's n_timesteps)")
+    p.add_argument("--n-envs", type=int, help="parallel sub-envs (default: the YAML's n_envs)")
+    p.add_argument("--seed", type=int, default=0, help="training seed S: sub-env i gets S+i (default 0)")
+    p.add_argument("--out", help="run folder (default runs/<algo>_<env>_<seed>_<timestamp>)")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue a run (timesteps, normalisation, buffer)")
+    p.add_argument("--vec-env", choices=("native", "dummy", "subproc"), default="native",
+                   help="native batched adapter (default) or SB3's DummyVecEnv/SubprocVecEnv")
+    p.add_argument("--params", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="hyperparameter overrides (YAML values), e.g. n_steps=64 "
+                        "'policy_kwargs={net_arch: [32]}'")
+    p.add_argument("--hyperparams", metavar="YML",
+                   help="hyperparameter file (default train/hyperparams/<algo>.yml)")
+    p.add_argument("--eval-freq", type=int, help=f"evaluate every this many timesteps (0: never; default "
+                   f"{DEFAULTS['eval_freq']}, or the resumed run's)")
+    p.add_argument("--eval-episodes", type=int, help=f"episodes per evaluation, seeds 10000+j (default "
+                   f"{DEFAULTS['eval_episodes']}; fixed for a resumed run)")
+    p.add_argument("--checkpoint-freq", type=int, help=f"checkpoint every this many timesteps (default "
+                   f"{DEFAULTS['checkpoint_freq']}, or the resumed run's)")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    p.add_argument("--no-progress-bar", action="store_true", help="disable SB3's progress bar")
+    p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity")
+    return p
+
+
+# --------------------------------------------------------------------------- setup
+def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """Everything that defines the run, from the CLI (fresh) or config.yml (resume)."""
+    if args.resume:
+        cfg = rundir.read_config(args.resume)
+        for flag, key in (("algo", "algo"), ("env", "env")):
+            given = getattr(args, flag)
+            if given is not None and (resolve_env_id(given)[0] if flag == "env" else given) != cfg[key]:
+                raise ValueError(f"--{flag} {given} does not match the resumed run's {key} {cfg[key]}")
+        if args.env_kwargs or args.params or args.n_envs is not None or args.hyperparams or (
+                args.eval_episodes is not None and args.eval_episodes != cfg.get("eval_episodes")):
+            raise ValueError("--resume takes its env kwargs, hyperparameters and eval seeds from the run's "
+                             "config.yml; only --timesteps, --eval-freq and --checkpoint-freq may change")
+        s = {k: cfg[k] for k in ("algo", "env", "seed", "hyperparams", "n_envs", "eval_episodes")}
+        s["mix"] = s["hyperparams"].get("env_mix")
+        for k in ("eval_freq", "checkpoint_freq"):
+            given = getattr(args, k)
+            s[k] = int(given if given is not None else cfg.get(k, DEFAULTS[k]))
+        s["env_kwargs"] = dict(cfg.get("env_kwargs") or {})
+        s["n_timesteps"] = int(args.timesteps if args.timesteps is not None else cfg["n_timesteps"])
+        s["run_dir"] = Path(args.resume)
+        s["block"] = int(cfg.get("resumes", 0)) + 1
+        s["config"] = cfg
+        done = int(cfg.get("timesteps_done", 0))
+        if done >= s["n_timesteps"]:
+            raise ValueError(f"{args.resume} already trained {done} >= {s['n_timesteps']} timesteps; "
+                             "pass a larger --timesteps to continue")
+        return s
+    if args.algo is None or args.env is None:
+        raise ValueError("--algo and --env are required (or --resume RUN_DIR)")
+    full, short = resolve_env_id(args.env)
+    env_kwargs = parse_env_kwargs(args.env_kwargs)
+    check_env_kwargs(full, env_kwargs)
+    hp = load_hyperparams(args.algo, short, args.hyperparams)
+    hp.update(parse_env_kwargs(args.params))
+    if args.n_envs is not None:
+        hp["n_envs"] = args.n_envs
+    if args.timesteps is not None:
+        hp["n_timesteps"] = args.timesteps
+    n_envs, n_timesteps = hp.get("n_envs", 1), hp.get("n_timesteps")
+    if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
+        raise ValueError(f"invalid n_envs={n_envs!r}: must be an integer >= 1")
+    if n_timesteps is None or float(n_timesteps) < 1:
+        raise ValueError(f"invalid n_timesteps={n_timesteps!r}: must be >= 1")
+    hp["n_timesteps"] = int(float(n_timesteps))
+    freqs = {k: int(getattr(args, k) if getattr(args, k) is not None else v) for k, v in DEFAULTS.items()}
+    if freqs["eval_episodes"] < 1:
+        raise ValueError(f"invalid --eval-episodes={freqs['eval_episodes']}: must be >= 1")
+    build_algo_kwargs(hp)  # validate early, before a folder is created
+    normalize_kwargs(hp)
+    groups = mix_groups(env_kwargs, hp.get("env_mix"))
+    for g in groups:
+        check_env_kwargs(full, g)
+    if len(groups) > min(n_envs, freqs["eval_episodes"]):
+        raise ValueError(f"env_mix has {len(groups)} settings: use at least as many --n-envs and "
+                         "--eval-episodes, or train on one setting with --params env_mix=null")
+    if len(groups) > 1 and args.vec_env != "native":
+        raise ValueError("env_mix needs --vec-env native")
+    training_seeds(args.seed, n_envs)
+    run_dir = Path(args.out) if args.out else rundir.default_run_dir(args.algo, short, args.seed)
+    if (run_dir / rundir.MODEL).exists() or (run_dir / rundir.CONFIG).exists():
+        raise ValueError(f"{run_dir} already holds a run; use --resume {run_dir} or another --out")
+    return {"algo": args.algo, "env": full, "env_kwargs": env_kwargs, "seed": args.seed,
+            "hyperparams": json_safe(hp), "n_envs": n_envs, "mix": hp.get("env_mix"),
+            "n_timesteps": hp["n_timesteps"],
+            **freqs, "run_dir": run_dir, "block": 0, "config": None}
+
+
+def _make_envs(s: dict[str, Any], vec_kind: str):
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from train.vec_adapter import make_vec_env
+
+    hp = s["hyperparams"]
+    seeds = training_seeds(s["seed"], s["n_envs"], s["block"])
+    venv = VecMonitor(make_vec_env(s["env"], s["n_envs"], seed=seeds, env_kwargs=s["env_kwargs"],
+                                   kind=vec_kind, mix=s["mix"]))
+    ev = VecMonitor(make_vec_env(s["env"], s["eval_episodes"], env_kwargs=s["env_kwargs"], kind="native",
+                                 info_keys=("in_fov", "norm_distance"),
+                                 fixed_seeds=eval_seeds(s["eval_episodes"]), mix=s["mix"]))
+    nk = normalize_kwargs(hp)
+    if nk is not None:
+        nk.setdefault("gamma", hp.get("gamma", 0.99))
+        vn_path = s["run_dir"] / rundir.VECNORM
+        if s["block"] > 0:
+            if not vn_path.is_file():
+                raise ValueError(f"{vn_path} does not exist: cannot resume the normalisation statistics")
+            venv = VecNormalize.load(str(vn_path), venv)
+            venv.training = True
+        else:
+            venv = VecNormalize(venv, **nk)
+        ev = VecNormalize(ev, training=False, norm_obs=nk.get("norm_obs", True), norm_reward=False,
+                          clip_obs=nk.get("clip_obs", 10.0))
+    return venv, ev, seeds
+
+
+def _load_history(run_dir: Path) -> dict[str, np.ndarray] | None:
+    path = run_dir / rundir.EVALUATIONS
+    if not path.is_file():
+        return None
+    with np.load(path) as data:
+        return {k: data[k] for k in ("timesteps", "results", "ep_lengths")}
+
+
+# --------------------------------------------------------------------------- saving
+class _Saver:
+    """Writes model.zip / vecnormalize.pkl / replay buffer / config.yml of a run folder."""
+
+    def __init__(self, s: dict[str, Any], model, venv, seeds: list[int], t_start: float) -> None:
+        self.s, self.model, self.venv, self.t_start = s, model, venv, t_start
+        prev = s["config"] or {}
+        self.wall_before = float(prev.get("wall_seconds", 0.0))
+        self.history = list(prev.get("history", []))
+        self.history.append({"block": s["block"], "training_seeds": [seeds[0], seeds[-1]],
+                             "started": time.strftime("%Y-%m-%dT%H:%M:%S")})
+
+    def config(self, interrupted: bool, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+        s = self.s
+        wall = self.wall_before + (time.perf_counter() - self.t_start)
+        cfg = {
+            "algo": s["algo"], "env": s["env"], "env_kwargs": s["env_kwargs"], "seed": s["seed"],
+            "n_envs": s["n_envs"], "n_timesteps": s["n_timesteps"],
+            "timesteps_done": int(self.model.num_timesteps), "wall_seconds": round(wall, 1),
+            "interrupted": bool(interrupted), "resumes": s["block"],
+            "normalize": normalize_kwargs(s["hyperparams"]) is not None,
+            "eval_episodes": s["eval_episodes"], "eval_freq": s["eval_freq"],
+            "checkpoint_freq": s["checkpoint_freq"],
+            "eval_seeds": [eval_seeds(1)[0], eval_seeds(s["eval_episodes"])[-1]],
+            "hyperparams": s["hyperparams"], "history": self.history, "versions": rundir.versions(),
+        }
+        cfg.update(extra or {})
+        return cfg
+
+    def save(self, folder: Path, interrupted: bool = False, extra: dict[str, Any] | None = None,
+             replay: bool = True) -> None:
+        folder.mkdir(parents=True, exist_ok=True)
+        self.model.save(folder / rundir.MODEL)
+        vn = self.model.get_vec_normalize_env()
+        if vn is not None:
+            vn.save(str(folder / rundir.VECNORM))
+        if replay and self.s["algo"] in OFF_POLICY:
+            self.model.save_replay_buffer(folder / rundir.REPLAY)
+        rundir.write_yaml(folder / rundir.CONFIG, self.config(interrupted, extra))
+
+    def save_best(self, folder: Path, extra: dict[str, Any]) -> None:
+        self.save(folder, extra=extra, replay=False)
+
+
+# --------------------------------------------------------------------------- main loop
+def run_training(args: argparse.Namespace, argv: Sequence[str],
+                 callbacks: Sequence[Any] = ()) -> tuple[Path, bool]:
+    """Train (or resume) as the parsed ``args`` say. Returns ``(run_dir, interrupted)``."""
+    import torch
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    from train.callbacks import ChaseEvalCallback, SaveBestCallback
+    from train.evaluation import paper_reference
+
+    torch.set_num_threads(max(1, args.threads))
+    s = _resolve_settings(args)
+    run_dir: Path = s["run_dir"]
+    hp, algo = s["hyperparams"], s["algo"]
+    cls = algo_class(algo)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    rundir.append_command(run_dir, ["python", "-m", "train.train", *argv])
+    venv, eval_env, seeds = _make_envs(s, args.vec_env)
+    t_start = time.perf_counter()
+
+    if s["block"] == 0:
+        kwargs = build_algo_kwargs(hp)
+        model = cls(hp.get("policy", "MlpPolicy"), venv, seed=s["seed"], device="cpu", verbose=args.verbose,
+                    tensorboard_log=str(run_dir / rundir.TENSORBOARD), **kwargs)
+        venv.seed(seeds[0])  # sub-env i: seed + i (the constructor seeded the same way)
+    else:
+        model = _load_for_resume(cls, run_dir, venv, algo, args.verbose)
+        model.env.seed(seeds[0])
+    remaining = s["n_timesteps"] - model.num_timesteps
+
+    ref_path = run_dir / rundir.REFERENCE
+    if ref_path.is_file():
+        import json
+
+        reference = json.loads(ref_path.read_text())
+    else:
+        reference = paper_reference(s["env"], _eval_settings(s))
+        if reference is not None:
+            rundir.write_json(ref_path, reference)
+
+    saver = _Saver(s, model, venv, seeds, t_start)
+    rundir.write_yaml(run_dir / rundir.CONFIG, saver.config(interrupted=True))  # until proven done
+    n = s["n_envs"]
+    cbs: list[Any] = []
+    if s["checkpoint_freq"] > 0:
+        cbs.append(CheckpointCallback(max(s["checkpoint_freq"] // n, 1), str(run_dir / rundir.CHECKPOINTS),
+                                      name_prefix="model", save_replay_buffer=algo in OFF_POLICY,
+                                      save_vecnormalize=True))
+    if s["eval_freq"] > 0:
+        prev = s["config"] or {}
+        cbs.append(ChaseEvalCallback(
+            eval_env, n_eval_episodes=s["eval_episodes"], eval_freq=max(s["eval_freq"] // n, 1),
+            log_path=str(run_dir), deterministic=True, verbose=args.verbose, warn=False,
+            callback_on_new_best=SaveBestCallback(run_dir / rundir.BEST, saver.save_best),
+            reference=reference, history=_load_history(run_dir),
+            best_mean_reward=float(prev.get("best_mean_reward", -np.inf) or -np.inf),
+        ))
+    cbs.extend(callbacks)
+
+    interrupted = False
+    previous = _graceful_signals()
+    try:
+        model.learn(total_timesteps=remaining, callback=cbs, reset_num_timesteps=s["block"] == 0,
+                    progress_bar=not args.no_progress_bar, tb_log_name="run")
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        _restore_signals(previous)
+    extra = {}
+    for cb in cbs:
+        if isinstance(cb, ChaseEvalCallback) and np.isfinite(cb.best_mean_reward):
+            extra["best_mean_reward"] = float(cb.best_mean_reward)
+    saver.save(run_dir, interrupted=interrupted, extra=extra)
+    if interrupted:
+        print(f"interrupted at {model.num_timesteps} timesteps: saved {run_dir / rundir.MODEL} "
+              f"(resume with: python -m train.train --resume {run_dir})", file=sys.stderr)
+    else:
+        _final_eval(run_dir, s, reference)
+    venv.close()
+    eval_env.close()
+    return run_dir, interrupted
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _graceful_signals() -> dict[int, Any]:
+    """Make SIGINT and SIGTERM interrupt training (so the run is saved), even in a background job.
+
+    A shell starts background jobs with SIGINT ignored, and Python then never raises
+    KeyboardInterrupt; ``kill -INT`` / ``kill -TERM`` of a training job must still save it.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous[sig] = signal.signal(sig, _raise_interrupt)
+    return previous
+
+
+def _restore_signals(previous: dict[int, Any]) -> None:
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
+
+
+def _load_for_resume(cls, run_dir: Path, venv, algo: str, verbose: int):
+    from train.agent import _load_model
+
+    model_path = run_dir / rundir.MODEL
+    if not model_path.is_file():
+        raise ValueError(f"{model_path} does not exist: nothing to resume")
+    _load_model(model_path, algo)  # clear error on a corrupt file
+    model = cls.load(model_path, env=venv, device="cpu", verbose=verbose,
+                     tensorboard_log=str(run_dir / rundir.TENSORBOARD))
+    if algo in OFF_POLICY:
+        rb = run_dir / rundir.REPLAY
+        if not rb.is_file():
+            raise ValueError(f"{rb} does not exist: cannot resume the replay buffer")
+        model.load_replay_buffer(rb)
+    return model
+
+
+def _eval_settings(s: dict[str, Any]) -> list[tuple[dict[str, Any], list[int]]]:
+    """``(env_kwargs, seeds)`` of each setting of the evaluation env (one unless ``env_mix``)."""
+    from train.vec_adapter import mix_groups, split_counts
+
+    groups = mix_groups(s["env_kwargs"], s["mix"])
+    seeds = eval_seeds(s["eval_episodes"])
+    out, start = [], 0
+    for kw, c in zip(groups, split_counts(len(seeds), len(groups)), strict=True):
+        out.append((kw, seeds[start:start + c]))
+        start += c
+    return out
+
+
+def _final_eval(run_dir: Path, s: dict[str, Any], reference: dict[str, Any] | None) -> None:
+    """``eval.json``: the final model (and the paper controller) on the eval seeds.
+
+    The top level is ``baselines.evaluate``'s structure for the first setting; ``settings``
+    lists every setting of an ``env_mix``.
+    """
+    from train.agent import load_run
+    from train.evaluation import evaluate_on_seeds, evaluate_with_baselines
+
+    settings = []
+    for kw, seeds in _eval_settings(s):
+        res = None
+        try:
+            res = evaluate_with_baselines(s["env"], [str(run_dir), "paper"], seeds, kw)
+        except Exception as e:  # keep the trained model even if the comparison tool breaks
+            print(f"warning: baselines.evaluate failed ({e}); using train.evaluation", file=sys.stderr)
+        if res is None:
+            pol = load_run(run_dir)
+            res = {"env": s["env"], "env_kwargs": kw, "seeds": seeds,
+                   "policies": {str(run_dir): evaluate_on_seeds(pol, s["env"], kw, seeds)}}
+        settings.append(res)
+    res = dict(settings[0])
+    if len(settings) > 1:
+        res["settings"] = settings
+    res["reference"] = reference
+    res["timesteps"] = int(yaml.safe_load((run_dir / rundir.CONFIG).read_text())["timesteps_done"])
+    rundir.write_json(run_dir / rundir.EVAL, res)
+
+
+def main(argv: Sequence[str] | None = None, callbacks: Sequence[Any] = ()) -> int:
+    """CLI entry point; ``callbacks`` are extra SB3 callbacks (tests use one to simulate Ctrl-C)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    try:
+        run_dir, interrupted = run_training(args, argv, callbacks)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if interrupted:
+        return EXIT_INTERRUPTED
+    print(f"run saved in {run_dir}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
