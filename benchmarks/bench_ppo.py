@@ -20,7 +20,6 @@ length is reported with the fraction.
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor, VecNormalize
 
+from baselines.cli import ArgumentParser
 from train.hyperparams import build_algo_kwargs, load_hyperparams
 from train.vec_adapter import make_vec_env
 
@@ -80,7 +80,7 @@ def bench(env: str, n_envs: int, timesteps: int, kind: str, net: list[int], seed
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env", default="HoverChase-v0")
     p.add_argument("--n-envs", type=int, default=32)
     p.add_argument("--timesteps", type=int, default=65_536)

@@ -17,12 +17,13 @@ flies to the newest measurement, which lags the prey by the sensing delay.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from typing import Any
 
 import numpy as np
+
+from baselines.cli import ArgumentParser
 
 # Run from a checkout: make the repo's top-level packages (``baselines``) importable even when
 # only ``uav_chase_env`` is installed.
@@ -122,7 +123,7 @@ def to_gif_frames(frames: list[np.ndarray], width: int, colors: int) -> list[Any
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="docs/chase.gif", help="GIF to write (default docs/chase.gif)")
     p.add_argument("--env", default="hover", help="hover, fixed_wing or a registered env id (default hover)")
     p.add_argument("--seed", type=int, default=0, help="reset seed (default 0)")

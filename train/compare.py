@@ -17,13 +17,13 @@ d / r also falls when a policy simply flies higher.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from collections.abc import Sequence
 from typing import Any
 
+from baselines.cli import ArgumentParser
 from train.common import EVAL_SEED_START, HELDOUT_SEED_START, parse_env_kwargs
 
 #: The harder settings of the results tables (env kwargs on top of the defaults).
@@ -89,7 +89,7 @@ def markdown(result: dict[str, Any]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m train.compare", description=__doc__.split("\n\n")[0])
+    p = ArgumentParser(prog="python -m train.compare", description=__doc__.split("\n\n")[0])
     p.add_argument("--env", required=True)
     p.add_argument("--agent", required=True, help="run folder of the learned agent")
     p.add_argument("--episodes", type=int, default=50)

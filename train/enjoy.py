@@ -21,13 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.cli import ArgumentParser
 from train.common import HELDOUT_SEED_START, parse_env_kwargs
 
 RECORD_SUFFIXES = (".mp4", ".gif")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m train.enjoy", description="Watch or record a trained agent.")
+    p = ArgumentParser(prog="python -m train.enjoy", description="Watch or record a trained agent.")
     p.add_argument("run_dir", help="run folder (model.zip, vecnormalize.pkl, config.yml)")
     p.add_argument("--episodes", type=int, default=1, help="episodes to run (default 1)")
     p.add_argument("--seed", type=int, default=HELDOUT_SEED_START, help="seed of the first episode")

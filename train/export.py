@@ -12,7 +12,6 @@ and, with ``--best``, the timestep at which the EvalCallback selected the model.
 
 from __future__ import annotations
 
-import argparse
 import shlex
 import shutil
 import sys
@@ -21,6 +20,7 @@ from pathlib import Path
 
 import yaml
 
+from baselines.cli import ArgumentParser
 from train import rundir
 
 
@@ -50,7 +50,7 @@ def export_run(run_dir: str | Path, dest: str | Path, best: bool = False,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m train.export", description=__doc__.split("\n\n")[0])
+    p = ArgumentParser(prog="python -m train.export", description=__doc__.split("\n\n")[0])
     p.add_argument("run_dir")
     p.add_argument("dest")
     p.add_argument("--best", action="store_true",

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from baselines.cli import ArgumentParser
 from train import rundir
 from train.common import (
     ALGOS,
@@ -46,7 +47,7 @@ DEFAULTS = {"eval_freq": 50_000, "eval_episodes": 20, "checkpoint_freq": 250_000
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m train.train", description=__doc__.split("\n\n")[0])
+    p = ArgumentParser(prog="python -m train.train", description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=ALGOS, help="algorithm (required unless --resume)")
     p.add_argument("--env", help="HoverChase-v0 or FixedWingChase-v0 (required unless --resume)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
