@@ -87,7 +87,13 @@ def test_a_learned_run_is_loaded_through_train_agent_and_named_by_its_folder(tmp
         calls.append(str(run_dir))
         return PaperController(env)  # stands in for the learned policy: same predict()
 
-    monkeypatch.setitem(sys.modules, "train.agent", types.SimpleNamespace(load_run=load_run))
+    fake = types.SimpleNamespace(load_run=load_run)
+    monkeypatch.setitem(sys.modules, "train.agent", fake)
+    # `from train import agent` reads the package attribute once train.agent has been imported
+    # (by another test), so replace that too.
+    import train
+
+    monkeypatch.setattr(train, "agent", fake, raising=False)
     res = evaluate_policies("HoverChase-v0", ["paper", str(run)], 2, 0, SHORT, progress=False)
     assert calls == [str(run)]
     assert list(res["policies"]) == ["paper", "learned:HoverChase-v0"]

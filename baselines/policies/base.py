@@ -93,7 +93,15 @@ def tracking_waypoint(
 ) -> np.ndarray:
     """The corrected tracking law (7): ``x_ref = x_p + tau_x v_p + tau_x tau_v a_p``.
 
-    Substituting it into the error equation (6) cancels every prey term, leaving
+    Derivation. With ``dx = x_c - x_p``, ``dv = v_c - v_p``, subtract eq. (1) from eq. (2) and
+    substitute ``x_c = dx + x_p``, ``v_c = dv + v_p``:
+
+        dv(k+1) = -(T/(tau_x tau_v)) dx + (1 - T/tau_v) dv
+                  - (T/(tau_x tau_v)) x_p - (T/tau_v) v_p - T a_p + (T/(tau_x tau_v)) x_ref,
+
+    which is the paper's eq. (6). The prey terms cancel iff
+    ``(T/(tau_x tau_v)) x_ref = (T/(tau_x tau_v)) x_p + (T/tau_v) v_p + T a_p``, i.e. iff
+    ``x_ref = x_p + tau_x v_p + tau_x tau_v a_p``. Substituting it into (6) leaves
     ``dx(k+1) = dx + T dv``, ``dv(k+1) = -(T/(tau_x tau_v)) dx + (1 - T/tau_v) dv``: exponential
     tracking (see ``shared/DESIGN.md``). The printed (7) in the extracted paper text carries the
     factors of (6) and does not cancel them; this is the derived law.

@@ -14,10 +14,11 @@ prey reacts to the chaser's current position), the chaser moves, ``t`` advances,
 evaluated on the new true state, the measurement of step ``t`` is delivered, and the reward and
 episode end are computed.
 
-Memory. Per sub-env the state holds the prey track (``L`` samples of position and velocity),
-the FOV history, the last ``H`` delivered measurements (a ring), one block of pre-drawn
-sensing rows and, with wind, the episode's wind. Sensing rows are drawn in blocks as the
-episode reaches them (``sensing.draw_rows``), not all at reset.
+Memory. Per sub-env the state holds a ring of ``W`` prey samples (position and velocity) and
+their FOV flags, the route's parameters, the last ``H`` delivered measurements (a ring), one
+block of pre-drawn sensing rows and, with wind, the episode's wind. Sensing rows
+(``sensing.draw_rows``) and exogenous prey samples (``scenarios.route_block``) are evaluated in
+blocks as the episode reaches them, not all at reset; the evasive prey keeps its whole track.
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ _SLOT_VALID, _SLOT_AGE = 4, 5
 #: Sensing rows drawn per refill: amortises the refill's NumPy calls over this many steps (the
 #: single env's hot path), while an episode that ends early wastes fewer than this many rows.
 SENSING_BLOCK_ROWS = 32
+
+#: Prey-track samples evaluated per refill (exogenous scenarios), for the same reasons.
+PREY_BLOCK = 32
 
 
 class Model:
@@ -77,6 +81,9 @@ class Model:
         self.one_v = np.ones(self.H * 6)
         self.wind_on = cfg.wind_speed > 0 or cfg.gust_std > 0
         self.plan = sensing.SensingPlan(cfg)
+        # Exogenous prey tracks are evaluated lazily (see ChaseState.W); the evasive prey is
+        # integrated step by step and keeps its whole track.
+        self.lazy = not self.evasive
 
 
 class ChaseState:
@@ -92,8 +99,25 @@ class ChaseState:
         self.chaser_vel = np.zeros((n, 3))
         self.fw_speed = np.zeros(n)
         self.fw_heading = np.zeros(n)
-        self.prey = np.zeros((n, m.L, 4))  # position (x, y), velocity (vx, vy) per sample
-        self.in_fov_hist = np.ones((n, m.L), dtype=bool)
+        # Prey position (x, y) and velocity (vx, vy) of sample i at prey[:, i % W]; samples
+        # below prey_end are evaluated. Exogenous tracks are evaluated PREY_BLOCK samples at a
+        # time into a ring of W samples: the newest block and the samples measurements still
+        # read (captures up to n + n_jitter samples back; at reset the P pre-roll samples).
+        # With one sub-env the cost of a block is NumPy call overhead, not samples, so the
+        # whole track is evaluated at reset (W = L), as it is for the evasive prey.
+        ring = m.lazy and n > 1
+        self.W = m.P + PREY_BLOCK + 1 if ring else m.L
+        self.first_fill = m.P + PREY_BLOCK if ring else m.L
+        self.prey = np.zeros((n, self.W, 4))
+        self.prey_end = np.zeros(n, dtype=np.int64)
+        self.in_fov_hist = np.ones((n, self.W), dtype=bool)  # same ring
+        # Lazily evaluated tracks: per-episode route parameters ({name: (N, ...)}, allocated
+        # at the first reset), or, for sub-envs replaying a recorded track (replay_id >= 0),
+        # that track's whole (L, 4) table, shared by every sub-env replaying it.
+        self.route: dict[str, np.ndarray] | None = None
+        self.replay_id = np.full(n, -1, dtype=np.int64)
+        self.replay_tracks: list[np.ndarray] = []
+        self.replay_tables: list[np.ndarray] = []
         # The last H delivered measurements, column-major (slot, column, sub-env) so NumPy
         # works along long rows; each written twice (at q and q + H) so that the newest-first
         # history is always the contiguous window ring[head : head + H].
@@ -115,17 +139,19 @@ class ChaseState:
 
     @property
     def prey_pos(self) -> np.ndarray:
-        """``(N, L, 2)`` view: the prey's planar position per track sample."""
+        """``(N, W, 2)`` view: the prey's planar position, sample ``i`` at ``i % W``."""
         return self.prey[..., :2]
 
     @property
     def prey_vel(self) -> np.ndarray:
-        """``(N, L, 2)`` view: the prey's planar velocity per track sample."""
+        """``(N, W, 2)`` view: the prey's planar velocity, sample ``i`` at ``i % W``."""
         return self.prey[..., 2:]
 
     def nbytes(self) -> int:
-        """Bytes held by the state arrays."""
-        return sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
+        """Bytes held by the state arrays (route parameters and replay tables included)."""
+        arrays = [v for v in vars(self).values() if isinstance(v, np.ndarray)]
+        arrays += list((self.route or {}).values()) + [t for t in self.replay_tables if t is not None]
+        return sum(v.nbytes for v in arrays)
 
 
 # --------------------------------------------------------------------------- reset
@@ -142,34 +168,36 @@ def reset(
     state.t[idx] = 0
 
     # Prey.
-    if track is not None:
-        pos = np.broadcast_to(scenarios.replay_positions(track, m.P, m.L, m.dt), (k, m.L, 2))
-        state.ep_len[idx] = min(m.K, track.shape[0] - 1)
-    elif cfg.scenario == "replay":
+    if track is None and cfg.scenario == "replay":
         raise ValueError(
             "scenario 'replay' needs a prey_trajectory: pass prey_trajectory=... to the env or "
             "reset(options={'prey_trajectory': ...})"
         )
-    elif m.evasive:
-        v0, weave = scenarios.evasive_init(keys, cfg.scenario_options)
-        state.weave[idx] = weave
-        steps = np.arange(m.L) - m.P
-        pos = v0[:, None, :] * (np.minimum(steps, 0) * m.dt)[None, :, None]
-        state.ep_len[idx] = m.K
+    state.ep_len[idx] = m.K if track is None else min(m.K, track.shape[0] - 1)
+    if m.lazy:
+        _start_tracks(state, m, idx, keys, track)
+        p0 = state.prey[idx, m.P % state.W, :2]  # W > P: the pre-roll is never wrapped
+        v_p = state.prey[idx, m.P % state.W, 2:]
     else:
-        pos = scenarios.exogenous_tracks(cfg.scenario, keys, m.L, m.dt, cfg.scenario_options)
-        state.ep_len[idx] = m.K
-    prey = np.empty((k, m.L, 4))
-    prey[..., :2] = pos
-    if m.evasive and track is None:
-        prey[..., 2:] = v0[:, None, :]
-    else:
-        prey[..., 2:] = scenarios.velocities_from_positions(np.ascontiguousarray(pos), m.dt)
-    state.prey[idx] = prey
+        if track is not None:
+            pos = np.broadcast_to(scenarios.replay_positions(track, m.P, m.L, m.dt), (k, m.L, 2))
+        else:
+            v0, weave = scenarios.evasive_init(keys, cfg.scenario_options)
+            state.weave[idx] = weave
+            steps = np.arange(m.L) - m.P
+            pos = v0[:, None, :] * (np.minimum(steps, 0) * m.dt)[None, :, None]
+        prey = np.empty((k, m.L, 4))
+        prey[..., :2] = pos
+        if track is None:
+            prey[..., 2:] = v0[:, None, :]
+        else:
+            prey[..., 2:] = scenarios.velocities_from_positions(np.ascontiguousarray(pos), m.dt)
+        state.prey[idx] = prey
+        state.prey_end[idx] = m.L
+        p0 = prey[:, m.P, :2]
+        v_p = prey[:, m.P, 2:]
 
     # Chaser: above the prey at alt_start, matching its velocity, optionally perturbed.
-    p0 = prey[:, m.P, :2]
-    v_p = prey[:, m.P, 2:]
     u = rng.uniform(keys, Stream.INIT, (4,))
     rad = cfg.init_offset * np.sqrt(u[:, 0])
     ang = 2 * math.pi * u[:, 1]
@@ -189,7 +217,7 @@ def reset(
     # FOV history: the pre-roll counts as in view (the track is handed over established).
     state.in_fov_hist[idx] = True
     d, r, inside = reward.fov_geometry(cpos, p0, m.tan)
-    state.in_fov_hist[idx, m.P] = inside
+    state.in_fov_hist[idx, m.P % state.W] = inside
     state.oov[idx] = np.where(inside, 0, 1)
 
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
@@ -202,10 +230,10 @@ def reset(
     c = m.P + rows - (m.H - 1) - m.n - jit  # capture index into the track
     sub = idx[:, None]
     slots = np.empty((k, m.H, 6))
-    slots[..., :4] = np.moveaxis(pre[sensing.NOISE], 0, -1) + state.prey[sub, c]
+    slots[..., :4] = np.moveaxis(pre[sensing.NOISE], 0, -1) + state.prey[sub, c % state.W]
     valid = pre[sensing.DROP] == 0.0
     if m.gated:
-        valid &= state.in_fov_hist[sub, c]
+        valid &= state.in_fov_hist[sub, c % state.W]
     slots[..., _SLOT_VALID] = valid
     slots[..., _SLOT_AGE] = (m.n + jit) * m.dt
     ring_pos = (state.head + (m.H - 1 - rows)) % m.H  # row H-1 is the newest slot
@@ -220,6 +248,104 @@ def reset(
 
     if m.wind_on:
         state.wind[idx] = _draw_wind(keys, model)
+
+
+def _start_tracks(state: ChaseState, m: Model, idx: np.ndarray, keys: np.ndarray,
+                  track: np.ndarray | None) -> None:
+    """Fix the new episodes' tracks (route parameters or replay table) and evaluate the first
+    ``first_fill`` samples (the pre-roll, t = 0 and the first block, or the whole track)."""
+    if state.first_fill == m.L:  # the whole track now: the whole-track functions, fewer calls
+        if track is None:
+            pos = scenarios.exogenous_tracks(m.cfg.scenario, keys, m.L, m.dt, m.cfg.scenario_options)
+        else:
+            pos = np.broadcast_to(scenarios.replay_positions(track, m.P, m.L, m.dt), (keys.shape[0], m.L, 2))
+        prey = np.empty((keys.shape[0], m.L, 4))
+        prey[..., :2] = pos
+        prey[..., 2:] = scenarios.velocities_from_positions(np.ascontiguousarray(pos), m.dt)
+        state.prey[idx] = prey
+        state.prey_end[idx] = m.L
+        return
+    if track is None:
+        params = scenarios.route_params(m.cfg.scenario, keys, m.L, m.dt, m.cfg.scenario_options)
+        if state.route is None:
+            state.route = {name: np.zeros((state.n,) + v.shape[1:], v.dtype) for name, v in params.items()}
+        for name, v in params.items():
+            state.route[name][idx] = v
+        state.replay_id[idx] = -1
+    else:
+        state.replay_id[idx] = _replay_table(state, m, track)
+    _fill_prey(state, m, idx, np.zeros(idx.shape[0], dtype=np.int64), state.first_fill)
+
+
+def _replay_table(state: ChaseState, m: Model, track: np.ndarray) -> int:
+    """Index of ``track``'s ``(L, 4)`` table (positions and velocities), built once per track."""
+    for i, known in enumerate(state.replay_tracks):
+        if known is track:
+            return i
+    in_use = set(np.unique(state.replay_id).tolist())
+    for i in range(len(state.replay_tracks)):  # forget tables no sub-env replays any more
+        if i not in in_use:
+            state.replay_tracks[i] = state.replay_tables[i] = None
+    pos = scenarios.replay_positions(track, m.P, m.L, m.dt)
+    table = np.empty((m.L, 4))
+    table[:, :2] = pos
+    table[:, 2:] = scenarios.velocities_from_positions(pos[None], m.dt)[0]
+    free = [i for i, known in enumerate(state.replay_tracks) if known is None]
+    i = free[0] if free else len(state.replay_tracks)
+    if not free:
+        state.replay_tracks.append(None)
+        state.replay_tables.append(None)
+    state.replay_tracks[i], state.replay_tables[i] = track, table
+    return i
+
+
+def _fill_prey(state: ChaseState, m: Model, idx: np.ndarray, first: np.ndarray, count: int) -> None:
+    """Evaluate prey samples ``first .. first + count - 1`` of sub-envs ``idx`` into the ring.
+
+    Velocities are forward differences, so positions are evaluated one sample further (the
+    next block starts there: the random scenario's running sum continues from it). The last
+    track sample ``L - 1`` repeats the velocity before it, as ``velocities_from_positions``.
+    """
+    k = first[:, None] + np.arange(count)
+    rows = np.empty((idx.shape[0], count, 4))
+    rep = state.replay_id[idx]
+    on_route = rep < 0
+    every = bool(on_route.all())
+    if not every:
+        r = np.flatnonzero(~on_route)
+        kk = np.minimum(k[r], m.L - 1)
+        for tid in np.unique(rep[r]).tolist():  # one gather per distinct replayed track
+            sel = rep[r] == tid
+            rows[r[sel]] = state.replay_tables[tid][kk[sel]]
+    if every or on_route.any():
+        sel = slice(None) if every else on_route
+        pos = scenarios.route_block(m.cfg.scenario, state.route, idx[sel], first[sel], count + 1,
+                                    m.L, m.dt, m.cfg.scenario_options)
+        out = rows[sel] if not every else rows
+        out[..., :2] = pos[:, :-1]
+        np.subtract(pos[:, 1:], pos[:, :-1], out=out[..., 2:])
+        out[..., 2:] /= m.dt
+        if (first[sel] + count > m.L - 1).any():  # the last sample repeats the velocity before
+            last = k[sel][:, 1:] == m.L - 1
+            out[:, 1:, 2:][last] = out[:, :-1, 2:][last]
+        if not every:
+            rows[sel] = out
+    state.prey[idx[:, None], k % state.W] = rows
+    state.prey_end[idx] = first + count
+
+
+def full_track(state: ChaseState, m: Model, i: int) -> np.ndarray:
+    """Planar positions ``(L, 2)`` of sub-env ``i``'s whole track (sample ``P + t`` at step t).
+
+    Lazily evaluated tracks are evaluated in full here (the values the episode sees); the
+    evasive prey's samples beyond the current step are not known yet (zeros).
+    """
+    if state.W == m.L:  # the whole track is stored (one sub-env, or the evasive prey)
+        return state.prey[i, :, :2].copy()
+    if state.replay_id[i] >= 0:
+        return state.replay_tables[state.replay_id[i]][:, :2].copy()
+    return scenarios.exogenous_tracks(m.cfg.scenario, state.key[i : i + 1], m.L, m.dt,
+                                      m.cfg.scenario_options)[0]
 
 
 def _draw_wind(keys: np.ndarray, model: Model) -> np.ndarray:
@@ -398,7 +524,11 @@ def step(
     if m.evasive:
         prey_now = state.prey[ar, i_now].T
     else:
-        prey_next = state.prey[ar, i_now + 1].T
+        need = i_now + 1 >= state.prey_end
+        if need.any():
+            idx = np.flatnonzero(need)
+            _fill_prey(state, m, idx, state.prey_end[idx], PREY_BLOCK)
+        prey_next = state.prey[ar, (i_now + 1) % state.W].T
     fw = (state.fw_speed, state.fw_heading) if m.fixed_wing else None
     wind = state.wind[ar, t].T if m.wind_on else None
     o = _advance(NUMPY, m, t, state.ep_len, action.T, state.last_action.T, state.chaser_pos.T,
@@ -414,7 +544,7 @@ def step(
         state.prey[ar, i_new] = np.stack(o["prey"], -1)
     t += 1
     inside = o["inside"]
-    state.in_fov_hist[ar, i_new] = inside
+    state.in_fov_hist[ar, i_new % state.W] = inside
     state.last_action = action
     state.oov = o["oov"]
     valid = _deliver(state, m, t)
@@ -448,10 +578,10 @@ def _deliver(state: ChaseState, m: Model, t: np.ndarray) -> np.ndarray:
     c = m.P + t - m.n - jit
     valid = row[sensing.DROP] == 0.0
     if m.gated:
-        valid &= state.in_fov_hist[ar, c]
+        valid &= state.in_fov_hist[ar, c % state.W]
     state.head = h = (state.head - 1) % m.H
     slot = state.ring[h]  # (6, N)
-    np.add(row[sensing.NOISE], state.prey[ar, c].T, out=slot[:4])
+    np.add(row[sensing.NOISE], state.prey[ar, c % state.W].T, out=slot[:4])
     slot[_SLOT_VALID] = valid
     slot[_SLOT_AGE] = (m.n + jit) * m.dt
     state.ring[h + m.H] = slot
@@ -474,7 +604,9 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
     if m.evasive:
         prey_now = state.prey[0, i_now].tolist()
     else:
-        prey_next = state.prey[0, i_now + 1].tolist()
+        if i_now + 1 >= state.prey_end[0]:
+            _fill_prey(state, m, state.ar, state.prey_end.copy(), PREY_BLOCK)
+        prey_next = state.prey[0, (i_now + 1) % state.W].tolist()
     fw = (float(state.fw_speed[0]), float(state.fw_heading[0])) if m.fixed_wing else None
     wind = state.wind[0, t].tolist() if m.wind_on else None
     a = action
@@ -493,7 +625,7 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
         state.prey[0, i_new] = prey
     state.t[0] = t
     inside = o["inside"]
-    state.in_fov_hist[0, i_new] = inside
+    state.in_fov_hist[0, i_new % state.W] = inside
     state.last_action[0] = a
     state.oov[0] = o["oov"]
     valid = _deliver_single(state, m, t)
@@ -522,8 +654,8 @@ def _deliver_single(state: ChaseState, m: Model, t: int) -> bool:
     nx, ny, nvx, nvy, drop, jit = state.sense[:, 0, j].tolist()
     jit = int(jit)
     c = m.P + t - m.n - jit
-    valid = drop == 0.0 and (not m.gated or bool(state.in_fov_hist[0, c]))
-    px, py, vx, vy = state.prey[0, c].tolist()
+    valid = drop == 0.0 and (not m.gated or bool(state.in_fov_hist[0, c % state.W]))
+    px, py, vx, vy = state.prey[0, c % state.W].tolist()
     state.head = h = (state.head - 1) % m.H
     state.ring[h, :, 0] = state.ring[h + m.H, :, 0] = (nx + px, ny + py, nvx + vx, nvy + vy,
                                                        float(valid), (m.n + jit) * m.dt)
@@ -537,7 +669,7 @@ def reset_info(state: ChaseState, model: Model, idx: np.ndarray | None = None) -
     m = model
     ar = state.ar if idx is None else idx
     i_now = m.P + state.t[ar]
-    prey = state.prey[ar, i_now]
+    prey = state.prey[ar, i_now % state.W]
     cpos = state.chaser_pos[ar]
     d, r, inside = reward.fov_geometry(cpos, prey, m.tan)
     zeros = np.zeros(len(ar))

@@ -234,7 +234,7 @@ class UAVChaseEnv(gym.Env):
     def prey_track(self) -> np.ndarray:
         """The prey's planar positions over this episode ``(K+1, 2)`` (ground truth)."""
         m = self._model
-        return self._state.prey_pos[0, m.P : m.P + int(self._state.ep_len[0]) + 1].copy()
+        return sim.full_track(self._state, m, 0)[m.P : m.P + int(self._state.ep_len[0]) + 1]
 
     def _frame(self) -> dict[str, Any]:
         """What a renderer needs to draw the current step (all positions in world metres).
@@ -256,12 +256,12 @@ class UAVChaseEnv(gym.Env):
             "step": step,
             "chaser_pos": s.chaser_pos[0].copy(),
             "chaser_vel": s.chaser_vel[0].copy(),
-            "prey_pos": s.prey_pos[0, i].copy(),
+            "prey_pos": s.prey_pos[0, i % s.W].copy(),
             "prey_track": self.prey_track(),
             "measurements": slots[:, :2][valid] + s.chaser_pos[0, :2],
             "measurement_ages": slots[:, 5][valid].astype(np.float64),
             "fov_radius": float(s.chaser_pos[0, 2] * m.tan),
-            "in_fov": bool(s.in_fov_hist[0, i]),
+            "in_fov": bool(s.in_fov_hist[0, i % s.W]),
             "waypoint": s.waypoint[0].copy(),
             "prediction": world_prediction(getattr(self, "policy_prediction", None), s.chaser_pos[0]),
         }

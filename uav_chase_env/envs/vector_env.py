@@ -120,7 +120,9 @@ class UAVChaseVectorEnv(VectorEnv):
             track = scenarios.load_track(options.pop("prey_trajectory"), self.config.dt)
         mask = options.pop("reset_mask", None)
         if options:
-            raise ValueError(f"unknown reset option(s) {sorted(options)}; known: ['prey_trajectory', 'reset_mask']")
+            raise ValueError(
+                f"unknown reset option(s) {sorted(options)}; known: ['prey_trajectory', 'reset_mask']"
+            )
         if self.config.scenario == "replay" and track is None:
             raise ValueError("scenario 'replay' needs a prey_trajectory (keyword or reset option)")
         if mask is not None:
@@ -262,12 +264,12 @@ class UAVChaseVectorEnv(VectorEnv):
             "step": step,
             "chaser_pos": s.chaser_pos[0].copy(),
             "chaser_vel": s.chaser_vel[0].copy(),
-            "prey_pos": s.prey_pos[0, i].copy(),
-            "prey_track": s.prey_pos[0, m.P: m.P + int(s.ep_len[0]) + 1].copy(),
+            "prey_pos": s.prey_pos[0, i % s.W].copy(),
+            "prey_track": sim.full_track(s, m, 0)[m.P: m.P + int(s.ep_len[0]) + 1],
             "measurements": slots[:, :2][valid] + s.chaser_pos[0, :2],
             "measurement_ages": slots[:, 5][valid].astype(np.float64),
             "fov_radius": float(s.chaser_pos[0, 2] * m.tan),
-            "in_fov": bool(s.in_fov_hist[0, i]),
+            "in_fov": bool(s.in_fov_hist[0, i % s.W]),
             "waypoint": s.waypoint[0].copy(),
             "prediction": world_prediction(pred, s.chaser_pos[0]),
         })
