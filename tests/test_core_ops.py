@@ -120,21 +120,6 @@ def test_blocked_sensing_draws_equal_whole_episode(kw):
     assert np.array_equal(blk[sensing.JIT], whole["jit"])
 
 
-def test_piece_lookup_fast_path_equals_histogram_path():
-    times = np.arange(300) * 0.1
-    starts = np.sort(R.uniform(0, 35, (20, 9)), axis=1)
-    starts[:, 0] = 0.0
-    fast = scenarios._piece_lookup(starts, times)
-    shifted = starts.copy()
-    shifted[:, 0] = 0.05  # piece 0 no longer starts at sample 0: the general path runs
-    general = scenarios._piece_lookup(shifted, times)
-    assert np.array_equal(fast[:, 1:], general[:, 1:])
-    assert (fast[:, 0] == 0).all() and (general[:, 0] == 0).all()  # clipped to piece 0
-    # brute force
-    brute = np.clip((starts[:, None, :] <= times[None, :, None]).sum(-1) - 1, 0, 8)
-    assert np.array_equal(fast, brute)
-
-
 def test_paper_block_shorter_than_two_turn_radii_is_rejected():
     with pytest.raises(ValueError, match="block"):
         scenarios.validate_options("paper", {"block": 20.0})

@@ -254,3 +254,27 @@ def test_train_sweep_summary_over_seeds_and_rerun_skips_finished_trials(ray_2cpu
     # a finished folder is never overwritten by a trial of another spec
     with pytest.raises(ValueError, match="n_timesteps"):
         run_train_sweep("ppo", "HoverChase-v0", [0], out, **{**kw, "timesteps": 128})
+
+
+def test_optuna_search_runs_samples_and_resumes_without_rerunning(ray_2cpu, tmp_path):
+    pytest.importorskip("optuna")
+    from train.sweeps.train_sweep import run_train_sweep
+
+    out = tmp_path / "opt"
+    kw = dict(timesteps=64, n_envs=2, env_kwargs={"episode_seconds": 2},
+              params={"n_steps": 32, "batch_size": 64, "n_epochs": 1}, eval_episodes=1, eval_freq=0,
+              grid={"learning_rate": ("loguniform", 1e-4, 1e-3)}, search="optuna", log=lambda m: None)
+    o = run_train_sweep("ppo", "HoverChase-v0", [0], out, num_samples=1, **kw)
+    assert o.ok, o.failed
+    assert len(o.ran) == 1 and o.skipped == []
+    first = sorted(p.name for p in (out / "samples").glob("*.json"))
+    assert len(first) == 1
+    sample = json.loads((out / "samples" / first[0]).read_text())
+    lr = float(sample["sample"].split("=", 1)[1])
+    assert 1e-4 <= lr <= 1e-3  # drawn from the log-uniform range
+    assert 0.0 <= sample["in_view_fraction"] <= 1.0  # the metric Optuna optimised
+    # growing the study to 2 samples runs exactly one more; the finished one is kept
+    o2 = run_train_sweep("ppo", "HoverChase-v0", [0], out, num_samples=2, **kw)
+    assert o2.ok, o2.failed
+    assert len(o2.ran) == 1 and len(o2.skipped) == 1
+    assert len(list((out / "samples").glob("*.json"))) == 2

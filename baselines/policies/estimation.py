@@ -168,3 +168,31 @@ def paper_estimate(
         acc = np.where(has_acc[:, None], acc, acc_fallback)
     p, v = predict_over_delay(pos[:, 0], vel[:, 0], acc, age[:, 0], dt)
     return {"pos": p, "vel": v, "acc": acc, "has_meas": ok[:, 0], "has_acc": has_acc}
+
+
+def tracked_estimate(
+    obs: np.ndarray,
+    history_len: int,
+    dt: float,
+    pos: np.ndarray,
+    vel: np.ndarray,
+    acc: np.ndarray,
+    start: np.ndarray,
+    shift: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The paper's estimate carried through dropouts: one step of the controllers' tracker.
+
+    Where the observation holds a usable measurement, :func:`paper_estimate` (eqs. 9-10, with
+    ``acc`` held where eq. (9) has too few measurements). Elsewhere the previous estimate
+    ``(pos, vel, acc)`` is propagated with the double integrator, ``x += T v``, ``v += T a``,
+    and moved into the chaser's new frame (``- shift``, the chaser's planar displacement); at an
+    episode ``start`` there is nothing to propagate and the previous values are kept.
+
+    Returns:
+        The new ``pos``, ``vel``, ``acc``, each ``(N, 2)``.
+    """
+    prop_pos = np.where(start[:, None], pos, pos + dt * vel - shift)
+    prop_vel = np.where(start[:, None], vel, vel + dt * acc)
+    est = paper_estimate(obs, history_len, dt, acc_fallback=acc)
+    has = est["has_meas"][:, None]
+    return np.where(has, est["pos"], prop_pos), np.where(has, est["vel"], prop_vel), est["acc"]

@@ -102,14 +102,9 @@ class OrbitController(ChasePolicy):
         if self.filter is not None:
             est = self.filter.step(obs, start, shift)
             return est["pos"], est["vel"]
-        dt = self.dt
-        prop_pos = np.where(start[:, None], self._pos, self._pos + dt * self._vel - shift)
-        prop_vel = np.where(start[:, None], self._vel, self._vel + dt * self._acc)
-        est = estimation.paper_estimate(obs, self.history_len, dt, acc_fallback=self._acc)
-        has = est["has_meas"][:, None]
-        self._pos = np.where(has, est["pos"], prop_pos)
-        self._vel = np.where(has, est["vel"], prop_vel)
-        self._acc = est["acc"]
+        self._pos, self._vel, self._acc = estimation.tracked_estimate(
+            obs, self.history_len, self.dt, self._pos, self._vel, self._acc, start, shift
+        )
         return self._pos.copy(), self._vel.copy()
 
     def _control(self, obs, start, shift):

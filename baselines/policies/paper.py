@@ -61,16 +61,9 @@ class PaperController(ChasePolicy):
         self.altitude.start(idx, obs[:, 3])
 
     def _control(self, obs, start, shift):
-        dt = self.dt
-        # Propagate the previous estimate into the current frame (used only where no
-        # measurement is valid now); at a start there is nothing to propagate.
-        prop_pos = np.where(start[:, None], self._pos, self._pos + dt * self._vel - shift)
-        prop_vel = np.where(start[:, None], self._vel, self._vel + dt * self._acc)
-        est = estimation.paper_estimate(obs, self.history_len, dt, acc_fallback=self._acc)
-        has = est["has_meas"][:, None]
-        self._pos = np.where(has, est["pos"], prop_pos)
-        self._vel = np.where(has, est["vel"], prop_vel)
-        self._acc = est["acc"]
+        self._pos, self._vel, self._acc = estimation.tracked_estimate(
+            obs, self.history_len, self.dt, self._pos, self._vel, self._acc, start, shift
+        )
         self.last_estimate = {"pos": self._pos.copy(), "vel": self._vel.copy(), "acc": self._acc.copy()}
         wp = np.empty((obs.shape[0], 3))
         wp[:, :2] = tracking_waypoint(self._pos, self._vel, self._acc, self.tau_x, self.tau_v)

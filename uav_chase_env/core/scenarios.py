@@ -207,38 +207,6 @@ def _trapezoid_distance(tau, v0, v_pk, accel, t_acc, t_cruise):
     return s
 
 
-def _piece_lookup(t_start: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Index of the piece active at each time: ``(M, J)`` starts, ``(L,)`` times -> ``(M, L)``.
-
-    Piece ``j`` is active from the first time ``>= t_start[j]``; the active piece is the number
-    of started pieces minus one (clipped to ``[0, J-1]``). Rows are offset by a span so that one
-    flat ``searchsorted`` serves all episodes: it finds, for each of the M*J starts (few), its
-    first sample among the M*L times (many), and a per-row histogram + cumulative sum turns
-    those into the piece index of every sample.
-    """
-    m, j = t_start.shape
-    n = times.shape[0]
-    span = float(max(times[-1], np.max(t_start))) + 1.0
-    offs = (np.arange(m) * span)[:, None]
-    flat = (t_start + offs).ravel()
-    q = (times[None, :] + offs).ravel()
-    first = np.searchsorted(q, flat, side="left").reshape(m, j) - (np.arange(m) * n)[:, None]
-    counts = np.diff(np.concatenate([first, np.full((m, 1), n)], 1), axis=1)
-    if first[:, 0].any() or (counts < 0).any():  # not reached by valid tracks: general path
-        bins = (first + (np.arange(m) * (n + 1))[:, None]).ravel()
-        started = np.cumsum(np.bincount(bins, minlength=m * (n + 1)).reshape(m, n + 1)[:, :n], axis=1)
-        return np.minimum(np.maximum(started - 1, 0), j - 1)
-    # Piece 0 starts at sample 0 and starts are sorted: piece j covers samples
-    # [first_j, first_{j+1}), so one `repeat` writes every sample's piece.
-    return np.repeat(np.tile(np.arange(j), m), counts.ravel()).reshape(m, n)
-
-
-def _gather_rows(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """``a[m, idx[m, ...]]`` for ``(M, J)`` ``a`` and integer ``idx`` ``(M, ...)``, flattened."""
-    m, j = a.shape
-    return a.ravel()[(idx + (np.arange(m) * j).reshape((m,) + (1,) * (idx.ndim - 1))).ravel()]
-
-
 # --------------------------------------------------------------------------- paper road grid
 def _paper_route(u: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """Corners ``(M, n_legs+1, 2)`` and leg directions ``(M, n_legs, 2)`` of random routes.
@@ -283,126 +251,28 @@ def _paper_route(u: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, np.
 
 
 def paper_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
-    """Routes over the road grid, ``(M, n_samples, 2)`` positions [m]."""
-    m = keys.shape[0]
-    block, v_t, v_max, acc = opt["block"], opt["v_turn"], opt["v_max"], opt["accel"]
-    radius = v_t**2 / acc  # quarter-circle turns at lateral acceleration `accel`
-    duration = n_samples * dt
-    n_legs = int(math.ceil(duration * v_max / block)) + 3
-    u = rng.uniform(keys, Stream.ROUTE, (n_legs, 3))
-    corner, direc = _paper_route(u, opt)
-
-    # Pieces: straight(leg 0), arc(0->1), straight(leg 1), ... (2*n_legs - 1 pieces).
-    seg_len = np.linalg.norm(corner[:, 1:] - corner[:, :-1], axis=-1)
-    turns = direc[:, 1:, 0] * direc[:, :-1, 1] * -1 + direc[:, :-1, 0] * direc[:, 1:, 1]
-    turning = np.abs(turns) > 0.5
-    trim_start = np.concatenate([np.zeros((m, 1)), np.where(turning, radius, 0.0)], 1)
-    trim_end = np.concatenate([np.where(turning, radius, 0.0), np.zeros((m, 1))], 1)
-    straight = seg_len - trim_start - trim_end
-    straight[:, -1] = 1e9  # the last leg runs on past the horizon
-    v_pk = np.minimum(np.sqrt(v_t**2 + acc * straight), v_max)
-    t_acc = (v_pk - v_t) / acc
-    d_acc = (v_pk**2 - v_t**2) / (2 * acc)
-    t_cr = np.maximum(straight - 2 * d_acc, 0.0) / v_pk
-    t_str = 2 * t_acc + t_cr
-    t_arc = np.where(turning, 0.5 * math.pi * radius / v_t, 0.0)
-    # Interleave durations: straight_0, arc_0, straight_1, arc_1, ...
-    dur = np.zeros((m, 2 * n_legs - 1))
-    dur[:, 0::2] = t_str
-    dur[:, 1::2] = t_arc
-    t_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dur, 1)[:, :-1]], 1)
-
-    # Per-leg geometry: where each straight starts, and each arc's centre and start angle.
-    start = corner[:, :-1] + direc * trim_start[..., None]
-    d0, c = direc[:, :-1], corner[:, 1:-1]
-    left = np.stack([-d0[..., 1], d0[..., 0]], -1)
-    centre = c - radius * d0 + radius * turns[..., None] * left
-    r0 = (c - radius * d0) - centre
-    theta0 = np.arctan2(r0[..., 1], r0[..., 0])
-    omega = turns * (v_t / radius)
-
-    # Per sample: each one evaluates only the formula of its own piece (straight or arc).
-    times = np.arange(n_samples) * dt
-    piece = _piece_lookup(t_start, times)
-    tau = (times[None, :] - _gather_rows(t_start, piece).reshape(m, n_samples)).ravel()
-    leg = piece // 2
-    is_arc = ((piece % 2) == 1).ravel()
-    out = np.empty((2, m * n_samples))  # column-major: 1-D gathers and scatters are fastest
-    st = np.flatnonzero(~is_arc)
-    flat_s = leg.ravel()[st] + (st // n_samples) * n_legs
-    s = _trapezoid_distance(tau[st], v_t, v_pk.ravel()[flat_s], acc, t_acc.ravel()[flat_s],
-                            t_cr.ravel()[flat_s])
-    for ax in (0, 1):
-        out[ax, st] = start[..., ax].ravel()[flat_s] + direc[..., ax].ravel()[flat_s] * s
-    ac = np.flatnonzero(is_arc)
-    flat_a = leg.ravel()[ac] + (ac // n_samples) * (n_legs - 1)
-    theta = theta0.ravel()[flat_a] + omega.ravel()[flat_a] * tau[ac]
-    out[0, ac] = centre[..., 0].ravel()[flat_a] + radius * np.cos(theta)
-    out[1, ac] = centre[..., 1].ravel()[flat_a] + radius * np.sin(theta)
-    return np.moveaxis(out.reshape(2, m, n_samples), 0, -1)
+    """Routes over the road grid, ``(M, n_samples, 2)`` positions [m] (one block of the lazy route)."""
+    return _whole("paper", keys, n_samples, dt, opt)
 
 
 # --------------------------------------------------------------------------- random
 def random_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
-    """Band-limited random velocity within speed and acceleration limits."""
-    m, nc = keys.shape[0], opt["n_components"]
-    u = rng.uniform(keys, Stream.ROUTE, (2, nc, 3))
-    w = 2 * math.pi * opt["bandwidth"] * (0.2 + 0.8 * u[..., 0])  # rad/s
-    phase = 2 * math.pi * u[..., 1]
-    rel = 0.2 + 0.8 * u[..., 2]
-    head = rng.uniform(keys, Stream.ROUTE_B, (2,))
-    v_mean = 0.5 * opt["v_max"] * head[:, 0]
-    mean = v_mean[:, None] * np.stack([np.cos(2 * math.pi * head[:, 1]), np.sin(2 * math.pi * head[:, 1])], 1)
-    # Per axis: sum A_j <= (v_max - |mean|)/sqrt(2), sum A_j w_j <= accel_max/sqrt(2).
-    s2 = math.sqrt(2.0)
-    c_v = (opt["v_max"] - v_mean)[:, None] / s2 / rel.sum(-1)
-    c_a = opt["accel_max"] / s2 / (rel * w).sum(-1)
-    amp = np.minimum(c_v, c_a)[..., None] * rel  # (M, 2, nc)
-    t = np.arange(n_samples) * dt
-    vel = mean[:, None, :] + np.einsum(
-        "mac,mtac->mta", amp, np.cos(w[:, None] * t[None, :, None, None] + phase[:, None])
-    )
-    pos = np.zeros((m, n_samples, 2))
-    pos[:, 1:] = np.cumsum(vel[:, :-1] * dt, axis=1)
-    return pos
+    """Band-limited random velocity within speed and acceleration limits (one block)."""
+    return _whole("random", keys, n_samples, dt, opt)
 
 
 # --------------------------------------------------------------------------- stop and go
 def stop_and_go_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
-    """Straight road, go/stop cycles with trapezoidal speed profiles."""
+    """Straight road, go/stop cycles with trapezoidal speed profiles (one block)."""
+    return _whole("stop_and_go", keys, n_samples, dt, opt)
+
+
+def _whole(scenario: str, keys: np.ndarray, n_samples: int, dt: float, opt) -> np.ndarray:
+    """A whole track: the lazy route evaluated as a single block from sample 0."""
     m = keys.shape[0]
-    acc = opt["accel"]
-    duration = n_samples * dt
-    (c_lo, c_hi), (s_lo, s_hi) = opt["cruise_time"], opt["stop_time"]
-    min_cycle = max(s_lo, 0.0) + c_lo + 2 * opt["v_min"] / acc
-    n_cyc = int(math.ceil(duration / max(min_cycle, dt))) + 2
-    u = rng.uniform(keys, Stream.ROUTE, (n_cyc, 3))
-    v_c = opt["v_min"] + (opt["v_max"] - opt["v_min"]) * u[..., 0]
-    t_cr = c_lo + (c_hi - c_lo) * u[..., 1]
-    t_st = s_lo + (s_hi - s_lo) * u[..., 2]
-    t_acc = v_c / acc
-    dist = v_c * t_acc + v_c * t_cr  # accel + decel distances (v^2/a) + cruise
-    # Pieces: go_0, stop_0, go_1, stop_1, ...
-    dur = np.zeros((m, 2 * n_cyc))
-    dur[:, 0::2] = 2 * t_acc + t_cr
-    dur[:, 1::2] = t_st
-    t_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dur, 1)[:, :-1]], 1)
-    s_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dist, 1)[:, :-1]], 1)
-    times = np.arange(n_samples) * dt
-    piece = _piece_lookup(t_start, times)
-    cyc = piece // 2
-    tau = times[None, :] - np.take_along_axis(t_start, piece, 1)
-
-    def g(a):
-        return np.take_along_axis(a, cyc, 1)
-
-    s_go = _trapezoid_distance(tau, 0.0, g(v_c), acc, g(t_acc), g(t_cr))
-    s = g(s_start) + np.where(piece % 2 == 0, s_go, g(dist))
-    if opt["heading_random"]:
-        h = 2 * math.pi * rng.uniform(keys, Stream.ROUTE_B, (1,))[:, 0]
-    else:
-        h = np.zeros(m)
-    return s[..., None] * np.stack([np.cos(h), np.sin(h)], -1)[:, None, :]
+    params = route_params(scenario, keys, n_samples, dt, opt)
+    return route_block(scenario, params, np.arange(m), np.zeros(m, dtype=np.int64), n_samples,
+                       n_samples, dt, opt)
 
 
 EXOGENOUS = {"paper": paper_tracks, "random": random_tracks, "stop_and_go": stop_and_go_tracks}
