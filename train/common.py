@@ -11,7 +11,6 @@ Seed ranges (kept disjoint so held-out results are never seen in training or mod
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -96,9 +95,3 @@ def training_seeds(seed: int, n_envs: int, block: int = 0) -> list[int]:
 def eval_seeds(n: int) -> list[int]:
     """The fixed model-selection seeds (never used for training or the held-out tables)."""
     return [EVAL_SEED_START + j for j in range(n)]
-
-
-def finite_or_none(x: float) -> float | None:
-    """JSON/YAML-safe float."""
-    x = float(x)
-    return x if math.isfinite(x) else None

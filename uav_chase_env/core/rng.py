@@ -13,7 +13,8 @@ draws the 63-bit ``base_key`` once per seeding, and episode ``e`` of that seedin
 
 The mixer is SplitMix64 (Steele, Lea & Flood, "Fast splittable pseudorandom number generators",
 OOPSLA 2014), which passes BigCrush when used as a counter-based generator. Uniforms take the top
-53 bits; normals come from the Box-Muller transform of two independent uniform streams.
+53 bits (``uniform_at``); the sensing noise turns pairs of them into normals by Box-Muller
+(``core.sensing``).
 """
 
 from __future__ import annotations
@@ -93,13 +94,6 @@ def _to_unit(h: np.ndarray) -> np.ndarray:
     return (h >> _S11).view(np.int64).astype(np.float64) * _TWO_M53
 
 
-def normal(keys: np.ndarray, stream: int, shape: tuple[int, ...]) -> np.ndarray:
-    """Standard normal draws, shape ``(M, *shape)`` (Box-Muller on two uniform streams)."""
-    u1 = uniform(keys, stream, shape)
-    u2 = uniform(keys, stream + 10_000, shape)
-    return np.sqrt(-2.0 * np.log1p(-u1)) * np.cos(2.0 * np.pi * u2)
-
-
 def episode_keys(base_keys: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
     """Key of episode ``e`` of a seeding whose base key is ``base_key`` (elementwise)."""
     base = np.asarray(base_keys, dtype=np.uint64)
@@ -117,7 +111,6 @@ class Stream:
 
     ROUTE = 1
     ROUTE_B = 2
-    ROUTE_C = 3
     POS_NOISE = 10
     VEL_NOISE = 11
     DROPOUT_START = 20
@@ -125,4 +118,3 @@ class Stream:
     JITTER = 30
     INIT = 40
     WIND = 50
-    EVASIVE = 60

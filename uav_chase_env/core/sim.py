@@ -72,7 +72,6 @@ class Model:
         self.obs_low, self.obs_high = observation.obs_bounds(cfg)
         self.obs_dim = self.obs_low.shape[0]
         self.slot_age_step = (np.arange(self.H) * cfg.dt)[None, :]  # ages grow by dt per slot
-        self.hist_order = np.arange(self.H - 1, -1, -1)  # newest first
         self.obs_low64 = self.obs_low.astype(np.float64)[:, None]  # (D, 1) for `observe`
         self.obs_high64 = self.obs_high.astype(np.float64)[:, None]
         # Scratch of the N = 1 observation (see `_observe_one`): offsets C and multipliers V.
