@@ -3,6 +3,7 @@
 Usage::
 
     python benchmarks/bench_env.py [--quick] [--json out.json] [--sizes 1,64,1024]
+                                   [--backends numpy,numba,numba-threads]
 
 Timed, after warm-up, with actions pre-sampled from each env's action space (seeded):
 
@@ -10,7 +11,11 @@ Timed, after warm-up, with actions pre-sampled from each env's action space (see
   (Gymnasium's default wrappers), resetting when an episode ends;
 * the native vector envs (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) at
   N = 1, 64, 1024, 4096, 8192 against ``CartPoleVectorEnv`` at the same N, both with
-  Gymnasium's default next-step autoreset.
+  Gymnasium's default next-step autoreset;
+* each of our configurations once per backend: ``numpy`` (the reference), ``numba`` (the
+  compiled kernels, serial) and ``numba-threads`` (the same kernels on Numba's thread pool, one
+  thread per core, vector envs of 256 or more sub-envs only), the last two when Numba is
+  installed; compiling happens before the warm-up.
 
 Each measurement is the best of a few repeats (the machine is shared; the best is the least
 disturbed). The ratio is (our time per env-step) / (CartPole's time per env-step) at the same
@@ -38,6 +43,7 @@ from gymnasium.envs.classic_control.cartpole import CartPoleEnv, CartPoleVectorE
 
 import uav_chase_env
 from uav_chase_env import UAVChaseEnv
+from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS
 
 IDS = {"hover": "uav_chase_env/HoverChase-v0", "fixed_wing": "uav_chase_env/FixedWingChase-v0"}
 FULL_SIZES = (1, 64, 1024, 4096, 8192)
@@ -151,11 +157,17 @@ def _proc_status_bytes(field: str) -> int:
     raise OSError(f"{field} not in /proc/self/status")
 
 
-def _memory_child(env_id: str, n: int, steps: int) -> dict[str, float]:
+def _memory_child(env_id: str, n: int, steps: int, backend: str) -> dict[str, float]:
     """Run in a fresh process: resident and peak memory growth of one ``n``-env vector env."""
+    kw = backend_kwargs(backend)
+    if backend != "numpy":  # compile (and load the compiler) before the baseline is read
+        warm = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", **kw)
+        warm.reset(seed=0)
+        warm.step(warm.action_space.sample())
+        del warm
     gc.collect()
     rss0 = _proc_status_bytes("VmRSS")
-    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
     env.reset(seed=0)
     acts = _vector_actions(env.action_space, 8, seed=1)
     for k in range(steps):
@@ -172,28 +184,55 @@ def _memory_child(env_id: str, n: int, steps: int) -> dict[str, float]:
     }
 
 
-def memory_per_subenv(env_id: str, n: int, steps: int) -> dict[str, float] | None:
+def memory_per_subenv(env_id: str, n: int, steps: int, backend: str = "numpy") -> dict[str, float] | None:
     """State bytes, resident and peak-resident growth per sub-env, measured in a subprocess
     (so that memory freed by earlier measurements cannot hide the growth). ``None`` where
     ``/proc`` is unavailable."""
     if not os.path.exists("/proc/self/status"):
         return None
-    cmd = [sys.executable, os.path.abspath(__file__), "--memory-child", f"{env_id},{n},{steps}"]
+    cmd = [sys.executable, os.path.abspath(__file__), "--memory-child", f"{env_id},{n},{steps},{backend}"]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True)
     return json.loads(out.stdout)
 
 
 # --------------------------------------------------------------------------- the benchmark
-def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int) -> dict[str, Any]:
+BACKEND_SPECS = ("numpy", "numba", "numba-threads")
+
+
+def default_backends() -> tuple[str, ...]:
+    """``numpy``, and the two Numba variants if Numba is installed."""
+    from uav_chase_env.core import numba_kernels
+
+    return BACKEND_SPECS if numba_kernels.available() else ("numpy",)
+
+
+def backend_kwargs(spec: str) -> dict[str, Any]:
+    """Env keyword arguments of a backend spec (``numba-threads``: one thread per core)."""
+    if spec == "numba-threads":
+        return {"backend": "numba", "threads": os.cpu_count() or 1}
+    return {"backend": spec}
+
+
+def _label(name: str, backend: str) -> str:
+    if backend == "numpy":
+        return name
+    if backend == "numba-threads":
+        return f"{name} [numba x{os.cpu_count()}]"
+    return f"{name} [numba]"
+
+
+def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int,
+                  backends: tuple[str, ...] = ("numpy",)) -> dict[str, Any]:
     """Time every configuration; returns a JSON-friendly dict of rows."""
     n_single = 600 if quick else 20_000
     warm_single = 100 if quick else 2_000
     rows: list[dict[str, Any]] = []
 
     def add(name: str, kind: str, n: int, sec_per_step: float, ref_sec_per_step: float | None,
-            episode: float | None = None) -> None:
+            episode: float | None = None, backend: str | None = None) -> None:
         per_env = sec_per_step / n
         rows.append({
+            "backend": backend,
             "mean_episode_steps": episode,
             "name": name,
             "kind": kind,
@@ -210,14 +249,18 @@ def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int) -> dict[str
     cp_make, ep = time_single(gym.make("CartPole-v1"), _single_actions(
         gym.make("CartPole-v1").action_space, n_single, 0), warm_single, repeats)
     add("CartPole-v1 gym.make", "single", 1, cp_make, None, ep)
-    for airframe, env_id in IDS.items():
-        raw = UAVChaseEnv(airframe=airframe)
-        t_raw, ep = time_single(raw, _single_actions(raw.action_space, n_single, 0), warm_single, repeats)
-        add(f"{airframe} raw", "single", 1, t_raw, cp_raw, ep)
-        made = gym.make(env_id)
-        t_make, ep = time_single(made, _single_actions(made.action_space, n_single, 0), warm_single,
-                                 repeats)
-        add(f"{airframe} gym.make", "single", 1, t_make, cp_make, ep)
+    for backend in backends:
+        if backend == "numba-threads":  # a single env steps serially whatever `threads` says
+            continue
+        for airframe, env_id in IDS.items():
+            raw = UAVChaseEnv(airframe=airframe, **backend_kwargs(backend))
+            t_raw, ep = time_single(raw, _single_actions(raw.action_space, n_single, 0), warm_single,
+                                    repeats)
+            add(_label(f"{airframe} raw", backend), "single", 1, t_raw, cp_raw, ep, backend)
+            made = gym.make(env_id, **backend_kwargs(backend))
+            t_make, ep = time_single(made, _single_actions(made.action_space, n_single, 0), warm_single,
+                                     repeats)
+            add(_label(f"{airframe} gym.make", backend), "single", 1, t_make, cp_make, ep, backend)
 
     # Vector envs: same N for CartPole's native vector env and ours.
     for n in sizes:
@@ -227,19 +270,28 @@ def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int) -> dict[str
         t_cp = time_vector(cp, _cycle(_vector_actions(cp.action_space, 64, 0), n_steps), warm, repeats)
         cp.close()
         add("CartPoleVectorEnv", "vector", n, t_cp, None)
-        for airframe, env_id in IDS.items():
-            env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
-            t = time_vector(env, _cycle(_vector_actions(env.action_space, 64, 0), n_steps), warm, repeats)
-            env.close()
-            add(f"{airframe} vector", "vector", n, t, t_cp)
+        for backend in backends:
+            if backend == "numba-threads" and n < PARALLEL_MIN_ENVS:
+                continue
+            for airframe, env_id in IDS.items():
+                env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                                   **backend_kwargs(backend))
+                t = time_vector(env, _cycle(_vector_actions(env.action_space, 64, 0), n_steps), warm,
+                                repeats)
+                env.close()
+                add(_label(f"{airframe} vector", backend), "vector", n, t, t_cp, None, backend)
 
     mem_n = max(sizes)
     memory = []
-    for airframe, env_id in IDS.items():
-        mem = memory_per_subenv(env_id, mem_n, 20 if quick else 200)
-        if mem is not None:
-            memory.append(dict(mem, airframe=airframe))
-    return {"machine": machine_info(), "quick": quick, "repeats": repeats, "rows": rows, "memory": memory}
+    for backend in backends:
+        if backend == "numba-threads":  # the same state as serial numba
+            continue
+        for airframe, env_id in IDS.items():
+            mem = memory_per_subenv(env_id, mem_n, 20 if quick else 200, backend)
+            if mem is not None:
+                memory.append(dict(mem, airframe=airframe, backend=backend))
+    return {"machine": machine_info(), "quick": quick, "repeats": repeats, "backends": list(backends),
+            "rows": rows, "memory": memory}
 
 
 def _cycle(items: list, n: int) -> list:
@@ -258,20 +310,21 @@ def format_table(result: dict[str, Any]) -> str:
         f"mode: {'quick' if result['quick'] else 'full'}, best of {result['repeats']} repeats",
         "episode: mean episode length [steps] while timing (single envs; each end costs a reset)",
         "",
-        f"{'configuration':<24} {'N':>6} {'env-steps/s':>14} {'us/env-step':>12} {'ours/CartPole':>14}"
+        f"{'configuration':<32} {'N':>6} {'env-steps/s':>14} {'us/env-step':>12} {'ours/CartPole':>14}"
         f" {'episode':>8}",
-        "-" * 83,
+        "-" * 91,
     ]
     for r in result["rows"]:
         ratio = "" if r["ratio_vs_cartpole"] is None else f"{r['ratio_vs_cartpole']:.2f}x"
         ep = "" if r["mean_episode_steps"] is None else f"{r['mean_episode_steps']:.0f}"
-        lines.append(f"{r['name']:<24} {r['num_envs']:>6} {r['env_steps_per_s']:>14,.0f} "
+        lines.append(f"{r['name']:<32} {r['num_envs']:>6} {r['env_steps_per_s']:>14,.0f} "
                      f"{r['us_per_env_step']:>12.3f} {ratio:>14} {ep:>8}")
     lines.append("")
     for mem in result["memory"]:
         lines.append(
-            f"memory ({mem['airframe']}, N={mem['n']}): state {mem['state_bytes_per_env'] / 1024:.1f} KiB "
-            f"per sub-env; resident growth {mem['rss_growth_bytes_per_env'] / 1024:.1f} KiB, "
+            f"memory ({_label(mem['airframe'], mem.get('backend', 'numpy'))}, N={mem['n']}): "
+            f"state {mem['state_bytes_per_env'] / 1024:.1f} KiB per sub-env; "
+            f"resident growth {mem['rss_growth_bytes_per_env'] / 1024:.1f} KiB, "
             f"peak {mem['peak_growth_bytes_per_env'] / 1024:.1f} KiB per sub-env"
         )
     return "\n".join(lines)
@@ -287,6 +340,19 @@ def _parse_sizes(text: str) -> tuple[int, ...]:
     return sizes
 
 
+def _parse_backends(text: str) -> tuple[str, ...]:
+    from uav_chase_env.core import numba_kernels
+
+    names = tuple(t.strip() for t in text.split(",") if t.strip())
+    bad = [b for b in names if b not in BACKEND_SPECS]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(
+            f"--backends must be a comma-separated subset of {BACKEND_SPECS}, got {text!r}")
+    if any(b != "numpy" for b in names) and not numba_kernels.available():
+        raise argparse.ArgumentTypeError("--backends numba: Numba is not installed (pip install numba)")
+    return names
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = _OneLineParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="few steps, N in {1, 64}: a smoke run")
@@ -294,11 +360,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", type=_parse_sizes, default=None,
                         help="comma-separated vector sizes (default 1,64,1024,4096,8192; quick 1,64)")
     parser.add_argument("--repeats", type=int, default=None, help="repeats per measurement (best kept)")
-    parser.add_argument("--memory-child", help=argparse.SUPPRESS)  # internal: ID,N,STEPS
+    parser.add_argument("--backends", type=_parse_backends, default=None,
+                        help="comma-separated backends to time (default numpy, plus numba if "
+                             "installed)")
+    parser.add_argument("--memory-child", help=argparse.SUPPRESS)  # internal: ID,N,STEPS,BACKEND
     args = parser.parse_args(argv)
     if args.memory_child:
-        env_id, n, steps = args.memory_child.rsplit(",", 2)
-        print(json.dumps(_memory_child(env_id, int(n), int(steps))))
+        env_id, n, steps, backend = args.memory_child.rsplit(",", 3)
+        print(json.dumps(_memory_child(env_id, int(n), int(steps), backend)))
         return 0
     sizes = args.sizes or (QUICK_SIZES if args.quick else FULL_SIZES)
     repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
@@ -308,7 +377,7 @@ def main(argv: list[str] | None = None) -> int:
         parent = os.path.dirname(os.path.abspath(args.json))
         if not os.path.isdir(parent):
             parser.error(f"--json: directory {parent!r} does not exist")
-    result = run_benchmark(args.quick, sizes, repeats)
+    result = run_benchmark(args.quick, sizes, repeats, args.backends or default_backends())
     print(format_table(result))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:

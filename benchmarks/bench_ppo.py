@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/bench_ppo.py [--env HoverChase-v0] [--n-envs 32] [--timesteps 65536]
         [--vec-env native|dummy|subproc] [--net 64 64] [--threads 1] [--init RUN_DIR]
+        [--backend numpy|numba]
 
 Trains PPO with the hover hyperparameters of ``train/hyperparams/ppo.yml`` (network from
 ``--net``) behind ``VecMonitor`` + ``VecNormalize`` exactly as ``train.train`` does, and times
@@ -15,7 +16,8 @@ The env share depends on how often episodes end: a reset costs about as much as 
 steps, and a fresh policy loses the prey within a few seconds. ``--init RUN_DIR`` continues
 training a trained agent (its model, network and VecNormalize statistics) so the measurement is
 that of a training run in its steady state (episodes of the full 400 steps). The mean episode
-length is reported with the fraction.
+length is reported with the fraction. ``--backend`` picks the env's backend (``numba``: the
+compiled kernels of the ``fast`` extra).
 """
 
 from __future__ import annotations
@@ -52,11 +54,11 @@ class _Timed(VecEnvWrapper):
 
 
 def bench(env: str, n_envs: int, timesteps: int, kind: str, net: list[int], seed: int = 0,
-          init: str | None = None) -> dict:
+          init: str | None = None, backend: str = "numpy") -> dict:
     hp = load_hyperparams("ppo", env)
     hp["policy_kwargs"] = dict(hp.get("policy_kwargs") or {}, net_arch=net)
     hp.pop("env_mix", None)  # one setting: the default env
-    inner = make_vec_env(env, n_envs, seed=seed, kind=kind)
+    inner = make_vec_env(env, n_envs, seed=seed, kind=kind, env_kwargs={"backend": backend})
     timed = inner if kind == "native" else _Timed(inner)
     monitor = VecMonitor(timed)
     if init is not None:
@@ -72,7 +74,8 @@ def bench(env: str, n_envs: int, timesteps: int, kind: str, net: list[int], seed
     env_s = timed.step_seconds
     lengths = [ep["l"] for ep in model.ep_info_buffer]
     venv.close()
-    return {"env": env, "vec_env": kind, "n_envs": n_envs, "timesteps": int(model.num_timesteps),
+    return {"env": env, "backend": backend, "vec_env": kind, "n_envs": n_envs,
+            "timesteps": int(model.num_timesteps),
             "n_steps": model.n_steps, "net": net, "init": init, "wall_s": round(wall, 2),
             "env_step_s": round(env_s, 3), "env_fraction": round(env_s / wall, 4),
             "steps_per_s": round(model.num_timesteps / wall),
@@ -88,13 +91,16 @@ def main() -> None:
     p.add_argument("--net", type=int, nargs="+", default=[64, 64])
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--init", help="continue training this run folder's agent (steady-state measurement)")
+    p.add_argument("--backend", default="numpy", choices=["numpy", "numba"], help="the env's backend")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     results = []
     for kind in args.vec_env:
-        r = bench(args.env, args.n_envs, args.timesteps, kind, args.net, init=args.init)
+        r = bench(args.env, args.n_envs, args.timesteps, kind, args.net, init=args.init,
+                  backend=args.backend)
         results.append(r)
-        print(f"{kind:8s} n_envs={r['n_envs']} {r['timesteps']} steps in {r['wall_s']:.1f} s "
+        print(f"{kind:8s} {args.backend:5s} n_envs={r['n_envs']} {r['timesteps']} steps "
+              f"in {r['wall_s']:.1f} s "
               f"({r['steps_per_s']} steps/s): env stepping {r['env_step_s']:.2f} s = "
               f"{100 * r['env_fraction']:.1f}% of training time "
               f"(mean episode length {r['mean_episode_length']})")

@@ -72,7 +72,7 @@ def test_reward_and_evasive_kernels_scalar_equal_array():
     la = [_cols(n, -1, 1) for _ in range(3)]
     d, r, inside = reward.fov_cols(NUMPY, *c, prey[0], prey[1], math.tan(math.radians(60)))
     terms = reward.terms_cols(NUMPY, d, r, inside, c[2], a, la, 25.0, 25.0)
-    opt = scenarios.validate_options("evasive", {})
+    opt = scenarios.evasive_params(scenarios.validate_options("evasive", {}))
     ev = scenarios.evasive_prey_cols(NUMPY, *prey, c[0], c[1], 3.7, 0.4, 1.1, 0.1, opt)
     for i in range(n):
         ds, rs, ins = reward.fov_cols(SCALAR, *(x[i].item() for x in c), prey[0][i].item(), prey[1][i].item(),

@@ -1,5 +1,7 @@
 """The native vector env reproduces SyncVectorEnv of the single env exactly, across autoresets."""
 
+import importlib.util
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -26,13 +28,17 @@ def _pair(env_id, kwargs, mode, n):
     return vec, sync
 
 
+_NUMBA = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba not installed")
+
+
+@pytest.mark.parametrize("backend", ["numpy", pytest.param("numba", marks=_NUMBA)])
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next", "same"])
 @pytest.mark.parametrize(
     "env_id, kwargs", CONFIGS, ids=["hover", "fw", "fw-evasive-gated", "random-wind", "stopgo"]
 )
-def test_matches_sync_vector_env_across_autoresets(env_id, kwargs, mode):
+def test_matches_sync_vector_env_across_autoresets(env_id, kwargs, mode, backend):
     n = 3
-    vec, sync = _pair(env_id, kwargs, mode, n)
+    vec, sync = _pair(env_id, dict(kwargs, backend=backend), mode, n)
     assert isinstance(vec.unwrapped, UAVChaseVectorEnv)
     assert vec.metadata["autoreset_mode"] == mode
     o1, i1 = vec.reset(seed=7)

@@ -19,6 +19,7 @@ import numpy as np
 
 AIRFRAMES = ("hover", "fixed_wing")
 SCENARIOS = ("paper", "random", "stop_and_go", "evasive", "replay")
+BACKENDS = ("numpy", "numba")
 REWARD_TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 
 #: Default reward weights. ``in_view`` (+1 per step the prey is inside the footprint) is the
@@ -112,6 +113,12 @@ class ChaseConfig:
         obs_pos_bound: relative positions in the observation are clipped to +- this [m].
         obs_vel_bound: velocities in the observation are clipped to +- this [m/s].
         obs_age_cap: ages in the observation are clipped to this [s].
+        backend: ``"numpy"`` (the reference) or ``"numba"`` (compiled kernels, several times
+            faster, needs the ``fast`` extra; agrees with ``"numpy"`` up to the rounding of
+            NumPy's SIMD transcendental functions, see ``core.numba_kernels``).
+        threads: threads the ``numba`` backend may use to step a vector env of 256 or more
+            sub-envs (Numba's thread pool, at most ``NUMBA_NUM_THREADS``); results do not
+            depend on it. 1 steps serially.
     """
 
     airframe: str = "hover"
@@ -150,6 +157,8 @@ class ChaseConfig:
     obs_pos_bound: float = 1000.0
     obs_vel_bound: float = 100.0
     obs_age_cap: float = 10.0
+    backend: str = "numpy"
+    threads: int = 1
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -221,6 +230,18 @@ class ChaseConfig:
             raise bad("airframe", f"must be one of {AIRFRAMES}")
         if self.scenario not in SCENARIOS:
             raise bad("scenario", f"must be one of {SCENARIOS}")
+        if self.backend not in BACKENDS:
+            raise bad("backend", f"must be one of {BACKENDS}")
+        if self.backend == "numba":
+            from uav_chase_env.core import numba_kernels
+
+            numba_kernels.require()
+        threads = self.threads
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+            raise bad("threads", "must be an integer >= 1")
+        object.__setattr__(self, "threads", int(self.threads))
+        if self.threads > 1 and self.backend != "numba":
+            raise bad("threads", "more than one thread needs backend='numba'")
         if self.dt <= 0:
             raise bad("dt", "must be > 0")
         for name in ("delay", "delay_jitter"):

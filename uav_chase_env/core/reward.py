@@ -40,17 +40,24 @@ def fov_geometry(chaser_pos: np.ndarray, prey_pos: np.ndarray, tan_half_fov: flo
                     prey_pos[:, 1], tan_half_fov)
 
 
-def terms_cols(xp, d, r, in_fov, z, a, last_a, alt_min, alt_band) -> dict:
-    """The raw reward terms in column form; ``a`` and ``last_a`` are 3-tuples of columns."""
+def term_values_cols(xp, d, r, in_fov, z, a, last_a, alt_min, alt_band) -> tuple:
+    """The raw reward terms in column form, a tuple in ``TERMS`` order (``a`` and ``last_a`` are
+    3-tuples of columns). A tuple, not a dict, so that it also compiles with Numba."""
     ratio = d / r
     jx, jy, jz = a[0] - last_a[0], a[1] - last_a[1], a[2] - last_a[2]
-    return {
-        "in_view": xp.to_float(in_fov),
-        "fov_cost": -xp.minimum(2.0 * ratio * ratio, J_CAP),
-        "altitude": -(z - alt_min) / alt_band,
+    return (
+        xp.to_float(in_fov),
+        -xp.minimum(2.0 * ratio * ratio, J_CAP),
+        -(z - alt_min) / alt_band,
         # (x + z) + y: the summation order of the earlier einsum, kept so results are unchanged
-        "smoothness": -((jx * jx + jz * jz) + jy * jy) / 12.0,
-    }
+        -((jx * jx + jz * jz) + jy * jy) / 12.0,
+    )
+
+
+def terms_cols(xp, d, r, in_fov, z, a, last_a, alt_min, alt_band) -> dict:
+    """The raw reward terms in column form, ``{name: column}`` (see :func:`term_values_cols`)."""
+    return dict(zip(TERMS, term_values_cols(xp, d, r, in_fov, z, a, last_a, alt_min, alt_band),
+                    strict=True))
 
 
 def reward_terms(d, r, in_fov, z, action, last_action, alt_min, alt_band) -> dict[str, np.ndarray]:

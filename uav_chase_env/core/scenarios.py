@@ -309,8 +309,20 @@ def evasive_init(keys: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, 
     return vel, weave
 
 
-def evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, opt):
-    """Acceleration ``(ax, ay)`` of the evasive prey in column form (see ``core.ops``)."""
+#: The evasive prey's numeric options, in the order of :func:`evasive_params`.
+EVASIVE_PARAMS = ("accel_max", "cruise_speed", "react_radius", "brake_radius", "v_max")
+
+
+def evasive_params(opt: Mapping[str, Any]) -> tuple[float, ...]:
+    """The tuple of floats the evasive column functions take (``EVASIVE_PARAMS`` of ``opt``):
+    plain numbers, so that the functions also compile with Numba."""
+    return tuple(float(opt[k]) for k in EVASIVE_PARAMS)
+
+
+def evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, prm):
+    """Acceleration ``(ax, ay)`` of the evasive prey in column form (see ``core.ops``);
+    ``prm`` is :func:`evasive_params` of the scenario options."""
+    a_max, cruise_speed, react_radius, brake_radius = prm[0], prm[1], prm[2], prm[3]
     dx, dy = ppx - cx, ppy - cy
     dist = xp.hypot(dx, dy)
     speed = xp.hypot(pvx, pvy)
@@ -320,17 +332,16 @@ def evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, op
     fx = xp.where(moving, pvx / safe, dx / dsafe)
     fy = xp.where(moving, pvy / safe, dy / dsafe)
     lx, ly = -fy, fx
-    a_max = opt["accel_max"]
     side = xp.where(lx * dx + ly * dy >= 0, 1.0, -1.0)
     # Cruise: hold cruise speed, weave gently.
-    c_fwd = xp.clip(opt["cruise_speed"] - speed, -1.0, 1.0) * 0.5 * a_max
+    c_fwd = xp.clip(cruise_speed - speed, -1.0, 1.0) * 0.5 * a_max
     c_left = 0.4 * a_max * xp.sin(w_freq * time + w_phase)
     cruise_x, cruise_y = c_fwd * fx + c_left * lx, c_fwd * fy + c_left * ly
     flee_x = a_max * (0.8 * side * lx + 0.6 * fx)
     flee_y = a_max * (0.8 * side * ly + 0.6 * fy)
     b = -xp.minimum(a_max, speed / 0.1)
-    react = dist < opt["react_radius"]
-    brake = dist < opt["brake_radius"]
+    react = dist < react_radius
+    brake = dist < brake_radius
     ax = xp.where(brake, b * fx, xp.where(react, flee_x, cruise_x))
     ay = xp.where(brake, b * fy, xp.where(react, flee_y, cruise_y))
     return ax, ay
@@ -339,16 +350,18 @@ def evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, op
 def evasive_accel(prey_pos, prey_vel, chaser_xy, time, weave, opt) -> np.ndarray:
     """Acceleration ``(N, 2)`` of the evasive prey given the chaser's ground position."""
     ax, ay = evasive_accel_cols(NUMPY, prey_pos[:, 0], prey_pos[:, 1], prey_vel[:, 0], prey_vel[:, 1],
-                                chaser_xy[:, 0], chaser_xy[:, 1], time, weave[:, 0], weave[:, 1], opt)
+                                chaser_xy[:, 0], chaser_xy[:, 1], time, weave[:, 0], weave[:, 1],
+                                evasive_params(opt))
     return np.stack([ax, ay], -1)
 
 
-def evasive_prey_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, dt, opt):
-    """One step of eq. (1) for the evasive prey: new ``(px, py, vx, vy)``, speed-limited."""
-    ax, ay = evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, opt)
+def evasive_prey_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, dt, prm):
+    """One step of eq. (1) for the evasive prey: new ``(px, py, vx, vy)``, speed-limited
+    (``prm`` as in :func:`evasive_accel_cols`)."""
+    ax, ay = evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, prm)
     nvx, nvy = pvx + dt * ax, pvy + dt * ay
     sp = xp.hypot(nvx, nvy)
-    vmax = opt["v_max"]
+    vmax = prm[4]
     k = xp.where(sp > vmax, vmax / xp.maximum(sp, 1e-12), 1.0)
     return ppx + dt * pvx, ppy + dt * pvy, nvx * k, nvy * k
 

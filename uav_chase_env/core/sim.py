@@ -83,6 +83,8 @@ class Model:
         # Exogenous prey tracks are evaluated lazily (see ChaseState.W); the evasive prey is
         # integrated step by step and keeps its whole track.
         self.lazy = not self.evasive
+        self.numba = cfg.backend == "numba"
+        self.evasive_prm = scenarios.evasive_params(cfg.scenario_options) if self.evasive else ()
 
 
 class ChaseState:
@@ -104,8 +106,10 @@ class ChaseState:
         # read (captures up to n + n_jitter samples back; at reset the P pre-roll samples).
         # With one sub-env the cost of a block is NumPy call overhead, not samples, so the
         # whole track is evaluated at reset (W = L), as it is for the evasive prey.
-        ring = m.lazy and n > 1
+        ring = m.lazy and (n > 1 or m.numba)  # compiled code has no call overhead to spare
         self.W = m.P + PREY_BLOCK + 1 if ring else m.L
+        if ring and m.numba:  # a power of two: compiled code wraps indices with a mask
+            self.W = 1 << (self.W - 1).bit_length()
         self.first_fill = m.P + PREY_BLOCK if ring else m.L
         self.prey = np.zeros((n, self.W, 4))
         self.prey_end = np.zeros(n, dtype=np.int64)
@@ -135,6 +139,16 @@ class ChaseState:
         self.weave = np.zeros((n, 2))
         self.wind = np.zeros((n, m.K + 1, 2)) if m.wind_on else None
         self.ar = np.arange(n)
+        # The compiled backend writes observations as it steps (core.numba_kernels.sim).
+        self.obs_buf = np.zeros((n, m.obs_dim), dtype=np.float32) if m.numba else None
+        self.obs_given = False  # whether obs_buf was handed to a caller (never written again)
+        if m.numba:  # ... and sub-env by sub-env, so one sub-env's ring and block are contiguous
+            self.ring = np.zeros((n, m.H, 6))  # a plain ring: slot (head + i) % H is i steps old
+            self.sense = np.zeros((n, self.block, sensing.BLOCK_COLS))
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Compiled-call caches are rebuilt on demand (a Numba typed dict cannot be pickled).
+        return {k: v for k, v in vars(self).items() if k not in ("_compiled", "_tables_cache")}
 
     @property
     def prey_pos(self) -> np.ndarray:
@@ -153,6 +167,13 @@ class ChaseState:
         return sum(v.nbytes for v in arrays)
 
 
+def _compiled():
+    """The compiled backend's module (imports Numba on first use)."""
+    from uav_chase_env.core.numba_kernels import sim as compiled_sim
+
+    return compiled_sim
+
+
 # --------------------------------------------------------------------------- reset
 def reset(
     state: ChaseState, model: Model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | None
@@ -161,6 +182,8 @@ def reset(
 
     ``track`` is a validated replay track (same for all of them) or ``None`` for the scenario.
     """
+    if model.numba:
+        return _compiled().reset(state, model, idx, keys, track)
     cfg, m = model.cfg, model
     k = keys.shape[0]
     state.key[idx] = keys
@@ -372,6 +395,8 @@ def _refill(state: ChaseState, model: Model, idx: np.ndarray, first_row: np.ndar
 # --------------------------------------------------------------------------- observation
 def observe(state: ChaseState, model: Model, out: np.ndarray | None = None) -> np.ndarray:
     """Observations ``(N, D)`` float32 of the current state (see ``observation``)."""
+    if model.numba:
+        return _compiled().observe(state, model, out)
     m = model
     n = state.n
     if n == 1 and out is None:
@@ -484,7 +509,7 @@ def _advance(xp, m: Model, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_
     wp = (cx + p.max_offset * a[0], cy + p.max_offset * a[1], p.mid_band + p.half_band * a[2])
     if prey_next is None:  # the evasive prey reacts to where the chaser is now
         prey_next = scenarios.evasive_prey_cols(xp, *prey_now, cx, cy, t * m.dt, *weave, m.dt,
-                                                cfg.scenario_options)
+                                                m.evasive_prm)
     w = (None, None) if wind is None else wind
     if fw is not None:
         npx, npy, npz, spd, head, nvz = chaser.fixed_wing_cols(
@@ -516,6 +541,8 @@ def step(
     Returns:
         reward ``(N,)``, terminated ``(N,)``, truncated ``(N,)`` and the info arrays.
     """
+    if model.numba:
+        return _compiled().step(state, model, action)
     m = model
     ar, t = state.ar, state.t
     i_now = m.P + t
@@ -596,6 +623,8 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
     Returns:
         reward, terminated, truncated (Python scalars) and the single env's info dict.
     """
+    if model.numba:
+        return _compiled().step_single(state, model, action)
     m = model
     t = int(state.t[0])
     i_now = m.P + t
@@ -680,7 +709,8 @@ def reset_info(state: ChaseState, model: Model, idx: np.ndarray | None = None) -
         "in_fov": inside,
         "fov_radius": r,
         "distance": d,
-        "measurement_valid": state.ring[state.head, _SLOT_VALID, ar] > 0,
+        "measurement_valid": (state.ring[ar, state.head, _SLOT_VALID] if m.numba
+                              else state.ring[state.head, _SLOT_VALID, ar]) > 0,
         "waypoint": state.waypoint[ar],
         "time": state.t[ar] * m.dt,
         "reward_terms": {name: zeros.copy() for name in reward.TERMS},

@@ -145,7 +145,7 @@ class UAVChaseVectorEnv(VectorEnv):
         self._autoreset[idx] = False
         self._started = True
         sim.observe(self._state, self._model, out=self._obs)
-        info = self._with_masks(sim.reset_info(self._state, self._model))
+        info = self._add_masks(sim.reset_info(self._state, self._model))
         return self._obs.copy(), info
 
     def _reset_subset(self, idx: np.ndarray) -> None:
@@ -165,6 +165,8 @@ class UAVChaseVectorEnv(VectorEnv):
             bad = np.flatnonzero(st.t >= st.ep_len).tolist()
             raise RuntimeError(f"sub-envs {bad} are past the end of their episode: reset them first")
         rew, term, trunc, info = sim.step(st, m, a)
+        if not m.numba:  # the reference's info arrays alias the state: copy before editing
+            info = _copy_info(info)
         mode = self.autoreset_mode
         if mode == AutoresetMode.NEXT_STEP:
             pending = self._autoreset
@@ -177,12 +179,12 @@ class UAVChaseVectorEnv(VectorEnv):
                 term[idx] = False
                 trunc[idx] = False
             self._autoreset = term | trunc
-            obs = sim.observe(st, m, out=self._obs).copy()
-            info = self._with_masks(info)
+            obs = sim.observe(st, m)
+            info = self._add_masks(info)
         elif mode == AutoresetMode.SAME_STEP:
             done = term | trunc
-            obs = sim.observe(st, m, out=self._obs).copy()
-            info = self._with_masks(info)
+            obs = sim.observe(st, m)
+            info = self._add_masks(info)
             if done.any():
                 idx = np.flatnonzero(done)
                 final_obs = np.full(self.num_envs, None, dtype=object)
@@ -196,12 +198,13 @@ class UAVChaseVectorEnv(VectorEnv):
                 info["final_obs"], info["_final_obs"] = final_obs, done.copy()
                 info["final_info"], info["_final_info"] = final_info, done.copy()
         else:
-            obs = sim.observe(st, m, out=self._obs).copy()
-            info = self._with_masks(info)
+            obs = sim.observe(st, m)
+            info = self._add_masks(info)
         return obs, rew, term, trunc, info
 
-    def _with_masks(self, info: dict[str, Any]) -> dict[str, Any]:
-        out = _copy_info(info)
+    def _add_masks(self, info: dict[str, Any]) -> dict[str, Any]:
+        """Gymnasium's ``_key`` masks (every sub-env has every key), added in place."""
+        out = info
         for key in list(out):
             out["_" + key] = self._masks
         terms = out["reward_terms"]
@@ -292,12 +295,11 @@ def _copy_info(info: dict[str, Any]) -> dict[str, Any]:
 
 
 def _overwrite(info: dict[str, Any], part: dict[str, Any], idx: np.ndarray) -> None:
-    """Write the reset info of sub-envs ``idx`` into the batch info (arrays copied first)."""
+    """Write the reset info of sub-envs ``idx`` into the batch info, in place (its arrays are
+    this step's own: copies of the reference's, or the compiled backend's fresh blocks)."""
     for k, v in part.items():
         if k == "reward_terms":
             for name, arr in v.items():
-                info["reward_terms"][name] = info["reward_terms"][name].copy()
                 info["reward_terms"][name][idx] = arr
         else:
-            info[k] = np.array(info[k], copy=True)
             info[k][idx] = v

@@ -1,0 +1,163 @@
+"""The compiled backend: same episodes as the NumPy reference up to rounding, exact within itself.
+
+(Exactness of the compiled vector env against SyncVectorEnv of compiled single envs, across
+autoresets, is in ``test_vector_env.py``, parametrised over both backends.)
+"""
+
+import copy
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from uav_chase_env import ChaseConfig
+from uav_chase_env.core import numba_kernels
+
+from .conftest import FIXED, HOVER
+
+pytest.importorskip("numba")
+
+TRACK = np.cumsum(np.random.default_rng(3).normal(0.0, 1.0, (300, 2)), axis=0)
+
+CASES = [
+    (HOVER, {}),
+    (FIXED, {}),
+    (HOVER, {"scenario": "random", "dropout_prob": 0.1, "dropout_burst_mean": 0.5, "fov_gated": True,
+             "delay_jitter": 0.2}),
+    (FIXED, {"scenario": "stop_and_go", "lost_time": float("inf")}),
+    (FIXED, {"scenario": "evasive", "wind_speed": 3.0, "gust_std": 1.0}),
+    (HOVER, {"scenario": "replay", "prey_trajectory": TRACK, "init_offset": 10.0,
+             "init_heading_range": 30.0, "init_speed_range": 3.0, "delay": 1.0}),
+]
+IDS = ["hover", "fw", "random-dropout-gated-jitter", "fw-stopgo", "fw-evasive-wind", "replay-init"]
+
+
+def _rollout(env_id, kwargs, backend, n=3, steps=300):
+    vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend=backend,
+                       **kwargs)
+    actions = np.random.default_rng(1).uniform(-1.2, 1.2, (steps, n, 3))
+    obs, _ = vec.reset(seed=11)
+    out = {"obs": [obs], "reward": [], "done": [], "distance": [], "prey": []}
+    for a in actions:
+        obs, rew, term, trunc, info = vec.step(a)
+        out["obs"].append(obs)
+        out["reward"].append(rew)
+        out["done"].append(term | trunc)
+        out["distance"].append(info["distance"])
+        out["prey"].append(info["prey_pos"])
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.mark.parametrize("env_id, kwargs", CASES, ids=IDS)
+def test_agrees_with_the_numpy_reference(env_id, kwargs):
+    ref = _rollout(env_id, kwargs, "numpy")
+    fast = _rollout(env_id, kwargs, "numba")
+    assert ref["done"].sum() >= 1 or kwargs.get("lost_time") == float("inf")
+    np.testing.assert_array_equal(fast["done"], ref["done"])  # same episodes, same autoresets
+    # The prey's route is integer- and libm-exact; what differs is an ulp of NumPy's SIMD
+    # log1p / hypot / arctan2 now and then, which the stable dynamics do not amplify.
+    np.testing.assert_allclose(fast["prey"], ref["prey"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast["distance"], ref["distance"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fast["reward"], ref["reward"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fast["obs"], ref["obs"], rtol=1e-5, atol=1e-4)
+
+
+@pytest.mark.parametrize("how", ["pickle", "deepcopy"])
+def test_copies_continue_identically(how):
+    env = gym.make(FIXED, backend="numba", dropout_prob=0.1)
+    env.reset(seed=3)
+    for _ in range(40):
+        env.step(env.action_space.sample())
+    twin = pickle.loads(pickle.dumps(env)) if how == "pickle" else copy.deepcopy(env)
+    a = np.random.default_rng(0).uniform(-1, 1, (60, 3)).astype(np.float32)
+    for x in a:
+        r1, r2 = env.step(x), twin.step(x)
+        np.testing.assert_array_equal(r1[0], r2[0])
+        assert r1[1:4] == r2[1:4]
+        if r1[2] or r1[3]:
+            break
+
+
+@pytest.mark.parametrize("env_id", [HOVER, FIXED])
+def test_passes_the_gymnasium_checker(env_id):
+    env = gym.make(env_id, backend="numba", scenario="random").unwrapped
+    check_env(env, skip_render_check=True)
+
+
+def test_single_env_info_types_match_the_reference():
+    infos = []
+    for backend in ("numpy", "numba"):
+        env = gym.make(HOVER, backend=backend)
+        env.reset(seed=0)
+        out = env.step(np.zeros(3, dtype=np.float32))
+        infos.append(out)
+    (o1, r1, te1, tr1, i1), (o2, r2, te2, tr2, i2) = infos
+    assert type(r1) is type(r2) and type(te1) is type(te2) and type(tr1) is type(tr2)
+    assert i1.keys() == i2.keys()
+    for k in i1:
+        assert type(i1[k]) is type(i2[k]), k
+        if isinstance(i1[k], np.ndarray):
+            assert i1[k].shape == i2[k].shape and i1[k].dtype == i2[k].dtype, k
+    assert i1["reward_terms"].keys() == i2["reward_terms"].keys()
+
+
+def test_unknown_backend_is_rejected():
+    with pytest.raises(ValueError, match="backend"):
+        ChaseConfig(backend="cuda")
+
+
+def test_missing_numba_is_a_clear_error(monkeypatch):
+    monkeypatch.setattr(numba_kernels, "available", lambda: False)
+    with pytest.raises(ValueError, match=r"backend='numba'.*pip install"):
+        ChaseConfig(backend="numba")
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"airframe": "fixed_wing", "scenario": "evasive", "fov_gated": True,
+                                         "wind_speed": 1.0, "lost_time": float("inf")}])
+def test_constants_cross_into_compiled_code_unchanged(kwargs):
+    from uav_chase_env.core import sim
+    from uav_chase_env.core.numba_kernels import sim as compiled_sim
+
+    cfg = ChaseConfig.from_kwargs(**dict(kwargs, backend="numba"))
+    model = sim.Model(cfg)
+    state = sim.ChaseState(model, 2)
+    cm = compiled_sim.compiled(model, state)
+    p, c, evasive = compiled_sim._unpack(cm.cf, cm.ci)
+    assert tuple(c) == tuple(cm.c)
+    assert tuple(p) == tuple(getattr(model.cp, f) for f in compiled_sim.ChaserTuple._fields)
+    assert evasive == (model.evasive_prm or (0.0,) * 5)
+
+
+@pytest.mark.parametrize("env_id", [HOVER, FIXED])
+def test_threads_do_not_change_results(env_id):
+    # 300 sub-envs: enough for the threaded kernels (numba_kernels.PARALLEL_MIN_ENVS).
+    n = numba_kernels.PARALLEL_MIN_ENVS + 44
+    runs = []
+    for threads in (1, 2):
+        vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                           backend="numba", threads=threads, lost_time=0.5,
+                           episode_seconds=2.0)
+        obs, _ = vec.reset(seed=5)
+        out = [obs]
+        rng = np.random.default_rng(2)
+        ended = 0
+        for _ in range(60):
+            obs, rew, term, trunc, info = vec.step(rng.uniform(-1, 1, (n, 3)))
+            out += [obs, rew, term, trunc, info["prey_pos"]]
+            ended += int((term | trunc).sum())
+        runs.append(out)
+        assert ended >= 2 * n  # all sub-envs reset together: the threaded reset kernel ran
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("kwargs, msg", [
+    ({"threads": 0}, "invalid threads=0"),
+    ({"threads": 1.5}, "invalid threads=1.5"),
+    ({"threads": 2}, "needs backend='numba'"),
+])
+def test_bad_threads_are_rejected(kwargs, msg):
+    with pytest.raises(ValueError, match=msg):
+        ChaseConfig(**kwargs)
