@@ -1,6 +1,7 @@
 """The benchmark script runs end to end in --quick mode (no timing assertions: timings are the
 machine's business, the script's correctness is ours)."""
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -19,7 +20,7 @@ def _run(*args, timeout=120):
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "bench.json"
-    proc = _run("--quick", "--sizes", "1,8", "--json", str(out))
+    proc = _run("--quick", "--sizes", "1,8,256", "--json", str(out), timeout=240)
     return proc, out
 
 
@@ -43,11 +44,30 @@ def test_quick_run_prints_table_and_writes_json(quick):
             assert r["ratio_vs_cartpole"] > 0
     assert data["machine"]["numpy"] and data["machine"]["cores"] >= 1
     for mem in data["memory"]:
-        assert mem["n"] == 8 and mem["state_bytes_per_env"] > 0
+        assert mem["n"] == 256 and mem["state_bytes_per_env"] > 0
+    if importlib.util.find_spec("numba") is not None:  # the compiled backend, serial and threaded
+        assert data["backends"] == ["numpy", "numba", "numba-threads"]
+        assert ("hover gym.make [numba]", 1) in names and ("fixed_wing vector [numba]", 8) in names
+        threaded = {n for name, n in names if name.endswith("x" + str(data["machine"]["cores"]) + "]")}
+        assert threaded == {256}  # only vector envs big enough for the thread pool
+        assert {m["backend"] for m in data["memory"]} == {"numpy", "numba"}
 
 
-def test_bad_arguments_exit_nonzero_with_one_line():
-    proc = _run("--sizes", "0,abc")
+@pytest.mark.parametrize("args, flag", [(("--sizes", "0,abc"), "--sizes"),
+                                        (("--backends", "numpy,cuda"), "--backends")])
+def test_bad_arguments_exit_nonzero_with_one_line(args, flag):
+    proc = _run(*args)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "--sizes" in lines[0] and "Traceback" not in proc.stderr
+    assert len(lines) == 1 and flag in lines[0] and "Traceback" not in proc.stderr
+
+
+@pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba not installed")
+def test_numba_profile_runs():
+    script = SCRIPT.parent / "profile_numba.py"
+    proc = subprocess.run([sys.executable, str(script), "--n", "300", "--repeats", "1"],
+                          capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr
+    for what in ("vector step, 2 thread(s)", "step kernel alone, 1 thread(s)", "reset:",
+                 "sensing row", "observation"):
+        assert what in proc.stdout

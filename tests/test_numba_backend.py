@@ -161,3 +161,33 @@ def test_threads_do_not_change_results(env_id):
 def test_bad_threads_are_rejected(kwargs, msg):
     with pytest.raises(ValueError, match=msg):
         ChaseConfig(**kwargs)
+
+
+def test_compiled_float_modulo_is_numpys_bit_for_bit():
+    import numba
+
+    from uav_chase_env.core.numba_kernels import ops
+
+    mod = numba.njit(lambda a, b: ops.mod(a, b))
+    b = 2 * np.pi
+    rng = np.random.default_rng(4)
+    a = np.concatenate([rng.uniform(-3 * b, 3 * b, 20_000), rng.uniform(-1e-12, 1e-12, 1000),
+                        [0.0, -0.0, b, -b, 2 * b, -2 * b, np.nextafter(b, 0), np.nextafter(-b, 0),
+                         np.nextafter(2 * b, 0), -1e-300, 1e-300, np.inf, -np.inf, np.nan]])
+    got = np.array([mod(x, b) for x in a.tolist()])
+    with np.errstate(invalid="ignore"):  # inf % b is NaN
+        want = np.mod(a, b)
+    np.testing.assert_array_equal(got.view(np.int64)[~np.isnan(want)], want.view(np.int64)[~np.isnan(want)])
+    assert np.isnan(got[np.isnan(want)]).all()
+    for bb in (-b, 0.7):  # the fallback for other divisors
+        assert mod(1.3, bb) == 1.3 % bb
+
+
+def test_compiled_episode_keys_are_the_reference_keys():
+    from uav_chase_env.core import rng
+    from uav_chase_env.core.numba_kernels import rng as compiled_rng
+
+    g = np.random.default_rng(9)
+    base = g.integers(0, 2**63, 500, dtype=np.int64).astype(np.uint64)
+    ep = g.integers(0, 2**40, 500, dtype=np.int64).astype(np.uint64)
+    np.testing.assert_array_equal(compiled_rng.episode_keys(base, ep), rng.episode_keys(base, ep))

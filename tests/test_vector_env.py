@@ -95,12 +95,18 @@ def test_reset_mask_in_disabled_mode():
     np.testing.assert_array_equal(obs[0], so)
 
 
+_LAST_INF = np.zeros((4, 3), dtype=np.float32)
+_LAST_INF[3, 2] = np.inf
+
+
+@pytest.mark.parametrize("backend", ["numpy", pytest.param("numba", marks=_NUMBA)])
 @pytest.mark.parametrize(
     "actions, msg",
-    [(np.zeros((2, 3)), "shape"), (np.full((4, 3), np.nan), "NaN"), (np.zeros(3), "shape")],
+    [(np.zeros((2, 3)), "shape"), (np.full((4, 3), np.nan), "NaN"), (np.zeros(3), "shape"),
+     (_LAST_INF, "NaN or inf"), ([["a", 0, 0]] * 4, "numeric")],
 )
-def test_bad_batched_actions(actions, msg):
-    vec = UAVChaseVectorEnv(num_envs=4)
+def test_bad_batched_actions(actions, msg, backend):
+    vec = UAVChaseVectorEnv(num_envs=4, backend=backend)
     vec.reset(seed=0)
     before = vec.state.chaser_pos.copy()
     with pytest.raises(ValueError, match=msg):

@@ -134,8 +134,12 @@ def hover_step(
 
 
 # --------------------------------------------------------------------------- fixed wing
-def fixed_wing_cols(xp, p: ChaserParams, px, py, pz, speed, heading, vz, wx, wy, wz, windx=None, windy=None):
+def fixed_wing_cols(xp, p: ChaserParams, px, py, pz, speed, heading, vz, wx, wy, wz, windx=None, windy=None,
+                    cos_h=None, sin_h=None):
     """One step of the loitering autopilot in column form (see ``core.ops``).
+
+    ``cos_h``, ``sin_h``: ``cos(heading)`` and ``sin(heading)`` if the caller has them (the
+    compiled backend keeps them from the step before); computed here otherwise.
 
     Returns the new ``(px, py, pz, airspeed, heading, vertical speed)``.
     """
@@ -149,7 +153,7 @@ def fixed_wing_cols(xp, p: ChaserParams, px, py, pz, speed, heading, vz, wx, wy,
     # Speed loop: thrust acts along the flight path, so the position loop of (2) sees the
     # along-track error (x_ref - x) . (cos psi, sin psi); the velocity loop gives the lag. A
     # waypoint behind (turning round) asks for v_min: the tightest turn the airframe can fly.
-    ch, sh = xp.cos(heading), xp.sin(heading)
+    ch, sh = (xp.cos(heading), xp.sin(heading)) if cos_h is None else (cos_h, sin_h)
     v_cmd = xp.clip(p.inv_tau_x * (ex * ch + ey * sh), p.v_min, p.v_max)
     dv = xp.clip(p.inv_tau_v * (v_cmd - speed), -p.a_max, p.a_max)
     npx = px + dt * speed * ch

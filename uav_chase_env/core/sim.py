@@ -46,6 +46,10 @@ SENSING_BLOCK_ROWS = 32
 #: Prey-track samples evaluated per refill (exogenous scenarios), for the same reasons.
 PREY_BLOCK = 32
 
+#: The compiled backend has no call overhead to amortise: short blocks waste fewer draws at
+#: the end of an episode (the values do not depend on the block size).
+COMPILED_BLOCK = 8
+
 
 class Model:
     """Everything derived from a config once: sizes, constants, observation bounds."""
@@ -107,10 +111,11 @@ class ChaseState:
         # With one sub-env the cost of a block is NumPy call overhead, not samples, so the
         # whole track is evaluated at reset (W = L), as it is for the evasive prey.
         ring = m.lazy and (n > 1 or m.numba)  # compiled code has no call overhead to spare
-        self.W = m.P + PREY_BLOCK + 1 if ring else m.L
+        self.prey_block = COMPILED_BLOCK if m.numba else PREY_BLOCK
+        self.W = m.P + self.prey_block + 1 if ring else m.L
         if ring and m.numba:  # a power of two: compiled code wraps indices with a mask
             self.W = 1 << (self.W - 1).bit_length()
-        self.first_fill = m.P + PREY_BLOCK if ring else m.L
+        self.first_fill = m.P + self.prey_block if ring else m.L
         self.prey = np.zeros((n, self.W, 4))
         self.prey_end = np.zeros(n, dtype=np.int64)
         self.in_fov_hist = np.ones((n, self.W), dtype=bool)  # same ring
@@ -128,7 +133,7 @@ class ChaseState:
         self.head = 0
         self.obs_work = np.zeros((m.obs_dim, n))  # float64 scratch of `observe` (transposed)
         self.rel = np.zeros((4, n))  # (chaser x, chaser y, 0, 0) scratch of `observe`
-        self.block = SENSING_BLOCK_ROWS
+        self.block = COMPILED_BLOCK if m.numba else SENSING_BLOCK_ROWS
         self.sense = np.zeros((sensing.BLOCK_COLS, n, self.block))  # column-major block
         self.sense_start = np.zeros(n, dtype=np.int64)  # row of sense[:, 0]
         self.drop_run = np.full(n, -1, dtype=np.int64)  # running end of dropout bursts
@@ -142,6 +147,7 @@ class ChaseState:
         # The compiled backend writes observations as it steps (core.numba_kernels.sim).
         self.obs_buf = np.zeros((n, m.obs_dim), dtype=np.float32) if m.numba else None
         self.obs_given = False  # whether obs_buf was handed to a caller (never written again)
+        self.fw_trig = np.zeros((n, 2)) if m.numba else None  # cos, sin of fw_heading
         if m.numba:  # ... and sub-env by sub-env, so one sub-env's ring and block are contiguous
             self.ring = np.zeros((n, m.H, 6))  # a plain ring: slot (head + i) % H is i steps old
             self.sense = np.zeros((n, self.block, sensing.BLOCK_COLS))
@@ -165,6 +171,15 @@ class ChaseState:
         arrays = [v for v in vars(self).values() if isinstance(v, np.ndarray)]
         arrays += list((self.route or {}).values()) + [t for t in self.replay_tables if t is not None]
         return sum(v.nbytes for v in arrays)
+
+
+def episode_keys(model: Model, base_keys: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
+    """``rng.episode_keys`` (compiled with the numba backend: the same integers)."""
+    if model.numba:
+        from uav_chase_env.core.numba_kernels import rng as compiled_rng
+
+        return compiled_rng.episode_keys(base_keys, episode_index)
+    return rng.episode_keys(base_keys, episode_index)
 
 
 def _compiled():
@@ -454,8 +469,13 @@ def _observe_one(state: ChaseState, m: Model) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- step
-def check_action(action: Any, n: int, batched: bool) -> np.ndarray:
-    """Validate an action (``(3,)`` or ``(N, 3)``) before any state changes; clip to [-1, 1]."""
+def check_action(action: Any, n: int, batched: bool, compiled: bool = False) -> np.ndarray:
+    """Validate an action (``(3,)`` or ``(N, 3)``) before any state changes; clip to [-1, 1].
+
+    ``compiled``: check and clip a float batch in one compiled pass (the numba backend)."""
+    if compiled and batched and isinstance(action, np.ndarray) and action.shape == (n, 3) \
+            and action.dtype in (np.float32, np.float64):
+        return _compiled().clip_actions(action)
     try:
         a = np.asarray(action, dtype=np.float64)
     except (TypeError, ValueError):
@@ -553,7 +573,7 @@ def step(
         need = i_now + 1 >= state.prey_end
         if need.any():
             idx = np.flatnonzero(need)
-            _fill_prey(state, m, idx, state.prey_end[idx], PREY_BLOCK)
+            _fill_prey(state, m, idx, state.prey_end[idx], state.prey_block)
         prey_next = state.prey[ar, (i_now + 1) % state.W].T
     fw = (state.fw_speed, state.fw_heading) if m.fixed_wing else None
     wind = state.wind[ar, t].T if m.wind_on else None
@@ -633,7 +653,7 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
         prey_now = state.prey[0, i_now].tolist()
     else:
         if i_now + 1 >= state.prey_end[0]:
-            _fill_prey(state, m, state.ar, state.prey_end.copy(), PREY_BLOCK)
+            _fill_prey(state, m, state.ar, state.prey_end.copy(), state.prey_block)
         prey_next = state.prey[0, (i_now + 1) % state.W].tolist()
     fw = (float(state.fw_speed[0]), float(state.fw_heading[0])) if m.fixed_wing else None
     wind = state.wind[0, t].tolist() if m.wind_on else None

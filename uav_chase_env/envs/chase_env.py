@@ -100,6 +100,11 @@ class UAVChaseEnv(gym.Env):
     ``prey_trajectory`` (a ``(K, 2)`` array or CSV path), which stays in force for later resets
     until another one is given.
 
+    ``backend="numba"`` (with the ``fast`` extra) steps the same model through compiled kernels
+    (``uav_chase_env.core.numba_kernels``): same episodes up to floating-point rounding of a few
+    transcendental functions, several times faster; ``threads=k`` lets a vector env of 256 or
+    more sub-envs use k of Numba's threads (results do not depend on it).
+
     ## Version history
 
     * v0: initial release.

@@ -149,7 +149,7 @@ class UAVChaseVectorEnv(VectorEnv):
         return self._obs.copy(), info
 
     def _reset_subset(self, idx: np.ndarray) -> None:
-        keys = rng.episode_keys(self._base_keys[idx], self._episode[idx])
+        keys = sim.episode_keys(self._model, self._base_keys[idx], self._episode[idx])
         sim.reset(self._state, self._model, idx, keys, self._track)
         if self.max_episode_steps is not None:
             self._state.ep_len[idx] = np.minimum(self._state.ep_len[idx], self.max_episode_steps)
@@ -159,7 +159,7 @@ class UAVChaseVectorEnv(VectorEnv):
     def step(self, actions):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = sim.check_action(actions, self.num_envs, batched=True)
+        a = sim.check_action(actions, self.num_envs, batched=True, compiled=self._model.numba)
         st, m = self._state, self._model
         if self.autoreset_mode == AutoresetMode.DISABLED and (st.t >= st.ep_len).any():
             bad = np.flatnonzero(st.t >= st.ep_len).tolist()

@@ -58,6 +58,17 @@ def sin(x):
 
 @numba.njit(inline="always", cache=True)
 def mod(a, b):
+    """Python's (and NumPy's) float ``a % b``: ``fmod``, plus ``b`` if the signs differ, and
+    +0.0 for a zero result. For ``b > 0`` and ``-b <= a < 2 b`` (the angle wraps of the fixed
+    wing) that is one exact comparison-and-add, without the C library call: ``a - b`` is exact
+    there (Sterbenz), and ``a + b`` is the very addition the C code performs."""
+    if b > 0.0:
+        if 0.0 <= a < b:
+            return a + 0.0  # -0.0 -> +0.0
+        if b <= a < 2.0 * b:
+            return a - b
+        if -b <= a < 0.0:
+            return a + b
     return a % b
 
 

@@ -16,6 +16,7 @@ _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
 _ONE = np.uint64(1)
+_STREAM_MUL = np.uint64(0xD1B54A32D192ED03)
 _TWO_M53 = 1.0 / 9007199254740992.0  # 2**-53
 
 
@@ -41,3 +42,18 @@ def uniform_at(key, salt, index):
 def stream_salt(stream: int) -> np.uint64:
     """The salt of ``stream`` (computed by the reference)."""
     return _ref.stream_salt(stream)
+
+
+@numba.njit(cache=True)
+def _episode_keys(base, ep, out):
+    for i in range(base.shape[0]):
+        out[i] = mix(mix(base[i] + _GOLDEN) ^ (ep[i] * _STREAM_MUL + _GOLDEN))
+
+
+def episode_keys(base_keys: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
+    """``core.rng.episode_keys`` of ``(M,)`` arrays, compiled (a few NumPy calls less per reset)."""
+    base = np.ascontiguousarray(base_keys, dtype=np.uint64)
+    ep = np.ascontiguousarray(episode_index, dtype=np.uint64)
+    out = np.empty(base.shape[0], dtype=np.uint64)
+    _episode_keys(base, ep, out)
+    return out

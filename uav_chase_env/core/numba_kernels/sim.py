@@ -143,7 +143,7 @@ class Compiled:
         w = model.weights
         self.c = c = Consts(
             dt=model.dt, H=model.H, n=model.n, P=model.P, K=model.K, L=model.L, W=state.W,
-            block=state.block, prey_block=ref.PREY_BLOCK, fixed_wing=model.fixed_wing,
+            block=state.block, prey_block=state.prey_block, fixed_wing=model.fixed_wing,
             evasive=model.evasive, gated=model.gated, wind_on=model.wind_on, tan=model.tan,
             alt_min=cfg.alt_min, alt_band=model.alt_band, alt_start=cfg.alt_start,
             n_lost=float(model.n_lost), w_in_view=w["in_view"], w_fov_cost=w["fov_cost"],
@@ -274,7 +274,7 @@ def _observe_one(i, out, ring, head, chaser_pos, chaser_vel, last_action, t, las
 
 # --------------------------------------------------------------------------- reset
 def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_vel,
-                  fw_speed, fw_heading, prey, prey_end, in_fov_hist, replay_id, tables, R, ring,
+                  fw_speed, fw_heading, fw_trig, prey, prey_end, in_fov_hist, replay_id, tables, R, ring,
                   head, sense_start, drop_run, last_valid_c, last_action, waypoint, oov, weave,
                   obs, low, high, cf, ci, sopt, plan, first_fill):
     salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
@@ -329,6 +329,7 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
         fw_heading[i] = hd
         vx, vy, vz = _fw_velocity_cols(ops, speed, hd, 0.0)
         chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = vx, vy, vz
+        fw_trig[i, 0], fw_trig[i, 1] = math.cos(hd), math.sin(hd)
         # FOV history: the pre-roll counts as in view.
         for s in range(W):
             in_fov_hist[i, s] = True
@@ -379,10 +380,13 @@ def _variants(kernel):
 
 _RESET = _variants(_reset_kernel)
 
+#: A reset costs tens of steps of one sub-env, so fewer of them pay for the thread pool.
+PARALLEL_MIN_RESETS = 32
 
-def _pick(cm: Compiled, kernels: dict, n: int):
+
+def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
     """The serial or the threaded kernel for ``n`` sub-envs (setting the pool's width)."""
-    if cm.threads > 1 and n >= PARALLEL_MIN_ENVS:
+    if cm.threads > 1 and n >= min_n:
         want = min(cm.threads, numba.config.NUMBA_NUM_THREADS)
         if numba.get_num_threads() != want:  # (per calling thread; the call is not free)
             numba.set_num_threads(want)
@@ -413,10 +417,10 @@ def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | N
     _own_obs_buffer(state)
     if track is not None and not m.lazy:  # a replay without lazy evaluation does not exist
         raise AssertionError("replay tracks are evaluated lazily")
-    _pick(cm, _RESET, idx.shape[0])(
+    _pick(cm, _RESET, idx.shape[0], PARALLEL_MIN_RESETS)(
         np.ascontiguousarray(idx, dtype=np.int64), np.ascontiguousarray(keys, dtype=np.uint64),
         ep_len_new, replay_new, state.t, state.ep_len, state.key, state.chaser_pos, state.chaser_vel,
-        state.fw_speed, state.fw_heading, state.prey, state.prey_end, state.in_fov_hist,
+        state.fw_speed, state.fw_heading, state.fw_trig, state.prey, state.prey_end, state.in_fov_hist,
         state.replay_id, cm_tables(state), cm.route(state), state.ring, state.head, state.sense_start,
         state.drop_run, state.last_valid_c, state.last_action, state.waypoint, state.oov,
         state.weave, state.obs_buf, m.obs_low64[:, 0], m.obs_high64[:, 0], cm.cf, cm.ci, cm.sopt,
@@ -434,7 +438,7 @@ def _own_obs_buffer(state) -> None:
 
 
 # --------------------------------------------------------------------------- step
-def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_heading, prey,
+def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_heading, fw_trig, prey,
                  prey_end, in_fov_hist, replay_id, tables, R, ring, head, sense, sense_start,
                  drop_run, last_valid_c, last_action, waypoint, oov, weave, wind, obs, low, high,
                  fout, bout, cf, ci, sopt, plan):
@@ -465,16 +469,23 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
             qx, qy, qvx, qvy = prey[i, s, 0], prey[i, s, 1], prey[i, s, 2], prey[i, s, 3]
         # Chaser.
         if c.fixed_wing:
+            # cos/sin of the heading were computed for the velocity at the step before (or at
+            # reset): the same values fixed_wing_cols would compute.
+            ch, sh = fw_trig[i, 0], fw_trig[i, 1]
             if c.wind_on:
                 npx, npy, npz, spd, hd, nvz = _fixed_wing_cols(
                     ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz,
-                    wind[i, ti, 0], wind[i, ti, 1])
+                    wind[i, ti, 0], wind[i, ti, 1], ch, sh)
             else:
                 npx, npy, npz, spd, hd, nvz = _fixed_wing_cols(
-                    ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz)
-            nvx, nvy, nvz = _fw_velocity_cols(ops, spd, hd, nvz)
+                    ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz,
+                    None, None, ch, sh)
+            ch, sh = math.cos(hd), math.sin(hd)
+            # fixed_wing_velocity_cols: (speed cos psi, speed sin psi, vz)
+            nvx, nvy = spd * ch, spd * sh
             fw_speed[i] = spd
             fw_heading[i] = hd
+            fw_trig[i, 0], fw_trig[i, 1] = ch, sh
         else:
             if c.wind_on:
                 npx, npy, npz, nvx, nvy, nvz = _hover_cols(
@@ -566,7 +577,7 @@ def step_arrays(state, model, action: np.ndarray) -> tuple[np.ndarray, np.ndarra
     wind = state.wind if m.wind_on else cm.no_wind
     state.head = _pick(cm, _STEP, n)(
         action, state.t, state.ep_len, state.key, state.chaser_pos, state.chaser_vel,
-        state.fw_speed, state.fw_heading, state.prey, state.prey_end, state.in_fov_hist,
+        state.fw_speed, state.fw_heading, state.fw_trig, state.prey, state.prey_end, state.in_fov_hist,
         state.replay_id, cm_tables(state), cm.route(state), state.ring, state.head, state.sense,
         state.sense_start, state.drop_run, state.last_valid_c, state.last_action, state.waypoint,
         state.oov, state.weave, wind, state.obs_buf, m.obs_low64[:, 0], m.obs_high64[:, 0],
@@ -575,14 +586,39 @@ def step_arrays(state, model, action: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return fout, bout
 
 
+_NO_TABLES = np.zeros((1, 1, 4))
+
+
 def cm_tables(state) -> np.ndarray:
     """The stacked replay tables, rebuilt only when the list of tables changed."""
+    if not state.replay_tables:  # no replay: one shared dummy
+        return _NO_TABLES
     cached = getattr(state, "_tables_cache", None)
     same = cached is not None and len(cached[0]) == len(state.replay_tables) and all(
         a is b for a, b in zip(cached[0], state.replay_tables, strict=True))
     if not same:
         cached = state._tables_cache = (tuple(state.replay_tables), _tables(state))
     return cached[1]
+
+
+@numba.njit(cache=True)
+def _clip_actions(a, out):
+    """``a`` clipped to [-1, 1] into ``out`` (float64); False at the first NaN or inf."""
+    for i in range(a.shape[0]):
+        for j in range(3):
+            x = a[i, j]
+            if not math.isfinite(x):
+                return False
+            out[i, j] = -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
+    return True
+
+
+def clip_actions(a: np.ndarray) -> np.ndarray:
+    """``sim.check_action``'s finiteness check and clip of a float ``(N, 3)`` array, in one pass."""
+    out = np.empty(a.shape, dtype=np.float64)
+    if not _clip_actions(a, out):
+        raise ValueError("action contains NaN or inf")
+    return out
 
 
 def step(state, model, action: np.ndarray):

@@ -1,0 +1,189 @@
+"""Where a step of the compiled backend (``backend="numba"``) spends its time.
+
+Usage::
+
+    python benchmarks/profile_numba.py [--n 4096] [--repeats 5] [--threads 2]
+
+For each airframe, after warm-up, best of ``--repeats``:
+
+* the vector env's step (``gym.make_vec``, next-step autoreset, actions sampled from its action
+  space) split into the time inside the compiled kernels (step and resets) and the rest
+  (action checks, info dicts, reset info, Python);
+* the step kernel alone per env-step, with no episode ending (``lost_time=inf``), the sensing
+  and prey refills included, serially and with ``--threads`` threads;
+* one sub-env reset, in batches of 54 (the fixed wing's autoresets per step at N = 4096 with
+  random actions);
+* the parts of the step kernel as separate compiled loops over all sub-envs: one sensing row
+  (four Box-Muller normals), the observation, the chaser, FOV and reward arithmetic.
+
+Nothing is asserted: numbers are the machine's. Needs Numba (the ``fast`` extra).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+
+import gymnasium as gym
+import numba
+import numpy as np
+
+import uav_chase_env  # noqa: F401  (registers the ids)
+from baselines.cli import ArgumentParser, positive_int
+from uav_chase_env.core import rng
+from uav_chase_env.core.numba_kernels import ops
+from uav_chase_env.core.numba_kernels import sensing as compiled_sensing
+from uav_chase_env.core.numba_kernels import sim as compiled_sim
+
+IDS = {"hover": "uav_chase_env/HoverChase-v0", "fixed_wing": "uav_chase_env/FixedWingChase-v0"}
+
+
+def _best(run: Callable[[], None], repeats: int, inner: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            run()
+        best = min(best, (time.perf_counter() - t0) / inner)
+    return best
+
+
+def vector_step_split(env_id: str, n: int, threads: int, repeats: int) -> tuple[float, float]:
+    """Seconds per batched step: total, and inside the compiled kernels."""
+    inside = [0.0]
+    pick = compiled_sim._pick
+
+    def timed_pick(*args):
+        kernel = pick(*args)
+
+        def call(*a):
+            t0 = time.perf_counter()
+            out = kernel(*a)
+            inside[0] += time.perf_counter() - t0
+            return out
+        return call
+
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba",
+                       threads=threads)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(64)]
+    for a in actions:
+        env.step(a)
+    compiled_sim._pick = timed_pick
+    try:
+        best = (float("inf"), 0.0)
+        for _ in range(repeats):
+            inside[0] = 0.0
+            t0 = time.perf_counter()
+            for k in range(128):
+                env.step(actions[k % 64])
+            total = (time.perf_counter() - t0) / 128
+            if total < best[0]:
+                best = (total, inside[0] / 128)
+    finally:
+        compiled_sim._pick = pick
+    return best
+
+
+def step_kernel(env_id: str, n: int, threads: int, repeats: int) -> float:
+    """Seconds per env-step of the step kernel, no episode ending."""
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba",
+                       threads=threads, lost_time=float("inf"))
+    env.reset(seed=0)
+    st, m = env.unwrapped.state, env.unwrapped.model
+    a = np.random.default_rng(0).uniform(-0.2, 0.2, (n, 3))
+    for _ in range(40):
+        compiled_sim.step_arrays(st, m, a)
+    # 64 steps per timing: two sensing blocks and prey blocks, always before the episode ends.
+    return _best(lambda: compiled_sim.step_arrays(st, m, a), repeats, 64) / n
+
+
+def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
+    """Seconds per sub-env reset, in batches of ``batch``."""
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba")
+    env.reset(seed=0)
+    st, m = env.unwrapped.state, env.unwrapped.model
+    batch = min(batch, n)
+    idx = np.arange(batch) * (n // batch)
+    keys = rng.episode_keys(np.arange(batch, dtype=np.uint64) + np.uint64(5), np.ones(batch, dtype=np.uint64))
+    compiled_sim.reset(st, m, idx, keys, None)
+    return _best(lambda: compiled_sim.reset(st, m, idx, keys, None), repeats, 20) / batch
+
+
+@numba.njit(cache=True)
+def _sensing_rows(keys, out, salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit):
+    for i in range(keys.shape[0]):
+        compiled_sensing.draw_rows_one(keys[i], 100, 1, -1, out, i, salts, mul, add, scale, c_start,
+                                       c_len, c_jit, d_prob, log_stay, n_jit)
+
+
+@numba.njit(cache=True)
+def _observations(obs, ring, head, cpos, cvel, last_a, t, last_valid, low, high, cf, ci):
+    _, c, _ = compiled_sim._unpack(cf, ci)
+    for i in range(obs.shape[0]):
+        compiled_sim._observe_one(i, obs, ring, head, cpos, cvel, last_a, t, last_valid, low, high, c)
+
+
+@numba.njit(cache=True)
+def _dynamics(cpos, cvel, a, cf, ci, out):
+    p, c, _ = compiled_sim._unpack(cf, ci)
+    for i in range(cpos.shape[0]):
+        cx, cy, cz = cpos[i, 0], cpos[i, 1], cpos[i, 2]
+        wx, wy = cx + p.max_offset * a[i, 0], cy + p.max_offset * a[i, 1]
+        wz = p.mid_band + p.half_band * a[i, 2]
+        r = compiled_sim._hover_cols(ops, p, cx, cy, cz, cvel[i, 0], cvel[i, 1], cvel[i, 2], wx, wy, wz)
+        d, rad, inside = compiled_sim._fov_cols(ops, r[0], r[1], r[2], cx, cy, c.tan)
+        terms = compiled_sim._term_values_cols(ops, d, rad, inside, r[2], (a[i, 0], a[i, 1], a[i, 2]),
+                                               (0.0, 0.0, 0.0), c.alt_min, c.alt_band)
+        out[i] = r[3] + terms[0] + terms[1] + terms[2] + terms[3]
+
+
+def parts(n: int, repeats: int) -> dict[str, float]:
+    """Seconds per sub-env of the step's parts (hover), each as its own compiled loop."""
+    env = gym.make_vec(IDS["hover"], num_envs=n, vectorization_mode="vector_entry_point", backend="numba")
+    env.reset(seed=0)
+    st, m = env.unwrapped.state, env.unwrapped.model
+    cm = compiled_sim.compiled(m, st)
+    rows = np.zeros((n, 1, 6))
+    obs = np.zeros((n, m.obs_dim), np.float32)
+    a = np.random.default_rng(0).uniform(-1, 1, (n, 3))
+    out = np.zeros(n)
+    calls = {
+        "sensing row (4 normals)": lambda: _sensing_rows(st.key, rows, *cm.plan),
+        "observation": lambda: _observations(obs, st.ring, st.head, st.chaser_pos, st.chaser_vel,
+                                             st.last_action, st.t, st.last_valid_c, m.obs_low64[:, 0],
+                                             m.obs_high64[:, 0], cm.cf, cm.ci),
+        "chaser + FOV + reward": lambda: _dynamics(st.chaser_pos, st.chaser_vel, a, cm.cf, cm.ci, out),
+    }
+    for run in calls.values():
+        run()
+    return {name: _best(run, repeats, 20) / n for name, run in calls.items()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--n", type=positive_int, default=4096, help="sub-envs")
+    p.add_argument("--repeats", type=positive_int, default=5, help="repeats per measurement (best kept)")
+    p.add_argument("--threads", type=positive_int, default=2, help="threads of the threaded rows")
+    args = p.parse_args(argv)
+    n, reps = args.n, args.repeats
+    print(f"N = {n}, best of {reps}; threaded rows: {args.threads} threads")
+    for airframe, env_id in IDS.items():
+        for threads in sorted({1, args.threads}):
+            total, inside = vector_step_split(env_id, n, threads, reps)
+            print(f"{airframe:10s} vector step, {threads} thread(s): {total * 1e3:.3f} ms "
+                  f"({total / n * 1e9:.0f} ns/env-step): kernels {inside * 1e3:.3f} ms, "
+                  f"the rest {(total - inside) * 1e3:.3f} ms")
+        for threads in sorted({1, args.threads}):
+            print(f"{airframe:10s} step kernel alone, {threads} thread(s), no resets: "
+                  f"{step_kernel(env_id, n, threads, reps) * 1e9:.0f} ns/env-step")
+        print(f"{airframe:10s} reset: {reset_cost(env_id, n, reps) * 1e6:.2f} us per sub-env (batches of 54)")
+    for name, sec in parts(n, reps).items():
+        print(f"hover      part of the step kernel, serial: {name}: {sec * 1e9:.0f} ns per sub-env")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
