@@ -27,8 +27,11 @@ POLICIES: dict[str, type] = {
 
 
 def is_run_path(spec: str) -> bool:
-    """Whether ``spec`` names a run directory rather than a controller."""
-    return os.sep in spec or (os.altsep is not None and os.altsep in spec) or os.path.exists(spec)
+    """Whether ``spec`` names a run directory rather than a controller: it has a path separator,
+    or it exists and is not a controller's name (a folder ``paper`` is ``./paper``)."""
+    if os.sep in spec or (os.altsep is not None and os.altsep in spec):
+        return True
+    return spec.partition(":")[0] not in POLICIES and os.path.exists(spec)
 
 
 def policy_label(spec: str) -> str:

@@ -137,3 +137,15 @@ def test_registry_builds_every_named_policy_with_options():
         make_policy("paper:gama=3", fw)
     with pytest.raises(ValueError, match="fixed-wing"):
         OrbitController(gym.make(HOVER))
+
+
+def test_a_folder_named_like_a_controller_does_not_shadow_it(tmp_path, monkeypatch):
+    from baselines.registry import is_run_path
+
+    (tmp_path / "paper").mkdir()
+    (tmp_path / "myrun").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert not is_run_path("paper") and not is_run_path("paper:horizon=1.0")
+    assert is_run_path("./paper") and is_run_path("myrun")
+    env = gym.make("uav_chase_env/HoverChase-v0")
+    assert isinstance(make_policy("paper", env), PaperController)

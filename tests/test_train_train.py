@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 
 import numpy as np
@@ -175,3 +176,15 @@ def test_refuses_to_overwrite_a_run(tmp_path, capsys):
     (run / rundir.CONFIG).write_text("algo: ppo\n")
     assert main(tiny_argv("ppo", run)) == 2
     assert "--resume" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba not installed")
+def test_training_on_the_compiled_backend(tmp_path):
+    run = tmp_path / "run"
+    argv = tiny_argv("ppo", run, timesteps=128)
+    argv[argv.index("episode_seconds=3.0")] = "backend=numba"
+    assert main(argv) == 0
+    cfg = _config(run)
+    assert cfg["env_kwargs"] == {"backend": "numba"}
+    final = json.loads((run / rundir.EVAL).read_text())
+    assert set(final["policies"]) == {"learned:run", "paper"}
