@@ -191,3 +191,30 @@ def test_compiled_episode_keys_are_the_reference_keys():
     base = g.integers(0, 2**63, 500, dtype=np.int64).astype(np.uint64)
     ep = g.integers(0, 2**40, 500, dtype=np.int64).astype(np.uint64)
     np.testing.assert_array_equal(compiled_rng.episode_keys(base, ep), rng.episode_keys(base, ep))
+
+
+def test_replayed_tracks_can_change_between_resets():
+    """Sub-envs replaying different tracks at once (a reset option with a reset mask), through
+    the compiled kernels, equal single compiled envs given the same tracks."""
+    t1 = np.stack([np.linspace(0, 100, 200), np.linspace(0, 20, 200)], 1)
+    t2 = np.stack([np.linspace(0, -60, 150), np.sin(np.linspace(0, 6, 150)) * 10], 1)
+    vec = gym.make_vec(HOVER, num_envs=3, vectorization_mode="vector_entry_point", backend="numba",
+                       scenario="replay", prey_trajectory=t1)
+    vec.reset(seed=4)
+    singles = [gym.make(HOVER, backend="numba", scenario="replay", prey_trajectory=t1) for _ in range(3)]
+    for i, s in enumerate(singles):
+        s.reset(seed=4 + i)
+    a = np.random.default_rng(3).uniform(-1, 1, (40, 3, 3))
+    for k in range(20):
+        out = vec.step(a[k])
+        for i, s in enumerate(singles):
+            np.testing.assert_array_equal(out[0][i], s.step(a[k, i])[0])
+    # sub-env 1 starts a new episode on another track; the others keep replaying t1
+    obs, info = vec.reset(options={"prey_trajectory": t2, "reset_mask": np.array([False, True, False])})
+    o1, _ = singles[1].reset(options={"prey_trajectory": t2})
+    np.testing.assert_array_equal(obs[1], o1)
+    np.testing.assert_allclose(info["prey_pos"][1], t2[0])
+    for k in range(20, 40):
+        out = vec.step(a[k])
+        for i, s in enumerate(singles):
+            np.testing.assert_array_equal(out[0][i], s.step(a[k, i])[0])

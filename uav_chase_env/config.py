@@ -118,7 +118,9 @@ class ChaseConfig:
             NumPy's SIMD transcendental functions, see ``core.numba_kernels``).
         threads: threads the ``numba`` backend may use to step a vector env of 256 or more
             sub-envs (Numba's thread pool, at most ``NUMBA_NUM_THREADS``); results do not
-            depend on it. 1 steps serially.
+            depend on it. 1 steps serially. Like PyTorch's, Numba's OpenMP pool does not
+            survive ``fork``: start worker processes before stepping a threaded env (SB3's
+            ``SubprocVecEnv`` and Ray start fresh processes).
     """
 
     airframe: str = "hover"
