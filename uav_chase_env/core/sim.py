@@ -154,7 +154,8 @@ class ChaseState:
 
     def __getstate__(self) -> dict[str, Any]:
         # Compiled-call caches are rebuilt on demand (a Numba typed dict cannot be pickled).
-        return {k: v for k, v in vars(self).items() if k not in ("_compiled", "_tables_cache")}
+        return {k: v for k, v in vars(self).items()
+                if k not in ("_compiled", "_tables_cache", "step_blocks")}
 
     @property
     def prey_pos(self) -> np.ndarray:
@@ -180,6 +181,15 @@ def episode_keys(model: Model, base_keys: np.ndarray, episode_index: np.ndarray)
 
         return compiled_rng.episode_keys(base_keys, episode_index)
     return rng.episode_keys(base_keys, episode_index)
+
+
+def autoreset_into_step(state: ChaseState, model: Model, idx: np.ndarray, base_keys: np.ndarray,
+                        episode: np.ndarray, max_episode_steps: int | None,
+                        track: np.ndarray | None) -> None:
+    """The compiled backend's fused next-step autoreset (see ``numba_kernels.sim``)."""
+    if not model.numba:
+        raise ValueError("autoreset_into_step needs backend='numba'")
+    _compiled().autoreset_into_step(state, model, idx, base_keys, episode, max_episode_steps, track)
 
 
 def _compiled():
@@ -714,6 +724,8 @@ def _deliver_single(state: ChaseState, m: Model, t: int) -> bool:
 
 def reset_info(state: ChaseState, model: Model, idx: np.ndarray | None = None) -> dict:
     """Info arrays right after reset (same keys as ``step``; reward terms are zero)."""
+    if model.numba:
+        return _compiled().reset_info(state, model, idx)
     m = model
     ar = state.ar if idx is None else idx
     i_now = m.P + state.t[ar]
@@ -729,8 +741,7 @@ def reset_info(state: ChaseState, model: Model, idx: np.ndarray | None = None) -
         "in_fov": inside,
         "fov_radius": r,
         "distance": d,
-        "measurement_valid": (state.ring[ar, state.head, _SLOT_VALID] if m.numba
-                              else state.ring[state.head, _SLOT_VALID, ar]) > 0,
+        "measurement_valid": state.ring[state.head, _SLOT_VALID, ar] > 0,
         "waypoint": state.waypoint[ar],
         "time": state.t[ar] * m.dt,
         "reward_terms": {name: zeros.copy() for name in reward.TERMS},

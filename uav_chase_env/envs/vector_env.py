@@ -172,12 +172,18 @@ class UAVChaseVectorEnv(VectorEnv):
             pending = self._autoreset
             if pending.any():
                 idx = np.flatnonzero(pending)
-                self._episode[idx] += np.uint64(1)
-                self._reset_subset(idx)
-                _overwrite(info, sim.reset_info(st, m, idx), idx)
-                rew[idx] = 0.0
-                term[idx] = False
-                trunc[idx] = False
+                if m.numba:  # all of the below in one compiled call
+                    sim.autoreset_into_step(st, m, idx, self._base_keys, self._episode,
+                                            self.max_episode_steps, self._track)
+                    if self._renderer is not None and pending[0]:
+                        self._renderer.reset()
+                else:
+                    self._episode[idx] += np.uint64(1)
+                    self._reset_subset(idx)
+                    _overwrite(info, sim.reset_info(st, m, idx), idx)
+                    rew[idx] = 0.0
+                    term[idx] = False
+                    trunc[idx] = False
             self._autoreset = term | trunc
             obs = sim.observe(st, m)
             info = self._add_masks(info)

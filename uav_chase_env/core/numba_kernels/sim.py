@@ -30,7 +30,7 @@ import numpy as np
 from uav_chase_env.core import chaser, reward, scenarios
 from uav_chase_env.core import sim as ref
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes
-from uav_chase_env.core.numba_kernels.rng import stream_salt, uniform_at
+from uav_chase_env.core.numba_kernels.rng import _GOLDEN, _STREAM_MUL, mix, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.rng import Stream
 
@@ -166,6 +166,7 @@ class Compiled:
         else:
             self.sopt = np.zeros(1)
         self.no_wind = np.zeros((1, 1, 2))
+        self.no_info = (np.zeros((1, N_FLOAT)), np.zeros((1, N_BOOL), dtype=np.bool_))
         self.threads = cfg.threads
         self._route_key: object = ()
         self._route: tuple = ()
@@ -275,17 +276,84 @@ def _observe_one(i, out, ring, head, chaser_pos, chaser_vel, last_action, t, las
 
 
 # --------------------------------------------------------------------------- reset
+@numba.njit(cache=True)
+def _reset_info_row(i, row, fout, bout, chaser_pos, chaser_vel, prey, t, ring, head, waypoint, c):
+    """``sim.reset_info`` of sub-env ``i`` into row ``row`` of the info blocks: the state right
+    after a reset, zero reward terms, reward and flags."""
+    s = _wrap(c.P + t[i], c.W)
+    cx, cy, cz = chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2]
+    d, r, inside = _fov_cols(ops, cx, cy, cz, prey[i, s, 0], prey[i, s, 1], c.tan)
+    for q in range(3):
+        fout[row, F_POS + q] = chaser_pos[i, q]
+        fout[row, F_VEL + q] = chaser_vel[i, q]
+        fout[row, F_WP + q] = waypoint[i, q]
+    for q in range(4):
+        fout[row, F_PREY + q] = prey[i, s, q]
+        fout[row, F_TERMS + q] = 0.0
+    fout[row, F_R] = r
+    fout[row, F_D] = d
+    fout[row, F_TIME] = t[i] * c.dt
+    fout[row, F_REW] = 0.0
+    bout[row, B_FOV] = inside
+    bout[row, B_VALID] = ring[i, head, 4] > 0
+    bout[row, B_TERM] = False
+    bout[row, B_TRUNC] = False
+
+
+@numba.njit(cache=True)
+def _reset_info_kernel(idx, fout, bout, chaser_pos, chaser_vel, prey, t, ring, head, waypoint, cf, ci):
+    _, c, _ = _unpack(cf, ci)
+    for j in range(idx.shape[0]):
+        _reset_info_row(idx[j], j, fout, bout, chaser_pos, chaser_vel, prey, t, ring, head, waypoint, c)
+
+
+def _info_dict(fout: np.ndarray, bout: np.ndarray) -> dict:
+    """The info dict of step (or reset) blocks: views of their columns."""
+    return {
+        "chaser_pos": fout[:, F_POS:F_POS + 3],
+        "chaser_vel": fout[:, F_VEL:F_VEL + 3],
+        "prey_pos": fout[:, F_PREY:F_PREY + 2],
+        "prey_vel": fout[:, F_PREY + 2:F_PREY + 4],
+        "in_fov": bout[:, B_FOV],
+        "fov_radius": fout[:, F_R],
+        "distance": fout[:, F_D],
+        "measurement_valid": bout[:, B_VALID],
+        "waypoint": fout[:, F_WP:F_WP + 3],
+        "time": fout[:, F_TIME],
+        "reward_terms": {name: fout[:, F_TERMS + q] for q, name in enumerate(reward.TERMS)},
+    }
+
+
+def reset_info(state, model, idx: np.ndarray | None = None) -> dict:
+    """``sim.reset_info`` computed by the kernels (the same values the autoreset writes)."""
+    cm = compiled(model, state)
+    idx = state.ar if idx is None else np.ascontiguousarray(idx, dtype=np.int64)
+    fout = np.empty((idx.shape[0], N_FLOAT))
+    bout = np.empty((idx.shape[0], N_BOOL), dtype=np.bool_)
+    _reset_info_kernel(idx, fout, bout, state.chaser_pos, state.chaser_vel, state.prey, state.t,
+                       state.ring, state.head, state.waypoint, cm.cf, cm.ci)
+    return _info_dict(fout, bout)
+
+
 def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_vel,
                   fw_speed, fw_heading, fw_trig, prey, prey_end, in_fov_hist, replay_id, tables, R, ring,
                   head, sense_start, drop_run, last_valid_c, last_action, waypoint, oov, weave,
-                  obs, low, high, cf, ci, sopt, plan, first_fill):
+                  obs, low, high, cf, ci, sopt, plan, first_fill, base_keys, episode, fout, bout):
+    """Reset sub-envs ``idx`` with episode keys ``keys``; or, if ``base_keys`` is not empty,
+    first advance their episode counters and derive the keys (``rng.episode_keys``), and write
+    their reset info into rows ``idx`` of this step's info blocks (the next-step autoreset)."""
+    autoreset = base_keys.shape[0] > 0
     salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
     for j in numba.prange(idx.shape[0]):  # sub-envs are independent: any order, any thread
         # Unpacked per sub-env: a NamedTuple cannot enter a threaded loop from outside it.
         p, c, _ = _unpack(cf, ci)
         H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
         i = idx[j]
-        k = keys[j]
+        if autoreset:
+            episode[i] += np.uint64(1)
+            k = mix(mix(base_keys[i] + _GOLDEN) ^ (episode[i] * _STREAM_MUL + _GOLDEN))
+        else:
+            k = keys[j]
         key[i] = k
         t[i] = 0
         ep_len[i] = ep_len_new
@@ -366,6 +434,8 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
         last_action[i, 2] = ops.clip((cz - p.mid_band) / p.half_band, -1.0, 1.0)
         _observe_one(i, obs, ring, head, chaser_pos, chaser_vel, last_action, t, last_valid_c,
                      low, high, c)
+        if autoreset:
+            _reset_info_row(i, i, fout, bout, chaser_pos, chaser_vel, prey, t, ring, head, waypoint, c)
 
 
 def _variants(kernel):
@@ -398,6 +468,25 @@ def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
 
 def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | None) -> None:
     """``sim.reset`` through the compiled kernel (same arguments, same resulting state)."""
+    _reset(state, model, np.ascontiguousarray(idx, dtype=np.int64),
+           np.ascontiguousarray(keys, dtype=np.uint64), track, None)
+
+
+def autoreset_into_step(state, model, idx: np.ndarray, base_keys: np.ndarray, episode: np.ndarray,
+                        max_episode_steps: int | None, track: np.ndarray | None) -> None:
+    """The vector env's next-step autoreset of sub-envs ``idx`` in one compiled call: advance
+    their ``episode`` counters, reset them with ``rng.episode_keys(base_keys, episode)``, cap
+    their horizon at ``max_episode_steps``, and overwrite their rows of the info that the last
+    :func:`step` returned with their reset info, zero reward and flags (what the NumPy path does
+    with ``reset_info`` and array assignments)."""
+    _reset(state, model, np.ascontiguousarray(idx, dtype=np.int64), _NO_KEYS, track,
+           (base_keys, episode, max_episode_steps))
+
+
+_NO_KEYS = np.zeros(0, dtype=np.uint64)
+
+
+def _reset(state, model, idx, keys, track, autoreset) -> None:
     m = model
     cm = compiled(m, state)
     if track is None and m.cfg.scenario == "replay":
@@ -409,27 +498,32 @@ def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | N
     if m.lazy:
         if track is None:
             if state.route is None:
-                params = scenarios.route_params(m.cfg.scenario, keys[:1], m.L, m.dt,
+                params = scenarios.route_params(m.cfg.scenario, np.zeros(1, dtype=np.uint64), m.L, m.dt,
                                                 m.cfg.scenario_options)
                 state.route = {name: np.zeros((state.n,) + v.shape[1:], v.dtype)
                                for name, v in params.items()}
         else:
             replay_new = ref._replay_table(state, m, track)
     ep_len_new = m.K if track is None else min(m.K, track.shape[0] - 1)
+    if autoreset is None:
+        base, episode, fout, bout = _NO_KEYS, _NO_KEYS, cm.no_info[0], cm.no_info[1]
+    else:
+        base, episode, cap = autoreset
+        fout, bout = state.step_blocks
+        if cap is not None:
+            ep_len_new = min(ep_len_new, int(cap))
     _own_obs_buffer(state)
-    if track is not None and not m.lazy:  # a replay without lazy evaluation does not exist
-        raise AssertionError("replay tracks are evaluated lazily")
     _pick(cm, _RESET, idx.shape[0], PARALLEL_MIN_RESETS)(
-        np.ascontiguousarray(idx, dtype=np.int64), np.ascontiguousarray(keys, dtype=np.uint64),
-        ep_len_new, replay_new, state.t, state.ep_len, state.key, state.chaser_pos, state.chaser_vel,
-        state.fw_speed, state.fw_heading, state.fw_trig, state.prey, state.prey_end, state.in_fov_hist,
-        state.replay_id, cm_tables(state), cm.route(state), state.ring, state.head, state.sense_start,
-        state.drop_run, state.last_valid_c, state.last_action, state.waypoint, state.oov,
-        state.weave, state.obs_buf, m.obs_low64[:, 0], m.obs_high64[:, 0], cm.cf, cm.ci, cm.sopt,
-        cm.plan, state.first_fill,
+        idx, keys, ep_len_new, replay_new, state.t, state.ep_len, state.key, state.chaser_pos,
+        state.chaser_vel, state.fw_speed, state.fw_heading, state.fw_trig, state.prey, state.prey_end,
+        state.in_fov_hist, state.replay_id, cm_tables(state), cm.route(state), state.ring, state.head,
+        state.sense_start, state.drop_run, state.last_valid_c, state.last_action, state.waypoint,
+        state.oov, state.weave, state.obs_buf, m.obs_low64[:, 0], m.obs_high64[:, 0], cm.cf, cm.ci,
+        cm.sopt, cm.plan, state.first_fill, base, episode, fout, bout,
     )
     if m.wind_on:
-        state.wind[idx] = ref._draw_wind(keys, model)
+        keys_now = state.key[idx]
+        state.wind[idx] = ref._draw_wind(keys_now, model)
 
 
 def _own_obs_buffer(state) -> None:
@@ -576,6 +670,7 @@ def step_arrays(state, model, action: np.ndarray) -> tuple[np.ndarray, np.ndarra
     bout = np.empty((n, N_BOOL), dtype=np.bool_)
     state.obs_buf = np.empty_like(state.obs_buf)  # every row is written by the kernel
     state.obs_given = False
+    state.step_blocks = (fout, bout)  # for autoreset_into_step
     wind = state.wind if m.wind_on else cm.no_wind
     state.head = _pick(cm, _STEP, n)(
         action, state.t, state.ep_len, state.key, state.chaser_pos, state.chaser_vel,
@@ -626,20 +721,7 @@ def clip_actions(a: np.ndarray) -> np.ndarray:
 def step(state, model, action: np.ndarray):
     """``sim.step`` through the kernel: reward, terminated, truncated and the info arrays."""
     fout, bout = step_arrays(state, model, action)
-    info = {
-        "chaser_pos": fout[:, F_POS:F_POS + 3],
-        "chaser_vel": fout[:, F_VEL:F_VEL + 3],
-        "prey_pos": fout[:, F_PREY:F_PREY + 2],
-        "prey_vel": fout[:, F_PREY + 2:F_PREY + 4],
-        "in_fov": bout[:, B_FOV],
-        "fov_radius": fout[:, F_R],
-        "distance": fout[:, F_D],
-        "measurement_valid": bout[:, B_VALID],
-        "waypoint": fout[:, F_WP:F_WP + 3],
-        "time": fout[:, F_TIME],
-        "reward_terms": {name: fout[:, F_TERMS + q] for q, name in enumerate(reward.TERMS)},
-    }
-    return fout[:, F_REW], bout[:, B_TERM], bout[:, B_TRUNC], info
+    return fout[:, F_REW], bout[:, B_TERM], bout[:, B_TRUNC], _info_dict(fout, bout)
 
 
 def step_single(state, model, action: list[float]):
