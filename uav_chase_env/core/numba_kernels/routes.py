@@ -33,6 +33,7 @@ import numba
 import numpy as np
 
 from uav_chase_env.core import scenarios
+from uav_chase_env.core.numba_kernels import ops
 from uav_chase_env.core.numba_kernels.rng import stream_salt, uniform_at
 from uav_chase_env.core.rng import Stream
 
@@ -149,15 +150,17 @@ def einsum_order_matches(n_components: int, trials: int = 64) -> bool:
 
 
 # --------------------------------------------------------------------------- shared pieces
-@numba.njit(inline="always", cache=True)
-def _min(a, b):
-    # np.minimum / np.maximum without NaNs: the second operand only if strictly better.
-    return b if b < a else a
+# np.minimum / np.maximum (no NaNs here): the second operand only if strictly better.
+_min, _max = ops.minimum, ops.maximum
 
 
 @numba.njit(inline="always", cache=True)
-def _max(a, b):
-    return b if b > a else a
+def _piece_at(first_k, i, started, q, n_pieces):
+    """Advance ``started`` (pieces of episode ``i`` started by sample ``q``; samples only move
+    forward within a block) and return it with the active piece, clipped to the table."""
+    while started < n_pieces and first_k[i, started] <= q:
+        started += 1
+    return started, min(max(started - 1, 0), n_pieces - 1)
 
 
 @numba.njit(inline="always", cache=True)
@@ -303,9 +306,7 @@ def _paper_positions(t_start, first_k, table, i, first, n, sopt, n_samples, dt, 
     for j in range(n):
         k = first + j
         q = min(k, cap)
-        while started < n_pieces and first_k[i, started] <= q:  # samples only move forward
-            started += 1
-        piece = min(max(started - 1, 0), n_pieces - 1)
+        started, piece = _piece_at(first_k, i, started, q, n_pieces)
         tau = k * dt - t_start[i, piece]
         leg = piece // 2
         if piece % 2 == 1:
@@ -535,9 +536,7 @@ def _stop_and_go_positions(t_start, first_k, cyc, heading, i, first, n, sopt, n_
     for j in range(n):
         k = first + j
         q = min(k, cap)
-        while started < n_pieces and first_k[i, started] <= q:
-            started += 1
-        piece = min(max(started - 1, 0), n_pieces - 1)
+        started, piece = _piece_at(first_k, i, started, q, n_pieces)
         tau = k * dt - t_start[i, piece]
         c = piece // 2
         s_go = _trapezoid(tau, 0.0, cyc[i, c, 0], half_acc, cyc[i, c, 1], cyc[i, c, 2])
