@@ -184,13 +184,22 @@ def test_compiled_float_modulo_is_numpys_bit_for_bit():
 
 
 def test_compiled_episode_keys_are_the_reference_keys():
+    import numba
+
     from uav_chase_env.core import rng
-    from uav_chase_env.core.numba_kernels import rng as compiled_rng
+    from uav_chase_env.core.numba_kernels.rng import episode_key
+
+    @numba.njit
+    def keys_of(base, ep, out):
+        for i in range(base.shape[0]):
+            out[i] = episode_key(base[i], ep[i])
 
     g = np.random.default_rng(9)
     base = g.integers(0, 2**63, 500, dtype=np.int64).astype(np.uint64)
     ep = g.integers(0, 2**40, 500, dtype=np.int64).astype(np.uint64)
-    np.testing.assert_array_equal(compiled_rng.episode_keys(base, ep), rng.episode_keys(base, ep))
+    got = np.empty(500, dtype=np.uint64)
+    keys_of(base, ep, got)
+    np.testing.assert_array_equal(got, rng.episode_keys(base, ep))
 
 
 def test_replayed_tracks_can_change_between_resets():

@@ -189,9 +189,12 @@ def fixed_wing_step(
     return np.stack([px, py, pz], -1), spd, head, nvz
 
 
-def fixed_wing_velocity_cols(xp, speed, heading, vz):
-    """Ground-frame velocity columns ``(vx, vy, vz)`` of the fixed wing (no wind)."""
-    return speed * xp.cos(heading), speed * xp.sin(heading), vz
+def fixed_wing_velocity_cols(xp, speed, heading, vz, cos_h=None, sin_h=None):
+    """Ground-frame velocity columns ``(vx, vy, vz)`` of the fixed wing (no wind); ``cos_h``,
+    ``sin_h`` as in :func:`fixed_wing_cols`."""
+    if cos_h is None:
+        return speed * xp.cos(heading), speed * xp.sin(heading), vz
+    return speed * cos_h, speed * sin_h, vz
 
 
 def fixed_wing_velocity(speed: np.ndarray, heading: np.ndarray, vz: np.ndarray) -> np.ndarray:

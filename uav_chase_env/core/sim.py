@@ -174,15 +174,6 @@ class ChaseState:
         return sum(v.nbytes for v in arrays)
 
 
-def episode_keys(model: Model, base_keys: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
-    """``rng.episode_keys`` (compiled with the numba backend: the same integers)."""
-    if model.numba:
-        from uav_chase_env.core.numba_kernels import rng as compiled_rng
-
-        return compiled_rng.episode_keys(base_keys, episode_index)
-    return rng.episode_keys(base_keys, episode_index)
-
-
 def autoreset_into_step(state: ChaseState, model: Model, idx: np.ndarray, base_keys: np.ndarray,
                         episode: np.ndarray, max_episode_steps: int | None,
                         track: np.ndarray | None) -> None:

@@ -149,7 +149,7 @@ class UAVChaseVectorEnv(VectorEnv):
         return self._obs.copy(), info
 
     def _reset_subset(self, idx: np.ndarray) -> None:
-        keys = sim.episode_keys(self._model, self._base_keys[idx], self._episode[idx])
+        keys = rng.episode_keys(self._base_keys[idx], self._episode[idx])
         sim.reset(self._state, self._model, idx, keys, self._track)
         if self.max_episode_steps is not None:
             self._state.ep_len[idx] = np.minimum(self._state.ep_len[idx], self.max_episode_steps)

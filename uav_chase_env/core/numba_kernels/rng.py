@@ -44,16 +44,7 @@ def stream_salt(stream: int) -> np.uint64:
     return _ref.stream_salt(stream)
 
 
-@numba.njit(cache=True)
-def _episode_keys(base, ep, out):
-    for i in range(base.shape[0]):
-        out[i] = mix(mix(base[i] + _GOLDEN) ^ (ep[i] * _STREAM_MUL + _GOLDEN))
-
-
-def episode_keys(base_keys: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
-    """``core.rng.episode_keys`` of ``(M,)`` arrays, compiled (a few NumPy calls less per reset)."""
-    base = np.ascontiguousarray(base_keys, dtype=np.uint64)
-    ep = np.ascontiguousarray(episode_index, dtype=np.uint64)
-    out = np.empty(base.shape[0], dtype=np.uint64)
-    _episode_keys(base, ep, out)
-    return out
+@numba.njit(inline="always", cache=True)
+def episode_key(base_key, episode):
+    """``core.rng.episode_keys`` for one (base key, episode index) pair of uint64."""
+    return mix(mix(base_key + _GOLDEN) ^ (episode * _STREAM_MUL + _GOLDEN))

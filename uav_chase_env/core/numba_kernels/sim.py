@@ -30,7 +30,7 @@ import numpy as np
 from uav_chase_env.core import chaser, reward, scenarios
 from uav_chase_env.core import sim as ref
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes
-from uav_chase_env.core.numba_kernels.rng import _GOLDEN, _STREAM_MUL, mix, stream_salt, uniform_at
+from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.rng import Stream
 
@@ -191,7 +191,7 @@ def _tables(state) -> np.ndarray:
     """The replay tables as one ``(T, L, 4)`` array (a dummy if none)."""
     tabs = [t for t in state.replay_tables if t is not None]
     if not tabs:
-        return np.zeros((1, 1, 4))
+        return _NO_TABLES
     out = np.zeros((len(state.replay_tables),) + tabs[0].shape)
     for i, t in enumerate(state.replay_tables):
         if t is not None:
@@ -351,7 +351,7 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
         i = idx[j]
         if autoreset:
             episode[i] += np.uint64(1)
-            k = mix(mix(base_keys[i] + _GOLDEN) ^ (episode[i] * _STREAM_MUL + _GOLDEN))
+            k = episode_key(base_keys[i], episode[i])
         else:
             k = keys[j]
         key[i] = k
@@ -397,9 +397,10 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
         chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2] = cx, cy, cz
         fw_speed[i] = speed
         fw_heading[i] = hd
-        vx, vy, vz = _fw_velocity_cols(ops, speed, hd, 0.0)
+        ch, sh = math.cos(hd), math.sin(hd)
+        vx, vy, vz = _fw_velocity_cols(ops, speed, hd, 0.0, ch, sh)
         chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = vx, vy, vz
-        fw_trig[i, 0], fw_trig[i, 1] = math.cos(hd), math.sin(hd)
+        fw_trig[i, 0], fw_trig[i, 1] = ch, sh
         # FOV history: the pre-roll counts as in view.
         for s in range(W):
             in_fov_hist[i, s] = True
@@ -577,8 +578,7 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
                     ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz,
                     None, None, ch, sh)
             ch, sh = math.cos(hd), math.sin(hd)
-            # fixed_wing_velocity_cols: (speed cos psi, speed sin psi, vz)
-            nvx, nvy = spd * ch, spd * sh
+            nvx, nvy, nvz = _fw_velocity_cols(ops, spd, hd, nvz, ch, sh)
             fw_speed[i] = spd
             fw_heading[i] = hd
             fw_trig[i, 0], fw_trig[i, 1] = ch, sh
