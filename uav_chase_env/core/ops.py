@@ -56,7 +56,8 @@ def _where(cond, a, b):
 
 
 def _clip(x, lo, hi):
-    return lo if x < lo else (hi if x > hi else x)
+    y = lo if x < lo else x  # np.minimum(np.maximum(x, lo), hi), NaN and lo > hi included
+    return hi if y > hi else y
 
 
 def _hypot(a, b):

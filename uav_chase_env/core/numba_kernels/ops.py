@@ -28,7 +28,10 @@ def where(cond, a, b):
 
 @numba.njit(inline="always", cache=True)
 def clip(x, lo, hi):
-    return lo if x < lo else (hi if x > hi else x)
+    """NumPy's ``minimum(maximum(x, lo), hi)``, NaN and ``lo > hi`` included. Written as two
+    selects (not nested branches) so that LLVM emits ``maxsd``/``minsd`` and no jumps."""
+    y = lo if x < lo else x
+    return hi if y > hi else y
 
 
 @numba.njit(inline="always", cache=True)

@@ -65,6 +65,12 @@ N_FLOAT = 21
 B_FOV, B_VALID, B_TERM, B_TRUNC = 0, 1, 2, 3
 N_BOOL = 4
 
+#: Sub-envs per iteration of the kernels' (threaded) outer loop: each chunk unpacks the
+#: constants and allocates its scratch once. Small enough that PARALLEL_MIN_ENVS sub-envs and
+#: PARALLEL_MIN_RESETS resets still make several chunks per thread.
+STEP_CHUNK = 32
+RESET_CHUNK = 4
+
 
 class ChaserTuple(NamedTuple):
     """``core.chaser.ChaserParams`` as a NamedTuple, which Numba reads by attribute."""
@@ -207,8 +213,9 @@ def _wrap(k, W):
 
 # --------------------------------------------------------------------------- prey samples
 @numba.njit(cache=True)
-def _fill_prey_one(i, first, count, prey, prey_end, replay_id, tables, R, sopt, c):
-    """``sim._fill_prey`` for sub-env ``i``: samples ``first .. first + count - 1``."""
+def _fill_prey_one(i, first, count, prey, prey_end, replay_id, tables, R, sopt, c, scratch):
+    """``sim._fill_prey`` for sub-env ``i``: samples ``first .. first + count - 1``
+    (``scratch``: at least ``count + 1`` rows of 2)."""
     W, L, dt = c.W, c.L, c.dt
     rep = replay_id[i]
     if rep >= 0:
@@ -219,14 +226,14 @@ def _fill_prey_one(i, first, count, prey, prey_end, replay_id, tables, R, sopt, 
             for q in range(4):
                 prey[i, _wrap(k, W), q] = tab[kk, q]
     else:
-        scratch = np.empty((count + 1, 2))  # once per block; a per-thread buffer would do too
-        routes.positions_one(c.code, R, i, first, count + 1, sopt, c.n_route, dt, scratch)
+        pos = scratch
+        routes.positions_one(c.code, R, i, first, count + 1, sopt, c.n_route, dt, pos)
         pvx = pvy = 0.0
         for j in range(count):
             k = first + j
-            x0, y0 = scratch[j, 0], scratch[j, 1]
-            vx = (scratch[j + 1, 0] - x0) / dt
-            vy = (scratch[j + 1, 1] - y0) / dt
+            x0, y0 = pos[j, 0], pos[j, 1]
+            vx = (pos[j + 1, 0] - x0) / dt
+            vy = (pos[j + 1, 1] - y0) / dt
             if k == L - 1 and j > 0:  # the last sample repeats the velocity before it
                 vx, vy = pvx, pvy
             s = _wrap(k, W)
@@ -344,99 +351,103 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
     their reset info into rows ``idx`` of this step's info blocks (the next-step autoreset)."""
     autoreset = base_keys.shape[0] > 0
     salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
-    for j in numba.prange(idx.shape[0]):  # sub-envs are independent: any order, any thread
-        # Unpacked per sub-env: a NamedTuple cannot enter a threaded loop from outside it.
+    n_idx = idx.shape[0]
+    for chunk in numba.prange((n_idx + RESET_CHUNK - 1) // RESET_CHUNK):  # independent: any thread
+        # Per chunk, as in the step kernel: constants and scratch (prey samples, pre-roll rows).
         p, c, _ = _unpack(cf, ci)
-        H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
-        i = idx[j]
-        if autoreset:
-            episode[i] += np.uint64(1)
-            k = episode_key(base_keys[i], episode[i])
-        else:
-            k = keys[j]
-        key[i] = k
-        t[i] = 0
-        ep_len[i] = ep_len_new
-        # Prey.
-        if c.evasive:
-            u0 = uniform_at(k, _SALT_ROUTE, 0)
-            u1 = uniform_at(k, _SALT_ROUTE, 1)
-            u2 = uniform_at(k, _SALT_ROUTE, 2)
-            h = _TWO_PI * u0 if sopt[0] > 0.5 else 0.0
-            v0x = sopt[1] * math.cos(h)
-            v0y = sopt[1] * math.sin(h)
-            weave[i, 0] = _TWO_PI * (0.05 + 0.15 * u1)
-            weave[i, 1] = _TWO_PI * u2
-            for s in range(c.L):
-                tau = min(s - P, 0) * dt
-                prey[i, s, 0] = v0x * tau
-                prey[i, s, 1] = v0y * tau
-                prey[i, s, 2] = v0x
-                prey[i, s, 3] = v0y
-            prey_end[i] = c.L
-        else:
-            replay_id[i] = replay_new
-            if replay_new < 0:
-                routes.params_one(c.code, k, i, R, sopt, c.n_route, dt)
-            _fill_prey_one(i, 0, first_fill, prey, prey_end, replay_id, tables, R, sopt, c)
-        s0 = P % W
-        p0x, p0y, vpx, vpy = prey[i, s0, 0], prey[i, s0, 1], prey[i, s0, 2], prey[i, s0, 3]
-        # Chaser: above the prey at alt_start, matching its velocity, optionally perturbed.
-        u0 = uniform_at(k, _SALT_INIT, 0)
-        u1 = uniform_at(k, _SALT_INIT, 1)
-        u2 = uniform_at(k, _SALT_INIT, 2)
-        u3 = uniform_at(k, _SALT_INIT, 3)
-        rad = c.init_offset * math.sqrt(u0)
-        ang = _TWO_PI * u1
-        cx = p0x + rad * math.cos(ang)
-        cy = p0y + rad * math.sin(ang)
-        cz = c.alt_start
-        sp = math.hypot(vpx, vpy)
-        hd = math.atan2(vpy, vpx) + c.init_heading * (2 * u2 - 1)
-        speed = ops.clip(sp + c.init_speed * (2 * u3 - 1), c.speed_min, c.speed_max)
-        chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2] = cx, cy, cz
-        fw_speed[i] = speed
-        fw_heading[i] = hd
-        ch, sh = math.cos(hd), math.sin(hd)
-        vx, vy, vz = _fw_velocity_cols(ops, speed, hd, 0.0, ch, sh)
-        chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = vx, vy, vz
-        fw_trig[i, 0], fw_trig[i, 1] = ch, sh
-        # FOV history: the pre-roll counts as in view.
-        for s in range(W):
-            in_fov_hist[i, s] = True
-        d, r, inside = _fov_cols(ops, cx, cy, cz, p0x, p0y, c.tan)
-        in_fov_hist[i, s0] = inside
-        oov[i] = 0 if inside else 1
-        # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
-        pre = np.empty((1, H, 6))
-        drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, salts, mul, add, scale, c_start, c_len,
-                                    c_jit, d_prob, log_stay, n_jit)
-        sense_start[i] = H - c.block
-        best = _NEVER
-        for row in range(H):
-            jit = np.int64(pre[0, row, 5])
-            cap = P + row - (H - 1) - n - jit
-            cs = _wrap(cap, W)
-            valid = pre[0, row, 4] == 0.0
-            if c.gated:
-                valid = valid and in_fov_hist[i, cs]
-            pos = (head + (H - 1 - row)) % H
-            for q in range(4):
-                ring[i, pos, q] = pre[0, row, q] + prey[i, cs, q]
-            ring[i, pos, 4] = 1.0 if valid else 0.0
-            ring[i, pos, 5] = (n + jit) * dt
-            if valid and cap > best:
-                best = cap
-        last_valid_c[i] = best
-        # Hold-position action as the "previous" action.
-        waypoint[i, 0], waypoint[i, 1], waypoint[i, 2] = cx, cy, cz
-        last_action[i, 0] = ops.clip((cx - cx) / p.max_offset, -1.0, 1.0)
-        last_action[i, 1] = ops.clip((cy - cy) / p.max_offset, -1.0, 1.0)
-        last_action[i, 2] = ops.clip((cz - p.mid_band) / p.half_band, -1.0, 1.0)
-        _observe_one(i, obs, ring, head, chaser_pos, chaser_vel, last_action, t, last_valid_c,
-                     low, high, c)
-        if autoreset:
-            _reset_info_row(i, i, fout, bout, chaser_pos, chaser_vel, prey, t, ring, head, waypoint, c)
+        prey_scratch = np.empty((first_fill + 1, 2))
+        pre = np.empty((1, c.H, 6))
+        for j in range(chunk * RESET_CHUNK, min(n_idx, (chunk + 1) * RESET_CHUNK)):
+            H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
+            i = idx[j]
+            if autoreset:
+                episode[i] += np.uint64(1)
+                k = episode_key(base_keys[i], episode[i])
+            else:
+                k = keys[j]
+            key[i] = k
+            t[i] = 0
+            ep_len[i] = ep_len_new
+            # Prey.
+            if c.evasive:
+                u0 = uniform_at(k, _SALT_ROUTE, 0)
+                u1 = uniform_at(k, _SALT_ROUTE, 1)
+                u2 = uniform_at(k, _SALT_ROUTE, 2)
+                h = _TWO_PI * u0 if sopt[0] > 0.5 else 0.0
+                v0x = sopt[1] * math.cos(h)
+                v0y = sopt[1] * math.sin(h)
+                weave[i, 0] = _TWO_PI * (0.05 + 0.15 * u1)
+                weave[i, 1] = _TWO_PI * u2
+                for s in range(c.L):
+                    tau = min(s - P, 0) * dt
+                    prey[i, s, 0] = v0x * tau
+                    prey[i, s, 1] = v0y * tau
+                    prey[i, s, 2] = v0x
+                    prey[i, s, 3] = v0y
+                prey_end[i] = c.L
+            else:
+                replay_id[i] = replay_new
+                if replay_new < 0:
+                    routes.params_one(c.code, k, i, R, sopt, c.n_route, dt)
+                _fill_prey_one(i, 0, first_fill, prey, prey_end, replay_id, tables, R, sopt, c,
+                               prey_scratch)
+            s0 = P % W
+            p0x, p0y, vpx, vpy = prey[i, s0, 0], prey[i, s0, 1], prey[i, s0, 2], prey[i, s0, 3]
+            # Chaser: above the prey at alt_start, matching its velocity, optionally perturbed.
+            u0 = uniform_at(k, _SALT_INIT, 0)
+            u1 = uniform_at(k, _SALT_INIT, 1)
+            u2 = uniform_at(k, _SALT_INIT, 2)
+            u3 = uniform_at(k, _SALT_INIT, 3)
+            rad = c.init_offset * math.sqrt(u0)
+            ang = _TWO_PI * u1
+            cx = p0x + rad * math.cos(ang)
+            cy = p0y + rad * math.sin(ang)
+            cz = c.alt_start
+            sp = math.hypot(vpx, vpy)
+            hd = math.atan2(vpy, vpx) + c.init_heading * (2 * u2 - 1)
+            speed = ops.clip(sp + c.init_speed * (2 * u3 - 1), c.speed_min, c.speed_max)
+            chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2] = cx, cy, cz
+            fw_speed[i] = speed
+            fw_heading[i] = hd
+            ch, sh = math.cos(hd), math.sin(hd)
+            vx, vy, vz = _fw_velocity_cols(ops, speed, hd, 0.0, ch, sh)
+            chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = vx, vy, vz
+            fw_trig[i, 0], fw_trig[i, 1] = ch, sh
+            # FOV history: the pre-roll counts as in view.
+            for s in range(W):
+                in_fov_hist[i, s] = True
+            d, r, inside = _fov_cols(ops, cx, cy, cz, p0x, p0y, c.tan)
+            in_fov_hist[i, s0] = inside
+            oov[i] = 0 if inside else 1
+            # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
+            drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, salts, mul, add, scale, c_start, c_len,
+                                        c_jit, d_prob, log_stay, n_jit)
+            sense_start[i] = H - c.block
+            best = _NEVER
+            for row in range(H):
+                jit = np.int64(pre[0, row, 5])
+                cap = P + row - (H - 1) - n - jit
+                cs = _wrap(cap, W)
+                valid = pre[0, row, 4] == 0.0
+                if c.gated:
+                    valid = valid and in_fov_hist[i, cs]
+                pos = (head + (H - 1 - row)) % H
+                for q in range(4):
+                    ring[i, pos, q] = pre[0, row, q] + prey[i, cs, q]
+                ring[i, pos, 4] = 1.0 if valid else 0.0
+                ring[i, pos, 5] = (n + jit) * dt
+                if valid and cap > best:
+                    best = cap
+            last_valid_c[i] = best
+            # Hold-position action as the "previous" action.
+            waypoint[i, 0], waypoint[i, 1], waypoint[i, 2] = cx, cy, cz
+            last_action[i, 0] = ops.clip((cx - cx) / p.max_offset, -1.0, 1.0)
+            last_action[i, 1] = ops.clip((cy - cy) / p.max_offset, -1.0, 1.0)
+            last_action[i, 2] = ops.clip((cz - p.mid_band) / p.half_band, -1.0, 1.0)
+            _observe_one(i, obs, ring, head, chaser_pos, chaser_vel, last_action, t, last_valid_c,
+                         low, high, c)
+            if autoreset:
+                _reset_info_row(i, i, fout, bout, chaser_pos, chaser_vel, prey, t, ring, head, waypoint, c)
 
 
 def _variants(kernel):
@@ -455,6 +466,7 @@ _RESET = _variants(_reset_kernel)
 
 #: A reset costs tens of steps of one sub-env, so fewer of them pay for the thread pool.
 PARALLEL_MIN_RESETS = 32
+
 
 
 def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
@@ -541,120 +553,125 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
                  fout, bout, cf, ci, sopt, plan):
     salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
     h_new = (head - 1) % ci[0]
-    for i in numba.prange(t.shape[0]):  # sub-envs are independent: any order, any thread
-        # Unpacked per sub-env: a NamedTuple cannot enter a threaded loop from outside it.
+    n_env = t.shape[0]
+    for chunk in numba.prange((n_env + STEP_CHUNK - 1) // STEP_CHUNK):  # independent: any thread
+        # Per chunk: the constants (a NamedTuple cannot enter a threaded loop from outside it)
+        # and the prey block's scratch (an allocation per sub-env would cost as much as the
+        # block's arithmetic; numba.get_thread_id() breaks when the kernel is cached).
         p, c, evasive_prm = _unpack(cf, ci)
-        H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
-        ti = t[i]
-        i_now = P + ti
-        a0, a1, a2 = action[i, 0], action[i, 1], action[i, 2]
-        cx, cy, cz = chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2]
-        wx = cx + p.max_offset * a0
-        wy = cy + p.max_offset * a1
-        wz = p.mid_band + p.half_band * a2
-        # Prey after the step.
-        if c.evasive:
-            s = _wrap(i_now, W)
-            qx, qy, qvx, qvy = _evasive_prey_cols(ops, prey[i, s, 0], prey[i, s, 1], prey[i, s, 2],
-                                                 prey[i, s, 3], cx, cy, ti * dt, weave[i, 0],
-                                                 weave[i, 1], dt, evasive_prm)
-        else:
-            if i_now + 1 >= prey_end[i]:
-                _fill_prey_one(i, prey_end[i], c.prey_block, prey, prey_end, replay_id, tables, R,
-                               sopt, c)
-            s = _wrap(i_now + 1, W)
-            qx, qy, qvx, qvy = prey[i, s, 0], prey[i, s, 1], prey[i, s, 2], prey[i, s, 3]
-        # Chaser.
-        if c.fixed_wing:
-            # cos/sin of the heading were computed for the velocity at the step before (or at
-            # reset): the same values fixed_wing_cols would compute.
-            ch, sh = fw_trig[i, 0], fw_trig[i, 1]
-            if c.wind_on:
-                npx, npy, npz, spd, hd, nvz = _fixed_wing_cols(
-                    ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz,
-                    wind[i, ti, 0], wind[i, ti, 1], ch, sh)
+        prey_scratch = np.empty((c.prey_block + 1, 2))
+        for i in range(chunk * STEP_CHUNK, min(n_env, (chunk + 1) * STEP_CHUNK)):
+            H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
+            ti = t[i]
+            i_now = P + ti
+            a0, a1, a2 = action[i, 0], action[i, 1], action[i, 2]
+            cx, cy, cz = chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2]
+            wx = cx + p.max_offset * a0
+            wy = cy + p.max_offset * a1
+            wz = p.mid_band + p.half_band * a2
+            # Prey after the step.
+            if c.evasive:
+                s = _wrap(i_now, W)
+                qx, qy, qvx, qvy = _evasive_prey_cols(ops, prey[i, s, 0], prey[i, s, 1], prey[i, s, 2],
+                                                     prey[i, s, 3], cx, cy, ti * dt, weave[i, 0],
+                                                     weave[i, 1], dt, evasive_prm)
             else:
-                npx, npy, npz, spd, hd, nvz = _fixed_wing_cols(
-                    ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz,
-                    None, None, ch, sh)
-            ch, sh = math.cos(hd), math.sin(hd)
-            nvx, nvy, nvz = _fw_velocity_cols(ops, spd, hd, nvz, ch, sh)
-            fw_speed[i] = spd
-            fw_heading[i] = hd
-            fw_trig[i, 0], fw_trig[i, 1] = ch, sh
-        else:
-            if c.wind_on:
-                npx, npy, npz, nvx, nvy, nvz = _hover_cols(
-                    ops, p, cx, cy, cz, chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2], wx, wy,
-                    wz, wind[i, ti, 0], wind[i, ti, 1])
+                if i_now + 1 >= prey_end[i]:
+                    _fill_prey_one(i, prey_end[i], c.prey_block, prey, prey_end, replay_id, tables, R,
+                                   sopt, c, prey_scratch)
+                s = _wrap(i_now + 1, W)
+                qx, qy, qvx, qvy = prey[i, s, 0], prey[i, s, 1], prey[i, s, 2], prey[i, s, 3]
+            # Chaser.
+            if c.fixed_wing:
+                # cos/sin of the heading were computed for the velocity at the step before (or at
+                # reset): the same values fixed_wing_cols would compute.
+                ch, sh = fw_trig[i, 0], fw_trig[i, 1]
+                if c.wind_on:
+                    npx, npy, npz, spd, hd, nvz = _fixed_wing_cols(
+                        ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz,
+                        wind[i, ti, 0], wind[i, ti, 1], ch, sh)
+                else:
+                    npx, npy, npz, spd, hd, nvz = _fixed_wing_cols(
+                        ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz,
+                        None, None, ch, sh)
+                ch, sh = math.cos(hd), math.sin(hd)
+                nvx, nvy, nvz = _fw_velocity_cols(ops, spd, hd, nvz, ch, sh)
+                fw_speed[i] = spd
+                fw_heading[i] = hd
+                fw_trig[i, 0], fw_trig[i, 1] = ch, sh
             else:
-                npx, npy, npz, nvx, nvy, nvz = _hover_cols(
-                    ops, p, cx, cy, cz, chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2], wx, wy,
-                    wz)
-        ti += 1
-        d, r, inside = _fov_cols(ops, npx, npy, npz, qx, qy, c.tan)
-        terms = _term_values_cols(ops, d, r, inside, npz, (a0, a1, a2),
-                                  (last_action[i, 0], last_action[i, 1], last_action[i, 2]),
-                                  c.alt_min, c.alt_band)
-        # reward.combine: the non-zero weights' terms summed in TERMS order.
-        total = 0.0
-        used = False
-        ws = (c.w_in_view, c.w_fov_cost, c.w_altitude, c.w_smoothness)
-        for q in range(4):
-            if ws[q] != 0.0:
-                total = total + ws[q] * terms[q]
-                used = True
-        if not used:
-            total = 0.0 * terms[0]
-        o = 0 if inside else oov[i] + 1
-        # State.
-        waypoint[i, 0], waypoint[i, 1], waypoint[i, 2] = wx, wy, wz
-        chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2] = npx, npy, npz
-        chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = nvx, nvy, nvz
-        i_new = i_now + 1
-        if c.evasive:
-            prey[i, i_new, 0], prey[i, i_new, 1], prey[i, i_new, 2], prey[i, i_new, 3] = qx, qy, qvx, qvy
-        t[i] = ti
-        in_fov_hist[i, _wrap(i_new, W)] = inside
-        last_action[i, 0], last_action[i, 1], last_action[i, 2] = a0, a1, a2
-        oov[i] = o
-        # Deliver the measurement of step ti (sim._deliver).
-        jrow = ti + (H - 1) - sense_start[i]
-        if jrow >= c.block:
-            first_row = sense_start[i] + jrow
-            drop_run[i] = draw_rows_one(key[i], first_row, c.block, drop_run[i], sense, i, salts, mul,
-                                        add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit)
-            sense_start[i] = first_row
-            jrow = 0
-        jit = np.int64(sense[i, jrow, 5])
-        cap = P + ti - n - jit
-        cs = _wrap(cap, W)
-        valid = sense[i, jrow, 4] == 0.0
-        if c.gated:
-            valid = valid and in_fov_hist[i, cs]
-        for q in range(4):
-            ring[i, h_new, q] = sense[i, jrow, q] + prey[i, cs, q]
-        ring[i, h_new, 4] = 1.0 if valid else 0.0
-        ring[i, h_new, 5] = (n + jit) * dt
-        if valid and cap > last_valid_c[i]:
-            last_valid_c[i] = cap
-        # Info.
-        fout[i, F_POS], fout[i, F_POS + 1], fout[i, F_POS + 2] = npx, npy, npz
-        fout[i, F_VEL], fout[i, F_VEL + 1], fout[i, F_VEL + 2] = nvx, nvy, nvz
-        fout[i, F_PREY], fout[i, F_PREY + 1], fout[i, F_PREY + 2], fout[i, F_PREY + 3] = qx, qy, qvx, qvy
-        fout[i, F_WP], fout[i, F_WP + 1], fout[i, F_WP + 2] = wx, wy, wz
-        fout[i, F_R] = r
-        fout[i, F_D] = d
-        fout[i, F_TIME] = ti * dt
-        for q in range(4):
-            fout[i, F_TERMS + q] = terms[q]
-        fout[i, F_REW] = total
-        bout[i, B_FOV] = inside
-        bout[i, B_VALID] = valid
-        bout[i, B_TERM] = o >= c.n_lost
-        bout[i, B_TRUNC] = ti >= ep_len[i]
-        _observe_one(i, obs, ring, h_new, chaser_pos, chaser_vel, last_action, t, last_valid_c,
-                     low, high, c)
+                if c.wind_on:
+                    npx, npy, npz, nvx, nvy, nvz = _hover_cols(
+                        ops, p, cx, cy, cz, chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2], wx, wy,
+                        wz, wind[i, ti, 0], wind[i, ti, 1])
+                else:
+                    npx, npy, npz, nvx, nvy, nvz = _hover_cols(
+                        ops, p, cx, cy, cz, chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2], wx, wy,
+                        wz)
+            ti += 1
+            d, r, inside = _fov_cols(ops, npx, npy, npz, qx, qy, c.tan)
+            terms = _term_values_cols(ops, d, r, inside, npz, (a0, a1, a2),
+                                      (last_action[i, 0], last_action[i, 1], last_action[i, 2]),
+                                      c.alt_min, c.alt_band)
+            # reward.combine: the non-zero weights' terms summed in TERMS order.
+            total = 0.0
+            used = False
+            ws = (c.w_in_view, c.w_fov_cost, c.w_altitude, c.w_smoothness)
+            for q in range(4):
+                if ws[q] != 0.0:
+                    total = total + ws[q] * terms[q]
+                    used = True
+            if not used:
+                total = 0.0 * terms[0]
+            o = 0 if inside else oov[i] + 1
+            # State.
+            waypoint[i, 0], waypoint[i, 1], waypoint[i, 2] = wx, wy, wz
+            chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2] = npx, npy, npz
+            chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = nvx, nvy, nvz
+            i_new = i_now + 1
+            if c.evasive:
+                prey[i, i_new, 0], prey[i, i_new, 1], prey[i, i_new, 2], prey[i, i_new, 3] = qx, qy, qvx, qvy
+            t[i] = ti
+            in_fov_hist[i, _wrap(i_new, W)] = inside
+            last_action[i, 0], last_action[i, 1], last_action[i, 2] = a0, a1, a2
+            oov[i] = o
+            # Deliver the measurement of step ti (sim._deliver).
+            jrow = ti + (H - 1) - sense_start[i]
+            if jrow >= c.block:
+                first_row = sense_start[i] + jrow
+                drop_run[i] = draw_rows_one(key[i], first_row, c.block, drop_run[i], sense, i, salts, mul,
+                                            add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit)
+                sense_start[i] = first_row
+                jrow = 0
+            jit = np.int64(sense[i, jrow, 5])
+            cap = P + ti - n - jit
+            cs = _wrap(cap, W)
+            valid = sense[i, jrow, 4] == 0.0
+            if c.gated:
+                valid = valid and in_fov_hist[i, cs]
+            for q in range(4):
+                ring[i, h_new, q] = sense[i, jrow, q] + prey[i, cs, q]
+            ring[i, h_new, 4] = 1.0 if valid else 0.0
+            ring[i, h_new, 5] = (n + jit) * dt
+            if valid and cap > last_valid_c[i]:
+                last_valid_c[i] = cap
+            # Info.
+            fout[i, F_POS], fout[i, F_POS + 1], fout[i, F_POS + 2] = npx, npy, npz
+            fout[i, F_VEL], fout[i, F_VEL + 1], fout[i, F_VEL + 2] = nvx, nvy, nvz
+            fout[i, F_PREY], fout[i, F_PREY + 1], fout[i, F_PREY + 2], fout[i, F_PREY + 3] = qx, qy, qvx, qvy
+            fout[i, F_WP], fout[i, F_WP + 1], fout[i, F_WP + 2] = wx, wy, wz
+            fout[i, F_R] = r
+            fout[i, F_D] = d
+            fout[i, F_TIME] = ti * dt
+            for q in range(4):
+                fout[i, F_TERMS + q] = terms[q]
+            fout[i, F_REW] = total
+            bout[i, B_FOV] = inside
+            bout[i, B_VALID] = valid
+            bout[i, B_TERM] = o >= c.n_lost
+            bout[i, B_TRUNC] = ti >= ep_len[i]
+            _observe_one(i, obs, ring, h_new, chaser_pos, chaser_vel, last_action, t, last_valid_c,
+                         low, high, c)
     return h_new
 
 
@@ -700,14 +717,19 @@ def cm_tables(state) -> np.ndarray:
 
 @numba.njit(cache=True)
 def _clip_actions(a, out):
-    """``a`` clipped to [-1, 1] into ``out`` (float64); False at the first NaN or inf."""
-    for i in range(a.shape[0]):
-        for j in range(3):
-            x = a[i, j]
-            if not math.isfinite(x):
-                return False
-            out[i, j] = -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
-    return True
+    """``a`` clipped to [-1, 1] into ``out`` (float64); False if any entry is NaN or inf.
+
+    No early exit and no branch (``x - x`` is 0 for finite ``x``, NaN otherwise; an integer
+    OR, unlike a float sum, may be reordered), so the loop vectorises; ``out`` is discarded
+    when the check fails."""
+    a = a.reshape(-1)
+    out = out.reshape(-1)
+    bad = False
+    for k in range(a.shape[0]):
+        x = np.float64(a[k])
+        bad |= (x - x) != 0.0
+        out[k] = ops.clip(x, -1.0, 1.0)
+    return not bad
 
 
 def clip_actions(a: np.ndarray) -> np.ndarray:
