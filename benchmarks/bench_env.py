@@ -18,10 +18,12 @@ Timed, after warm-up, with actions pre-sampled from each env's action space (see
   installed; compiling happens before the warm-up.
 
 Each measurement is the best of a few repeats (the machine is shared; the best is the least
-disturbed). The ratio is (our time per env-step) / (CartPole's time per env-step) at the same
-setting: the targets are ratio <= 4. The script also reports the state memory per sub-env
-(``ChaseState.nbytes() / N``) and the resident-memory growth of building, resetting and
-stepping a vector env, per sub-env.
+disturbed), and the repeats are interleaved: round after round, every configuration of a table
+section (the single envs; the vector envs at one N) runs once in turn, so that CartPole and ours
+see the same stretches of time. The ratio is (our time per env-step) / (CartPole's time per
+env-step) at the same setting: the targets are ratio <= 4. The script also reports the state
+memory per sub-env (``ChaseState.nbytes() / N``) and the resident-memory growth of building,
+resetting and stepping a vector env, per sub-env.
 """
 
 from __future__ import annotations
@@ -93,19 +95,25 @@ def machine_info() -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- timing
-def _best_time(run: Callable[[], None], repeats: int) -> float:
-    best = float("inf")
+def time_interleaved(runs: dict[str, Callable[[], None]], repeats: int) -> dict[str, float]:
+    """Best seconds of each run over ``repeats`` rounds; every round runs each once, in turn.
+
+    Interleaving puts a slow spell of the shared machine on all the runs of a comparison
+    alike, where timing one configuration after the other would put it on whichever happened
+    to be running (a ratio's two sides come from the same stretch of time)."""
+    best = dict.fromkeys(runs, float("inf"))
     for _ in range(repeats):
-        gc.collect()
-        t0 = time.perf_counter()
-        run()
-        best = min(best, time.perf_counter() - t0)
+        for name, run in runs.items():
+            gc.collect()
+            t0 = time.perf_counter()
+            run()
+            best[name] = min(best[name], time.perf_counter() - t0)
     return best
 
 
-def time_single(env: gym.Env, actions: list, warmup: int, repeats: int) -> tuple[float, float]:
-    """Seconds per step of a single env over ``actions``, resetting at episode ends, and the
-    mean episode length [steps] seen while timing."""
+def prepare_single(env: gym.Env, actions: list, warmup: int) -> tuple[Callable[[], None], list[int]]:
+    """A run stepping a single env over ``actions``, resetting at episode ends (after reset and
+    ``warmup`` steps), and the counter of episode ends seen while timing."""
     env.reset(seed=0)
     step, reset = env.step, env.reset
     ends = [0]
@@ -119,12 +127,11 @@ def time_single(env: gym.Env, actions: list, warmup: int, repeats: int) -> tuple
 
     run(actions[:warmup])
     ends[0] = 0
-    sec = _best_time(run, repeats) / len(actions)
-    return sec, repeats * len(actions) / max(ends[0], 1)
+    return run, ends
 
 
-def time_vector(env: gym.vector.VectorEnv, actions: list, warmup: int, repeats: int) -> float:
-    """Seconds per batched step of a vector env over ``actions`` (cycled)."""
+def prepare_vector(env: gym.vector.VectorEnv, actions: list, warmup: int) -> Callable[[], None]:
+    """A run stepping a vector env over ``actions`` (after reset and ``warmup`` batches)."""
     env.reset(seed=0)
     step = env.step
 
@@ -133,7 +140,7 @@ def time_vector(env: gym.vector.VectorEnv, actions: list, warmup: int, repeats: 
             step(a)
 
     run(actions[:warmup])
-    return _best_time(run, repeats) / len(actions)
+    return run
 
 
 def _single_actions(space: gym.Space, n: int, seed: int) -> list:
@@ -242,44 +249,53 @@ def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int,
             "ratio_vs_cartpole": None if ref_sec_per_step is None else sec_per_step / ref_sec_per_step,
         })
 
-    # Single env: raw and through gym.make, CartPole as the reference of each.
-    cp_raw, ep = time_single(CartPoleEnv(), _single_actions(CartPoleEnv().action_space, n_single, 0),
-                             warm_single, repeats)
-    add("CartPole-v1 raw", "single", 1, cp_raw, None, ep)
-    cp_make, ep = time_single(gym.make("CartPole-v1"), _single_actions(
-        gym.make("CartPole-v1").action_space, n_single, 0), warm_single, repeats)
-    add("CartPole-v1 gym.make", "single", 1, cp_make, None, ep)
+    # Single env: raw and through gym.make, CartPole as the reference of each; all timed in
+    # interleaved rounds.
+    single: dict[str, tuple[Callable[[], None], list[int], str | None]] = {}
+
+    def add_single(label: str, env: gym.Env, backend: str | None) -> None:
+        run, ends = prepare_single(env, _single_actions(env.action_space, n_single, 0), warm_single)
+        single[label] = (run, ends, backend)
+
+    add_single("CartPole-v1 raw", CartPoleEnv(), None)
+    add_single("CartPole-v1 gym.make", gym.make("CartPole-v1"), None)
     for backend in backends:
         if backend == "numba-threads":  # a single env steps serially whatever `threads` says
             continue
         for airframe, env_id in IDS.items():
-            raw = UAVChaseEnv(airframe=airframe, **backend_kwargs(backend))
-            t_raw, ep = time_single(raw, _single_actions(raw.action_space, n_single, 0), warm_single,
-                                    repeats)
-            add(_label(f"{airframe} raw", backend), "single", 1, t_raw, cp_raw, ep, backend)
-            made = gym.make(env_id, **backend_kwargs(backend))
-            t_make, ep = time_single(made, _single_actions(made.action_space, n_single, 0), warm_single,
-                                     repeats)
-            add(_label(f"{airframe} gym.make", backend), "single", 1, t_make, cp_make, ep, backend)
+            add_single(_label(f"{airframe} raw", backend),
+                       UAVChaseEnv(airframe=airframe, **backend_kwargs(backend)), backend)
+            add_single(_label(f"{airframe} gym.make", backend),
+                       gym.make(env_id, **backend_kwargs(backend)), backend)
+    best = time_interleaved({k: v[0] for k, v in single.items()}, repeats)
+    for label, (_, ends, backend) in single.items():
+        ref = None if backend is None else ("CartPole-v1 raw" if " raw" in label else "CartPole-v1 gym.make")
+        add(label, "single", 1, best[label] / n_single,
+            None if ref is None else best[ref] / n_single, repeats * n_single / max(ends[0], 1), backend)
 
-    # Vector envs: same N for CartPole's native vector env and ours.
+    # Vector envs: same N for CartPole's native vector env and ours, interleaved per N.
     for n in sizes:
         n_steps = max(20 if quick else 100, min(2_000, (1_000 if quick else 400_000) // n))
         warm = max(5, n_steps // 10)
-        cp = CartPoleVectorEnv(num_envs=n)
-        t_cp = time_vector(cp, _cycle(_vector_actions(cp.action_space, 64, 0), n_steps), warm, repeats)
-        cp.close()
-        add("CartPoleVectorEnv", "vector", n, t_cp, None)
+        envs: dict[str, tuple[gym.vector.VectorEnv, str | None]] = {
+            "CartPoleVectorEnv": (CartPoleVectorEnv(num_envs=n), None)}
         for backend in backends:
             if backend == "numba-threads" and n < PARALLEL_MIN_ENVS:
                 continue
             for airframe, env_id in IDS.items():
-                env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
-                                   **backend_kwargs(backend))
-                t = time_vector(env, _cycle(_vector_actions(env.action_space, 64, 0), n_steps), warm,
-                                repeats)
-                env.close()
-                add(_label(f"{airframe} vector", backend), "vector", n, t, t_cp, None, backend)
+                envs[_label(f"{airframe} vector", backend)] = (gym.make_vec(
+                    env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                    **backend_kwargs(backend)), backend)
+        runs = {label: prepare_vector(env, _cycle(_vector_actions(env.action_space, 64, 0), n_steps), warm)
+                for label, (env, _) in envs.items()}
+        best = time_interleaved(runs, repeats)
+        t_cp = best["CartPoleVectorEnv"] / n_steps
+        for label, (env, backend) in envs.items():
+            t = best[label] / n_steps
+            add(label, "vector", n, t, None if backend is None else t_cp, None, backend)
+            env.close()
+        del envs, runs
+        gc.collect()
 
     mem_n = max(sizes)
     memory = []
