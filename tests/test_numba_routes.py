@@ -56,7 +56,7 @@ def _compiled_params(name, keys, n_samples, dt, opt):
     """``route_params``-shaped arrays filled row by row by ``params_one``, plus its arguments."""
     ref = scenarios.route_params(name, keys, n_samples, dt, opt)
     # Garbage first, so a value the kernel fails to write shows.
-    got = {k: np.full_like(v, 7) for k, v in ref.items()}
+    got = routes.to_kernel_layout({k: np.full_like(v, 7) for k, v in ref.items()})
     tup, sopt, code = routes.route_tuple(got), routes.pack_options(name, opt), routes.SCENARIO_CODE[name]
     for i in range(keys.shape[0]):
         routes.params_one(code, keys[i], i, tup, sopt, n_samples, dt)
@@ -207,6 +207,21 @@ def test_route_tuple_shares_arrays_and_fills_missing_fields():
     params["first_k"] = params["first_k"].astype(np.float64)
     with pytest.raises(ValueError, match="first_k"):
         routes.route_tuple(params)
+
+
+def test_leg_table_goes_in_leg_by_leg():
+    keys = _keys(3, salt=2)
+    opt = scenarios.validate_options("paper", {})
+    params = scenarios.route_params("paper", keys, 400, 0.1, opt)
+    leg = params["leg"]
+    with pytest.raises(ValueError, match="leg by leg"):
+        routes.route_tuple(params)  # route_params' own layout: 24 doubles between a leg's numbers
+    routes.to_kernel_layout(params)
+    assert params["leg"].shape == leg.shape and np.array_equal(params["leg"], leg)
+    kernel_leg = routes.route_tuple(params)[routes.ROUTE_FIELDS.index("leg")]
+    assert kernel_leg.flags.c_contiguous and kernel_leg.shape == (3, leg.shape[2], leg.shape[1])
+    assert np.shares_memory(kernel_leg, params["leg"])
+    assert routes.leg_major(params["leg"]) is params["leg"]  # already leg by leg: no copy
 
 
 def test_pack_options_rejects_other_scenarios_and_bad_options():

@@ -67,18 +67,40 @@ _S_ACC, _S_VMIN, _S_VMAX, _S_CLO, _S_CHI, _S_SLO, _S_SHI, _S_HEAD = range(8)
 _S_DV, _S_DC, _S_DS, _S_HALF_ACC = range(8, 12)
 
 
+def leg_major(leg: np.ndarray) -> np.ndarray:
+    """The paper route's ``(N, 11, legs)`` table stored leg by leg: same shape and values, but
+    the 11 numbers of one leg adjacent in memory (a copy unless it already is)."""
+    if leg.transpose(0, 2, 1).flags.c_contiguous:
+        return leg
+    return np.ascontiguousarray(leg.transpose(0, 2, 1)).transpose(0, 2, 1)
+
+
+def to_kernel_layout(route: dict) -> dict:
+    """``route`` with its ``leg`` table (if any) replaced by :func:`leg_major`, in place."""
+    if "leg" in route:
+        route["leg"] = leg_major(route["leg"])
+    return route
+
+
 def route_tuple(route: dict) -> tuple:
     """The route arrays in :data:`ROUTE_FIELDS` order, as the kernels take them.
 
+    The paper route's ``leg`` table goes in as ``(N, legs, 11)``, the transpose of the
+    ``route_params`` layout: a block of samples reads one leg's numbers, which then share one
+    or two cache lines instead of lying 24 doubles apart (the table of a sub-env was last read
+    thousands of sub-envs ago, so each line is a miss).
+
     Args:
-        route: a ``route_params``-shaped dict of ``(N, ...)`` arrays (one scenario's fields).
+        route: a ``route_params``-shaped dict of ``(N, ...)`` arrays (one scenario's fields),
+            its ``leg`` table stored leg by leg (:func:`to_kernel_layout`).
 
     Returns:
         The dict's own arrays (no copy: kernel writes land in them); a field the scenario lacks
         is a small zero array of the field's dtype and ndim.
 
     Raises:
-        ValueError: if a field has the wrong dtype or number of dimensions.
+        ValueError: if a field has the wrong dtype or number of dimensions, or ``leg`` is not
+            stored leg by leg.
     """
     out = []
     for name in ROUTE_FIELDS:
@@ -92,6 +114,10 @@ def route_tuple(route: dict) -> tuple:
                 f"invalid route[{name!r}]: expected a {ndim}-D {np.dtype(dtype).name} array, got "
                 f"{getattr(arr, 'ndim', '?')}-D {getattr(arr, 'dtype', type(arr).__name__)}"
             )
+        if name == "leg":
+            arr = arr.transpose(0, 2, 1)
+            if not arr.flags.c_contiguous:
+                raise ValueError("route['leg'] must be stored leg by leg: see to_kernel_layout")
         out.append(arr)
     return tuple(out)
 
@@ -234,7 +260,7 @@ def _paper_leg(key, leg, row, n_rows, n_east, n_vert, block):
 
 @numba.njit(cache=True)
 def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt):
-    n_legs = table.shape[2]
+    n_legs = table.shape[1]  # (N, legs, 11): see route_tuple
     block, n_rows = sopt[_P_BLOCK], np.int64(sopt[_P_ROWS])
     n_east, n_vert = np.int64(sopt[_P_EAST]), np.int64(sopt[_P_VERT])
     v_t, v_max, acc = sopt[_P_VT], sopt[_P_VMAX], sopt[_P_ACC]
@@ -267,17 +293,17 @@ def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt):
         t_acc = (v_pk - v_t) / acc
         d_acc = (v_pk * v_pk - v_t2) / two_acc
         t_cr = _max(straight - 2 * d_acc, 0.0) / v_pk
-        table[i, 0, leg] = v_pk
-        table[i, 1, leg] = t_acc
-        table[i, 2, leg] = t_cr
-        table[i, 3, leg] = cx + dx * trim_s
-        table[i, 4, leg] = cy + dy * trim_s
-        table[i, 5, leg] = dx
-        table[i, 6, leg] = dy
+        table[i, leg, 0] = v_pk
+        table[i, leg, 1] = t_acc
+        table[i, leg, 2] = t_cr
+        table[i, leg, 3] = cx + dx * trim_s
+        table[i, leg, 4] = cy + dy * trim_s
+        table[i, leg, 5] = dx
+        table[i, leg, 6] = dy
         t_run = t_run + (2 * t_acc + t_cr)
         if last:
             for q in range(7, 11):
-                table[i, q, leg] = 0.0
+                table[i, leg, q] = 0.0
             break
         t_start[i, 2 * leg + 1] = t_run
         # The quarter circle after leg l: its centre lies a radius to the side of the point a
@@ -285,10 +311,10 @@ def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt):
         bx, by = nx - radius * dx, ny - radius * dy
         rt = radius * turns
         ctr_x, ctr_y = bx + rt * -dy, by + rt * dx
-        table[i, 7, leg] = ctr_x
-        table[i, 8, leg] = ctr_y
-        table[i, 9, leg] = math.atan2(by - ctr_y, bx - ctr_x)
-        table[i, 10, leg] = turns * omega_turn
+        table[i, leg, 7] = ctr_x
+        table[i, leg, 8] = ctr_y
+        table[i, leg, 9] = math.atan2(by - ctr_y, bx - ctr_x)
+        table[i, leg, 10] = turns * omega_turn
         t_run = t_run + (t_arc_turn if turning else 0.0)
         t_start[i, 2 * leg + 2] = t_run
         cx, cy, nx, ny = nx, ny, nx + e1x, ny + e1y
@@ -310,13 +336,13 @@ def _paper_positions(t_start, first_k, table, i, first, n, sopt, n_samples, dt, 
         tau = k * dt - t_start[i, piece]
         leg = piece // 2
         if piece % 2 == 1:
-            theta = table[i, 9, leg] + table[i, 10, leg] * tau
-            out[j, 0] = table[i, 7, leg] + radius * math.cos(theta)
-            out[j, 1] = table[i, 8, leg] + radius * math.sin(theta)
+            theta = table[i, leg, 9] + table[i, leg, 10] * tau
+            out[j, 0] = table[i, leg, 7] + radius * math.cos(theta)
+            out[j, 1] = table[i, leg, 8] + radius * math.sin(theta)
         else:
-            s = _trapezoid(tau, v_t, table[i, 0, leg], half_acc, table[i, 1, leg], table[i, 2, leg])
-            out[j, 0] = table[i, 3, leg] + table[i, 5, leg] * s
-            out[j, 1] = table[i, 4, leg] + table[i, 6, leg] * s
+            s = _trapezoid(tau, v_t, table[i, leg, 0], half_acc, table[i, leg, 1], table[i, leg, 2])
+            out[j, 0] = table[i, leg, 3] + table[i, leg, 5] * s
+            out[j, 1] = table[i, leg, 4] + table[i, leg, 6] * s
 
 
 # --------------------------------------------------------------------------- random

@@ -181,7 +181,8 @@ class Compiled:
         """``routes.route_tuple`` of the state's route arrays (rebuilt when they change)."""
         if self._route_key is not state.route:
             self._route_key = state.route
-            self._route = routes.route_tuple(state.route if state.route is not None else {})
+            route = {} if state.route is None else routes.to_kernel_layout(state.route)
+            self._route = routes.route_tuple(route)
         return self._route
 
 
@@ -513,8 +514,8 @@ def _reset(state, model, idx, keys, track, autoreset) -> None:
             if state.route is None:
                 params = scenarios.route_params(m.cfg.scenario, np.zeros(1, dtype=np.uint64), m.L, m.dt,
                                                 m.cfg.scenario_options)
-                state.route = {name: np.zeros((state.n,) + v.shape[1:], v.dtype)
-                               for name, v in params.items()}
+                state.route = routes.to_kernel_layout(
+                    {name: np.zeros((state.n,) + v.shape[1:], v.dtype) for name, v in params.items()})
         else:
             replay_new = ref._replay_table(state, m, track)
     ep_len_new = m.K if track is None else min(m.K, track.shape[0] - 1)
