@@ -80,6 +80,24 @@ def test_copies_continue_identically(how):
             break
 
 
+def test_unpickled_vector_env_continues_identically():
+    # Pickling stores the road route's leg table in route_params' layout; the kernels take it
+    # leg by leg, so the copy's table is converted before its first step.
+    vec = gym.make_vec(HOVER, num_envs=4, vectorization_mode="vector_entry_point", backend="numba")
+    vec.reset(seed=5)
+    actions = np.random.default_rng(2).uniform(-1, 1, (90, 4, 3))
+    for a in actions[:30]:
+        vec.step(a)
+    twin = pickle.loads(pickle.dumps(vec))
+    assert not twin.unwrapped.state.route["leg"].transpose(0, 2, 1).flags.c_contiguous
+    for a in actions[30:]:
+        r1, r2 = vec.step(a), twin.step(a)
+        for x, y in zip(r1[:4], r2[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(r1[4]["prey_pos"], r2[4]["prey_pos"])
+    assert twin.unwrapped.state.route["leg"].transpose(0, 2, 1).flags.c_contiguous
+
+
 @pytest.mark.parametrize("env_id", [HOVER, FIXED])
 def test_passes_the_gymnasium_checker(env_id):
     env = gym.make(env_id, backend="numba", scenario="random").unwrapped

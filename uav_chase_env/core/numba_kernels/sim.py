@@ -2,10 +2,11 @@
 
 The state is the same :class:`uav_chase_env.core.sim.ChaseState` (the same arrays; with this
 backend the measurement ring and the sensing block are sub-env major, the ring is a plain ring
-of H slots, the prey ring a power of two long, and blocks are ``sim.COMPILED_BLOCK`` rows or
-samples), so pickling, copying, ``full_track`` and the renderer do not care which backend
-stepped it. The kernels follow ``core.sim`` line by line (its docstring has the timeline of a step); what each
-sub-env does is independent of the others, so a loop over sub-envs computes exactly what
+of H slots, the prey ring a power of two long, the paper route's leg table is stored leg by leg
+(``routes.route_tuple``), and blocks are ``sim.COMPILED_BLOCK`` rows or samples), so pickling,
+copying, ``full_track`` and the renderer do not care which backend stepped it. The kernels
+follow ``core.sim`` line by line (its docstring has the timeline of a step); what each sub-env
+does is independent of the others, so a loop over sub-envs computes exactly what
 NumPy's column arithmetic does, one sub-env at a time. The chaser dynamics, FOV geometry,
 reward terms and evasive prey are the column functions of ``core.chaser``, ``core.reward`` and
 ``core.scenarios`` compiled with :mod:`.ops` as their namespace: written once.
