@@ -13,8 +13,9 @@ For each airframe, after warm-up, best of ``--repeats``:
   and prey refills included, serially and with ``--threads`` threads;
 * one sub-env reset, in batches of 54 (the fixed wing's autoresets per step at N = 4096 with
   random actions);
-* the parts of the step kernel as separate compiled loops over all sub-envs: one sensing row
-  (four Box-Muller normals), the observation, the chaser, FOV and reward arithmetic.
+* the parts of the step kernel as separate compiled loops over all sub-envs: a sensing row
+  (four Box-Muller normals; drawn as the step kernel does, a block of rows at a time, and
+  given per row), the observation, the chaser, FOV and reward arithmetic.
 
 Nothing is asserted: numbers are the machine's. Needs Numba (the ``fast`` extra).
 """
@@ -113,10 +114,11 @@ def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
 
 
 @numba.njit(cache=True)
-def _sensing_rows(keys, out, salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit):
+def _sensing_blocks(keys, out, salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit):
+    noise = np.empty(4 * out.shape[1])
     for i in range(keys.shape[0]):
-        compiled_sensing.draw_rows_one(keys[i], 100, 1, -1, out, i, salts, mul, add, scale, c_start,
-                                       c_len, c_jit, d_prob, log_stay, n_jit)
+        compiled_sensing.draw_rows_one(keys[i], 100, out.shape[1], -1, out, i, noise, salts, mul, add,
+                                       scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit)
 
 
 @numba.njit(cache=True)
@@ -141,17 +143,18 @@ def _dynamics(cpos, cvel, a, cf, ci, out):
 
 
 def parts(n: int, repeats: int) -> dict[str, float]:
-    """Seconds per sub-env of the step's parts (hover), each as its own compiled loop."""
+    """Seconds per sub-env (per row for the sensing) of the step's parts (hover), each as its
+    own compiled loop."""
     env = gym.make_vec(IDS["hover"], num_envs=n, vectorization_mode="vector_entry_point", backend="numba")
     env.reset(seed=0)
     st, m = env.unwrapped.state, env.unwrapped.model
     cm = compiled_sim.compiled(m, st)
-    rows = np.zeros((n, 1, 6))
+    rows = np.zeros((n, st.block, 6))
     obs = np.zeros((n, m.obs_dim), np.float32)
     a = np.random.default_rng(0).uniform(-1, 1, (n, 3))
     out = np.zeros(n)
     calls = {
-        "sensing row (4 normals)": lambda: _sensing_rows(st.key, rows, *cm.plan),
+        "sensing row (4 normals), in blocks": lambda: _sensing_blocks(st.key, rows, *cm.plan),
         "observation": lambda: _observations(obs, st.ring, st.head, st.chaser_pos, st.chaser_vel,
                                              st.last_action, st.t, st.last_valid_c, m.obs_low64[:, 0],
                                              m.obs_high64[:, 0], cm.cf, cm.ci),
@@ -159,7 +162,8 @@ def parts(n: int, repeats: int) -> dict[str, float]:
     }
     for run in calls.values():
         run()
-    return {name: _best(run, repeats, 20) / n for name, run in calls.items()}
+    per = {"sensing row (4 normals), in blocks": n * st.block}  # per row; the others per sub-env
+    return {name: _best(run, repeats, 20) / per.get(name, n) for name, run in calls.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -181,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{step_kernel(env_id, n, threads, reps) * 1e9:.0f} ns/env-step")
         print(f"{airframe:10s} reset: {reset_cost(env_id, n, reps) * 1e6:.2f} us per sub-env (batches of 54)")
     for name, sec in parts(n, reps).items():
-        print(f"hover      part of the step kernel, serial: {name}: {sec * 1e9:.0f} ns per sub-env")
+        unit = "row" if name.startswith("sensing") else "sub-env"
+        print(f"hover      part of the step kernel, serial: {name}: {sec * 1e9:.0f} ns per {unit}")
     return 0
 
 

@@ -355,10 +355,12 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
     salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
     n_idx = idx.shape[0]
     for chunk in numba.prange((n_idx + RESET_CHUNK - 1) // RESET_CHUNK):  # independent: any thread
-        # Per chunk, as in the step kernel: constants and scratch (prey samples, pre-roll rows).
+        # Per chunk, as in the step kernel: constants and scratch (prey samples, pre-roll rows
+        # and their noise).
         p, c, _ = _unpack(cf, ci)
         prey_scratch = np.empty((first_fill + 1, 2))
         pre = np.empty((1, c.H, 6))
+        noise_scratch = np.empty(4 * c.H)
         for j in range(chunk * RESET_CHUNK, min(n_idx, (chunk + 1) * RESET_CHUNK)):
             H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
             i = idx[j]
@@ -422,8 +424,8 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
             in_fov_hist[i, s0] = inside
             oov[i] = 0 if inside else 1
             # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
-            drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, salts, mul, add, scale, c_start, c_len,
-                                        c_jit, d_prob, log_stay, n_jit)
+            drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, noise_scratch, salts, mul, add, scale,
+                                        c_start, c_len, c_jit, d_prob, log_stay, n_jit)
             sense_start[i] = H - c.block
             best = _NEVER
             for row in range(H):
@@ -558,10 +560,12 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
     n_env = t.shape[0]
     for chunk in numba.prange((n_env + STEP_CHUNK - 1) // STEP_CHUNK):  # independent: any thread
         # Per chunk: the constants (a NamedTuple cannot enter a threaded loop from outside it)
-        # and the prey block's scratch (an allocation per sub-env would cost as much as the
-        # block's arithmetic; numba.get_thread_id() breaks when the kernel is cached).
+        # and the scratch of a prey block and of a sensing block's noise (an allocation per
+        # sub-env would cost as much as the block's arithmetic; numba.get_thread_id() breaks
+        # when the kernel is cached).
         p, c, evasive_prm = _unpack(cf, ci)
         prey_scratch = np.empty((c.prey_block + 1, 2))
+        noise_scratch = np.empty(4 * c.block)
         for i in range(chunk * STEP_CHUNK, min(n_env, (chunk + 1) * STEP_CHUNK)):
             H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
             ti = t[i]
@@ -641,8 +645,9 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
             jrow = ti + (H - 1) - sense_start[i]
             if jrow >= c.block:
                 first_row = sense_start[i] + jrow
-                drop_run[i] = draw_rows_one(key[i], first_row, c.block, drop_run[i], sense, i, salts, mul,
-                                            add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit)
+                drop_run[i] = draw_rows_one(key[i], first_row, c.block, drop_run[i], sense, i,
+                                            noise_scratch, salts, mul, add, scale, c_start, c_len,
+                                            c_jit, d_prob, log_stay, n_jit)
                 sense_start[i] = first_row
                 jrow = 0
             jit = np.int64(sense[i, jrow, 5])
