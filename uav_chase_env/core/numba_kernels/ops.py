@@ -10,6 +10,10 @@ import math
 
 import numba
 
+from uav_chase_env.core.numba_kernels import cache
+
+cache.ensure_fresh()  # before any kernel is compiled or loaded from the disk cache
+
 
 @numba.njit(inline="always", cache=True)
 def minimum(a, b):

@@ -10,6 +10,9 @@ import numba
 import numpy as np
 
 from uav_chase_env.core import rng as _ref
+from uav_chase_env.core.numba_kernels import cache
+
+cache.ensure_fresh()  # before any kernel is compiled or loaded from the disk cache
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
