@@ -468,8 +468,9 @@ def _variants(kernel):
 
 _RESET = _variants(_reset_kernel)
 
-#: A reset costs tens of steps of one sub-env, so fewer of them pay for the thread pool.
-PARALLEL_MIN_RESETS = 32
+#: A reset costs tens of steps of one sub-env, so a handful of them already pay for waking the
+#: thread pool.
+PARALLEL_MIN_RESETS = 16
 
 
 
