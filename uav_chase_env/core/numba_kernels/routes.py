@@ -181,12 +181,18 @@ _min, _max = ops.minimum, ops.maximum
 
 
 @numba.njit(inline="always", cache=True)
-def _piece_at(first_k, i, started, q, n_pieces):
-    """Advance ``started`` (pieces of episode ``i`` started by sample ``q``; samples only move
-    forward within a block) and return it with the active piece, clipped to the table."""
+def _piece_at(t_start, first_k, i, started, k, cap, dt):
+    """The piece of episode ``i`` active at sample ``k`` and the time into it.
+
+    Advances ``started`` (pieces started by sample ``min(k, cap)``; samples only move forward
+    within a block) and returns it with the active piece, clipped to the table, and
+    ``k * dt - t_start[piece]``."""
+    n_pieces = t_start.shape[1]
+    q = min(k, cap)
     while started < n_pieces and first_k[i, started] <= q:
         started += 1
-    return started, min(max(started - 1, 0), n_pieces - 1)
+    piece = min(max(started - 1, 0), n_pieces - 1)
+    return started, piece, k * dt - t_start[i, piece]
 
 
 @numba.njit(inline="always", cache=True)
@@ -327,13 +333,9 @@ def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt):
 def _paper_positions(t_start, first_k, table, i, first, n, sopt, n_samples, dt, out):
     v_t, radius, half_acc = sopt[_P_VT], sopt[_P_RADIUS], sopt[_P_HALF_ACC]
     cap = n_samples + _CAP_MARGIN
-    n_pieces = t_start.shape[1]
     started = _started(first_k, i, min(first, cap))
     for j in range(n):
-        k = first + j
-        q = min(k, cap)
-        started, piece = _piece_at(first_k, i, started, q, n_pieces)
-        tau = k * dt - t_start[i, piece]
+        started, piece, tau = _piece_at(t_start, first_k, i, started, first + j, cap, dt)
         leg = piece // 2
         if piece % 2 == 1:
             theta = table[i, leg, 9] + table[i, leg, 10] * tau
@@ -557,13 +559,9 @@ def _stop_and_go_params(key, i, t_start, first_k, cyc, heading, sopt, n_samples,
 def _stop_and_go_positions(t_start, first_k, cyc, heading, i, first, n, sopt, n_samples, dt, out):
     half_acc = sopt[_S_HALF_ACC]
     cap = n_samples + _CAP_MARGIN
-    n_pieces = t_start.shape[1]
     started = _started(first_k, i, min(first, cap))
     for j in range(n):
-        k = first + j
-        q = min(k, cap)
-        started, piece = _piece_at(first_k, i, started, q, n_pieces)
-        tau = k * dt - t_start[i, piece]
+        started, piece, tau = _piece_at(t_start, first_k, i, started, first + j, cap, dt)
         c = piece // 2
         s_go = _trapezoid(tau, 0.0, cyc[i, c, 0], half_acc, cyc[i, c, 1], cyc[i, c, 2])
         s = cyc[i, c, 4] + (s_go if piece % 2 == 0 else cyc[i, c, 3])

@@ -228,14 +228,13 @@ def _fill_prey_one(i, first, count, prey, prey_end, replay_id, tables, R, sopt, 
             for q in range(4):
                 prey[i, _wrap(k, W), q] = tab[kk, q]
     else:
-        pos = scratch
-        routes.positions_one(c.code, R, i, first, count + 1, sopt, c.n_route, dt, pos)
+        routes.positions_one(c.code, R, i, first, count + 1, sopt, c.n_route, dt, scratch)
         pvx = pvy = 0.0
         for j in range(count):
             k = first + j
-            x0, y0 = pos[j, 0], pos[j, 1]
-            vx = (pos[j + 1, 0] - x0) / dt
-            vy = (pos[j + 1, 1] - y0) / dt
+            x0, y0 = scratch[j, 0], scratch[j, 1]
+            vx = (scratch[j + 1, 0] - x0) / dt
+            vy = (scratch[j + 1, 1] - y0) / dt
             if k == L - 1 and j > 0:  # the last sample repeats the velocity before it
                 vx, vy = pvx, pvy
             s = _wrap(k, W)
@@ -361,8 +360,8 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
         prey_scratch = np.empty((first_fill + 1, 2))
         pre = np.empty((1, c.H, 6))
         noise_scratch = np.empty(4 * c.H)
+        H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
         for j in range(chunk * RESET_CHUNK, min(n_idx, (chunk + 1) * RESET_CHUNK)):
-            H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
             i = idx[j]
             if autoreset:
                 episode[i] += np.uint64(1)
@@ -473,7 +472,6 @@ _RESET = _variants(_reset_kernel)
 PARALLEL_MIN_RESETS = 16
 
 
-
 def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
     """The serial or the threaded kernel for ``n`` sub-envs (setting the pool's width)."""
     if cm.threads > 1 and n >= min_n:
@@ -518,8 +516,8 @@ def _reset(state, model, idx, keys, track, autoreset) -> None:
             if state.route is None:
                 params = scenarios.route_params(m.cfg.scenario, np.zeros(1, dtype=np.uint64), m.L, m.dt,
                                                 m.cfg.scenario_options)
-                state.route = routes.to_kernel_layout(
-                    {name: np.zeros((state.n,) + v.shape[1:], v.dtype) for name, v in params.items()})
+                state.route = {name: np.zeros((state.n,) + v.shape[1:], v.dtype)
+                               for name, v in params.items()}  # cm.route() lays it out
         else:
             replay_new = ref._replay_table(state, m, track)
     ep_len_new = m.K if track is None else min(m.K, track.shape[0] - 1)
@@ -567,8 +565,8 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
         p, c, evasive_prm = _unpack(cf, ci)
         prey_scratch = np.empty((c.prey_block + 1, 2))
         noise_scratch = np.empty(4 * c.block)
+        H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
         for i in range(chunk * STEP_CHUNK, min(n_env, (chunk + 1) * STEP_CHUNK)):
-            H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
             ti = t[i]
             i_now = P + ti
             a0, a1, a2 = action[i, 0], action[i, 1], action[i, 2]
