@@ -245,3 +245,30 @@ def test_replayed_tracks_can_change_between_resets():
         out = vec.step(a[k])
         for i, s in enumerate(singles):
             np.testing.assert_array_equal(out[0][i], s.step(a[k, i])[0])
+
+
+@pytest.mark.parametrize("kwargs", [
+    {"scenario": "replay", "prey_trajectory": TRACK[:90], "wind_speed": 2.0},
+    {"airframe": "fixed_wing", "scenario": "paper", "dropout_prob": 0.3, "fov_gated": True},
+], ids=["replay-wind", "fw-gated"])
+def test_autoreset_inside_the_step_kernel_matches_single_envs(kwargs):
+    """The vector env resets the sub-envs that ended inside the step kernel (instead of
+    stepping them): with a horizon cap, wind drawn after the kernel and a replayed track, it
+    still equals single compiled envs under Gymnasium's next-step autoreset."""
+    n, cap = 4, 37
+    kwargs = dict(kwargs, backend="numba")
+    vec = gym.make_vec(HOVER, num_envs=n, vectorization_mode="vector_entry_point",
+                       max_episode_steps=cap, **kwargs)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(HOVER, max_episode_steps=cap, **kwargs)
+                                     for _ in range(n)])
+    np.testing.assert_array_equal(vec.reset(seed=21)[0], sync.reset(seed=21)[0])
+    actions = np.random.default_rng(4).uniform(-1, 1, (130, n, 3)).astype(np.float32)
+    resets = 0
+    for a in actions:
+        r1, r2 = vec.step(a), sync.step(a)
+        for x, y in zip(r1[:4], r2[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        for key in ("chaser_pos", "prey_pos", "time", "waypoint", "measurement_valid"):
+            np.testing.assert_array_equal(r1[4][key], r2[4][key])
+        resets += int((r1[4]["time"] == 0).sum())
+    assert resets >= 2 * n  # every sub-env went through autoresets

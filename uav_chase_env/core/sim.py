@@ -115,6 +115,10 @@ class ChaseState:
         self.W = m.P + self.prey_block + 1 if ring else m.L
         if ring and m.numba:  # a power of two: compiled code wraps indices with a mask
             self.W = 1 << (self.W - 1).bit_length()
+            # ... and the block takes all the room the rounding left: a refill costs a fixed
+            # few hundred ns (piece search, cache misses) plus ~20 ns a sample, so longer
+            # blocks are cheaper per sample at no cost in memory.
+            self.prey_block = self.W - m.P - 1
         self.first_fill = m.P + self.prey_block if ring else m.L
         self.prey = np.zeros((n, self.W, 4))
         self.prey_end = np.zeros(n, dtype=np.int64)
@@ -155,7 +159,7 @@ class ChaseState:
     def __getstate__(self) -> dict[str, Any]:
         # Compiled-call caches are rebuilt on demand (a Numba typed dict cannot be pickled).
         return {k: v for k, v in vars(self).items()
-                if k not in ("_compiled", "_tables_cache", "step_blocks")}
+                if k not in ("_compiled", "_tables_cache")}
 
     @property
     def prey_pos(self) -> np.ndarray:
@@ -174,13 +178,15 @@ class ChaseState:
         return sum(v.nbytes for v in arrays)
 
 
-def autoreset_into_step(state: ChaseState, model: Model, idx: np.ndarray, base_keys: np.ndarray,
-                        episode: np.ndarray, max_episode_steps: int | None,
-                        track: np.ndarray | None) -> None:
-    """The compiled backend's fused next-step autoreset (see ``numba_kernels.sim``)."""
+def step_autoreset(state: ChaseState, model: Model, action: np.ndarray, pending: np.ndarray,
+                   base_keys: np.ndarray, episode: np.ndarray, max_episode_steps: int | None,
+                   track: np.ndarray | None):
+    """The compiled backend's step with the next-step autoreset of the sub-envs ``pending``
+    marks in the same call (see ``numba_kernels.sim.step_autoreset``)."""
     if not model.numba:
-        raise ValueError("autoreset_into_step needs backend='numba'")
-    _compiled().autoreset_into_step(state, model, idx, base_keys, episode, max_episode_steps, track)
+        raise ValueError("step_autoreset needs backend='numba'")
+    return _compiled().step_autoreset(state, model, action, pending, base_keys, episode,
+                                      max_episode_steps, track)
 
 
 def _compiled():

@@ -164,26 +164,28 @@ class UAVChaseVectorEnv(VectorEnv):
         if self.autoreset_mode == AutoresetMode.DISABLED and (st.t >= st.ep_len).any():
             bad = np.flatnonzero(st.t >= st.ep_len).tolist()
             raise RuntimeError(f"sub-envs {bad} are past the end of their episode: reset them first")
+        mode = self.autoreset_mode
+        if m.numba and mode == AutoresetMode.NEXT_STEP:
+            # The step and the resets of the sub-envs that ended last step: one compiled call.
+            pending = self._autoreset
+            rew, term, trunc, info, self._autoreset = sim.step_autoreset(
+                st, m, a, pending, self._base_keys, self._episode, self.max_episode_steps, self._track)
+            if self._renderer is not None and pending[0]:
+                self._renderer.reset()
+            return sim.observe(st, m), rew, term, trunc, self._add_masks(info)
         rew, term, trunc, info = sim.step(st, m, a)
         if not m.numba:  # the reference's info arrays alias the state: copy before editing
             info = _copy_info(info)
-        mode = self.autoreset_mode
         if mode == AutoresetMode.NEXT_STEP:
             pending = self._autoreset
             if pending.any():
                 idx = np.flatnonzero(pending)
-                if m.numba:  # all of the below in one compiled call
-                    sim.autoreset_into_step(st, m, idx, self._base_keys, self._episode,
-                                            self.max_episode_steps, self._track)
-                    if self._renderer is not None and pending[0]:
-                        self._renderer.reset()
-                else:
-                    self._episode[idx] += np.uint64(1)
-                    self._reset_subset(idx)
-                    _overwrite(info, sim.reset_info(st, m, idx), idx)
-                    rew[idx] = 0.0
-                    term[idx] = False
-                    trunc[idx] = False
+                self._episode[idx] += np.uint64(1)
+                self._reset_subset(idx)
+                _overwrite(info, sim.reset_info(st, m, idx), idx)
+                rew[idx] = 0.0
+                term[idx] = False
+                trunc[idx] = False
             self._autoreset = term | trunc
             obs = sim.observe(st, m)
             info = self._add_masks(info)

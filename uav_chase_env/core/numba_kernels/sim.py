@@ -2,20 +2,24 @@
 
 The state is the same :class:`uav_chase_env.core.sim.ChaseState` (the same arrays; with this
 backend the measurement ring and the sensing block are sub-env major, the ring is a plain ring
-of H slots, the prey ring a power of two long, the paper route's leg table is stored leg by leg
-(``routes.route_tuple``), and blocks are ``sim.COMPILED_BLOCK`` rows or samples), so pickling,
-copying, ``full_track`` and the renderer do not care which backend stepped it. The kernels
-follow ``core.sim`` line by line (its docstring has the timeline of a step); what each sub-env
-does is independent of the others, so a loop over sub-envs computes exactly what
-NumPy's column arithmetic does, one sub-env at a time. The chaser dynamics, FOV geometry,
-reward terms and evasive prey are the column functions of ``core.chaser``, ``core.reward`` and
-``core.scenarios`` compiled with :mod:`.ops` as their namespace: written once.
+of H slots, the prey ring a power of two long and a prey block fills the rest of it, the paper
+route's leg table is stored leg by leg (``routes.route_tuple``), and sensing blocks are
+``sim.COMPILED_BLOCK`` rows), so pickling, copying, ``full_track`` and the renderer do not care
+which backend stepped it. The kernels follow ``core.sim`` line by line (its docstring has the
+timeline of a step); what each sub-env does is independent of the others, so a loop over
+sub-envs computes exactly what NumPy's column arithmetic does, one sub-env at a time. The
+chaser dynamics, FOV geometry, reward terms and evasive prey are the column functions of
+``core.chaser``, ``core.reward`` and ``core.scenarios`` compiled with :mod:`.ops` as their
+namespace: written once.
 
 Beyond ``core.sim``, the step kernel also writes the observation of every sub-env (while its
 data are in cache) into a new ``state.obs_buf``, and the reset kernel writes the reset
 sub-envs' observations there. ``observe`` hands that buffer out once without a copy (a copy
 afterwards); a reset after the hand-out first copies it, so an array given to the caller is
-never written again.
+never written again. For the vector env's next-step autoreset the step kernel resets the
+sub-envs whose episodes ended at the last step instead of stepping them
+(:func:`step_autoreset`): one compiled call per step, with the resets spread over the threads
+with the steps.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ import numpy as np
 
 from uav_chase_env.core import chaser, reward, scenarios
 from uav_chase_env.core import sim as ref
-from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes
+from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes, simd
 from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.rng import Stream
@@ -173,7 +177,6 @@ class Compiled:
         else:
             self.sopt = np.zeros(1)
         self.no_wind = np.zeros((1, 1, 2))
-        self.no_info = (np.zeros((1, N_FLOAT)), np.zeros((1, N_BOOL), dtype=np.bool_))
         self.threads = cfg.threads
         self._route_key: object = ()
         self._route: tuple = ()
@@ -268,19 +271,19 @@ def _observe_one(i, out, ring, head, chaser_pos, chaser_vel, last_action, t, las
     o[7] = ops.clip((c.P + t[i] - last_valid_c[i]) * dt, low[7], high[7])
     # Every slot has the same bounds (observation.obs_bounds).
     p_lo, p_hi, v_lo, v_hi, a_lo, a_hi = low[8], high[8], low[10], high[10], low[13], high[13]
+    D, slot_len = out.shape[1], ring.shape[2]
     for s in range(H):
         hs = head + s
-        r = ring[i, hs - H if hs >= H else hs]
-        valid = r[4]
+        slot = hs - H if hs >= H else hs
+        valid = ring[i, slot, 4]
         e = 8 + 6 * s
-        # (measured - chaser) * valid for positions, (measured - 0) * valid for velocities;
-        # the flag is 0 or 1, inside its bounds.
-        o[e] = ops.clip((r[0] - cx) * valid, p_lo, p_hi)
-        o[e + 1] = ops.clip((r[1] - cy) * valid, p_lo, p_hi)
-        o[e + 2] = ops.clip((r[2] - 0.0) * valid, v_lo, v_hi)
-        o[e + 3] = ops.clip((r[3] - 0.0) * valid, v_lo, v_hi)
+        # (measured - chaser) * valid for positions, (measured - 0) * valid for velocities,
+        # clipped: o[e + q] = ops.clip((r[q] - (cx, cy, 0, 0)[q]) * valid, lo, hi), four lanes at
+        # once. The flag is 0 or 1, inside its bounds.
+        simd.clip_slot4(ring, (i * ring.shape[1] + slot) * slot_len, out, i * D + e, cx, cy, valid,
+                        p_lo, p_hi, v_lo, v_hi)
         o[e + 4] = valid
-        o[e + 5] = ops.clip(r[5] + s * dt, a_lo, a_hi)
+        o[e + 5] = ops.clip(ring[i, slot, 5] + s * dt, a_lo, a_hi)
 
 
 # --------------------------------------------------------------------------- reset
@@ -343,15 +346,104 @@ def reset_info(state, model, idx: np.ndarray | None = None) -> dict:
     return _info_dict(fout, bout)
 
 
+@numba.njit(cache=True)
+def _reset_one(i, k, ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_vel, fw_speed,
+               fw_heading, fw_trig, prey, prey_end, in_fov_hist, replay_id, tables, R, ring, head,
+               sense_start, drop_run, last_valid_c, last_action, waypoint, oov, weave, obs, low,
+               high, p, c, sopt, plan, first_fill, prey_scratch, pre, noise_scratch):
+    """``sim.reset`` of sub-env ``i`` with episode key ``k`` (``head``: the ring's head after
+    the call; the scratch as the kernels allocate it per chunk: ``prey_scratch`` at least
+    ``first_fill + 1`` rows, ``pre`` ``(1, H, 6)``, ``noise_scratch`` at least ``4 H``)."""
+    salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
+    H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
+    key[i] = k
+    t[i] = 0
+    ep_len[i] = ep_len_new
+    # Prey.
+    if c.evasive:
+        u0 = uniform_at(k, _SALT_ROUTE, 0)
+        u1 = uniform_at(k, _SALT_ROUTE, 1)
+        u2 = uniform_at(k, _SALT_ROUTE, 2)
+        h = _TWO_PI * u0 if sopt[0] > 0.5 else 0.0
+        v0x = sopt[1] * math.cos(h)
+        v0y = sopt[1] * math.sin(h)
+        weave[i, 0] = _TWO_PI * (0.05 + 0.15 * u1)
+        weave[i, 1] = _TWO_PI * u2
+        for s in range(c.L):
+            tau = min(s - P, 0) * dt
+            prey[i, s, 0] = v0x * tau
+            prey[i, s, 1] = v0y * tau
+            prey[i, s, 2] = v0x
+            prey[i, s, 3] = v0y
+        prey_end[i] = c.L
+    else:
+        replay_id[i] = replay_new
+        if replay_new < 0:
+            routes.params_one(c.code, k, i, R, sopt, c.n_route, dt)
+        _fill_prey_one(i, 0, first_fill, prey, prey_end, replay_id, tables, R, sopt, c,
+                       prey_scratch)
+    s0 = P % W
+    p0x, p0y, vpx, vpy = prey[i, s0, 0], prey[i, s0, 1], prey[i, s0, 2], prey[i, s0, 3]
+    # Chaser: above the prey at alt_start, matching its velocity, optionally perturbed.
+    u0 = uniform_at(k, _SALT_INIT, 0)
+    u1 = uniform_at(k, _SALT_INIT, 1)
+    u2 = uniform_at(k, _SALT_INIT, 2)
+    u3 = uniform_at(k, _SALT_INIT, 3)
+    rad = c.init_offset * math.sqrt(u0)
+    ang = _TWO_PI * u1
+    cx = p0x + rad * math.cos(ang)
+    cy = p0y + rad * math.sin(ang)
+    cz = c.alt_start
+    sp = math.hypot(vpx, vpy)
+    hd = math.atan2(vpy, vpx) + c.init_heading * (2 * u2 - 1)
+    speed = ops.clip(sp + c.init_speed * (2 * u3 - 1), c.speed_min, c.speed_max)
+    chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2] = cx, cy, cz
+    fw_speed[i] = speed
+    fw_heading[i] = hd
+    ch, sh = math.cos(hd), math.sin(hd)
+    vx, vy, vz = _fw_velocity_cols(ops, speed, hd, 0.0, ch, sh)
+    chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = vx, vy, vz
+    fw_trig[i, 0], fw_trig[i, 1] = ch, sh
+    # FOV history: the pre-roll counts as in view.
+    for s in range(W):
+        in_fov_hist[i, s] = True
+    d, r, inside = _fov_cols(ops, cx, cy, cz, p0x, p0y, c.tan)
+    in_fov_hist[i, s0] = inside
+    oov[i] = 0 if inside else 1
+    # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
+    drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, noise_scratch, salts, mul, add, scale,
+                                c_start, c_len, c_jit, d_prob, log_stay, n_jit)
+    sense_start[i] = H - c.block
+    best = _NEVER
+    for row in range(H):
+        jit = np.int64(pre[0, row, 5])
+        cap = P + row - (H - 1) - n - jit
+        cs = _wrap(cap, W)
+        valid = pre[0, row, 4] == 0.0
+        if c.gated:
+            valid = valid and in_fov_hist[i, cs]
+        pos = (head + (H - 1 - row)) % H
+        for q in range(4):
+            ring[i, pos, q] = pre[0, row, q] + prey[i, cs, q]
+        ring[i, pos, 4] = 1.0 if valid else 0.0
+        ring[i, pos, 5] = (n + jit) * dt
+        if valid and cap > best:
+            best = cap
+    last_valid_c[i] = best
+    # Hold-position action as the "previous" action.
+    waypoint[i, 0], waypoint[i, 1], waypoint[i, 2] = cx, cy, cz
+    last_action[i, 0] = ops.clip((cx - cx) / p.max_offset, -1.0, 1.0)
+    last_action[i, 1] = ops.clip((cy - cy) / p.max_offset, -1.0, 1.0)
+    last_action[i, 2] = ops.clip((cz - p.mid_band) / p.half_band, -1.0, 1.0)
+    _observe_one(i, obs, ring, head, chaser_pos, chaser_vel, last_action, t, last_valid_c,
+                 low, high, c)
+
+
 def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_vel,
                   fw_speed, fw_heading, fw_trig, prey, prey_end, in_fov_hist, replay_id, tables, R, ring,
                   head, sense_start, drop_run, last_valid_c, last_action, waypoint, oov, weave,
-                  obs, low, high, cf, ci, sopt, plan, first_fill, base_keys, episode, fout, bout):
-    """Reset sub-envs ``idx`` with episode keys ``keys``; or, if ``base_keys`` is not empty,
-    first advance their episode counters and derive the keys (``rng.episode_keys``), and write
-    their reset info into rows ``idx`` of this step's info blocks (the next-step autoreset)."""
-    autoreset = base_keys.shape[0] > 0
-    salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
+                  obs, low, high, cf, ci, sopt, plan, first_fill):
+    """Reset sub-envs ``idx`` with episode keys ``keys``."""
     n_idx = idx.shape[0]
     for chunk in numba.prange((n_idx + RESET_CHUNK - 1) // RESET_CHUNK):  # independent: any thread
         # Per chunk, as in the step kernel: constants and scratch (prey samples, pre-roll rows
@@ -360,97 +452,11 @@ def _reset_kernel(idx, keys, ep_len_new, replay_new, t, ep_len, key, chaser_pos,
         prey_scratch = np.empty((first_fill + 1, 2))
         pre = np.empty((1, c.H, 6))
         noise_scratch = np.empty(4 * c.H)
-        H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
         for j in range(chunk * RESET_CHUNK, min(n_idx, (chunk + 1) * RESET_CHUNK)):
-            i = idx[j]
-            if autoreset:
-                episode[i] += np.uint64(1)
-                k = episode_key(base_keys[i], episode[i])
-            else:
-                k = keys[j]
-            key[i] = k
-            t[i] = 0
-            ep_len[i] = ep_len_new
-            # Prey.
-            if c.evasive:
-                u0 = uniform_at(k, _SALT_ROUTE, 0)
-                u1 = uniform_at(k, _SALT_ROUTE, 1)
-                u2 = uniform_at(k, _SALT_ROUTE, 2)
-                h = _TWO_PI * u0 if sopt[0] > 0.5 else 0.0
-                v0x = sopt[1] * math.cos(h)
-                v0y = sopt[1] * math.sin(h)
-                weave[i, 0] = _TWO_PI * (0.05 + 0.15 * u1)
-                weave[i, 1] = _TWO_PI * u2
-                for s in range(c.L):
-                    tau = min(s - P, 0) * dt
-                    prey[i, s, 0] = v0x * tau
-                    prey[i, s, 1] = v0y * tau
-                    prey[i, s, 2] = v0x
-                    prey[i, s, 3] = v0y
-                prey_end[i] = c.L
-            else:
-                replay_id[i] = replay_new
-                if replay_new < 0:
-                    routes.params_one(c.code, k, i, R, sopt, c.n_route, dt)
-                _fill_prey_one(i, 0, first_fill, prey, prey_end, replay_id, tables, R, sopt, c,
-                               prey_scratch)
-            s0 = P % W
-            p0x, p0y, vpx, vpy = prey[i, s0, 0], prey[i, s0, 1], prey[i, s0, 2], prey[i, s0, 3]
-            # Chaser: above the prey at alt_start, matching its velocity, optionally perturbed.
-            u0 = uniform_at(k, _SALT_INIT, 0)
-            u1 = uniform_at(k, _SALT_INIT, 1)
-            u2 = uniform_at(k, _SALT_INIT, 2)
-            u3 = uniform_at(k, _SALT_INIT, 3)
-            rad = c.init_offset * math.sqrt(u0)
-            ang = _TWO_PI * u1
-            cx = p0x + rad * math.cos(ang)
-            cy = p0y + rad * math.sin(ang)
-            cz = c.alt_start
-            sp = math.hypot(vpx, vpy)
-            hd = math.atan2(vpy, vpx) + c.init_heading * (2 * u2 - 1)
-            speed = ops.clip(sp + c.init_speed * (2 * u3 - 1), c.speed_min, c.speed_max)
-            chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2] = cx, cy, cz
-            fw_speed[i] = speed
-            fw_heading[i] = hd
-            ch, sh = math.cos(hd), math.sin(hd)
-            vx, vy, vz = _fw_velocity_cols(ops, speed, hd, 0.0, ch, sh)
-            chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = vx, vy, vz
-            fw_trig[i, 0], fw_trig[i, 1] = ch, sh
-            # FOV history: the pre-roll counts as in view.
-            for s in range(W):
-                in_fov_hist[i, s] = True
-            d, r, inside = _fov_cols(ops, cx, cy, cz, p0x, p0y, c.tan)
-            in_fov_hist[i, s0] = inside
-            oov[i] = 0 if inside else 1
-            # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
-            drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, noise_scratch, salts, mul, add, scale,
-                                        c_start, c_len, c_jit, d_prob, log_stay, n_jit)
-            sense_start[i] = H - c.block
-            best = _NEVER
-            for row in range(H):
-                jit = np.int64(pre[0, row, 5])
-                cap = P + row - (H - 1) - n - jit
-                cs = _wrap(cap, W)
-                valid = pre[0, row, 4] == 0.0
-                if c.gated:
-                    valid = valid and in_fov_hist[i, cs]
-                pos = (head + (H - 1 - row)) % H
-                for q in range(4):
-                    ring[i, pos, q] = pre[0, row, q] + prey[i, cs, q]
-                ring[i, pos, 4] = 1.0 if valid else 0.0
-                ring[i, pos, 5] = (n + jit) * dt
-                if valid and cap > best:
-                    best = cap
-            last_valid_c[i] = best
-            # Hold-position action as the "previous" action.
-            waypoint[i, 0], waypoint[i, 1], waypoint[i, 2] = cx, cy, cz
-            last_action[i, 0] = ops.clip((cx - cx) / p.max_offset, -1.0, 1.0)
-            last_action[i, 1] = ops.clip((cy - cy) / p.max_offset, -1.0, 1.0)
-            last_action[i, 2] = ops.clip((cz - p.mid_band) / p.half_band, -1.0, 1.0)
-            _observe_one(i, obs, ring, head, chaser_pos, chaser_vel, last_action, t, last_valid_c,
-                         low, high, c)
-            if autoreset:
-                _reset_info_row(i, i, fout, bout, chaser_pos, chaser_vel, prey, t, ring, head, waypoint, c)
+            _reset_one(idx[j], keys[j], ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_vel,
+                       fw_speed, fw_heading, fw_trig, prey, prey_end, in_fov_hist, replay_id, tables, R,
+                       ring, head, sense_start, drop_run, last_valid_c, last_action, waypoint, oov, weave,
+                       obs, low, high, p, c, sopt, plan, first_fill, prey_scratch, pre, noise_scratch)
 
 
 def _variants(kernel):
@@ -485,24 +491,13 @@ def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
 def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | None) -> None:
     """``sim.reset`` through the compiled kernel (same arguments, same resulting state)."""
     _reset(state, model, np.ascontiguousarray(idx, dtype=np.int64),
-           np.ascontiguousarray(keys, dtype=np.uint64), track, None)
-
-
-def autoreset_into_step(state, model, idx: np.ndarray, base_keys: np.ndarray, episode: np.ndarray,
-                        max_episode_steps: int | None, track: np.ndarray | None) -> None:
-    """The vector env's next-step autoreset of sub-envs ``idx`` in one compiled call: advance
-    their ``episode`` counters, reset them with ``rng.episode_keys(base_keys, episode)``, cap
-    their horizon at ``max_episode_steps``, and overwrite their rows of the info that the last
-    :func:`step` returned with their reset info, zero reward and flags (what the NumPy path does
-    with ``reset_info`` and array assignments)."""
-    _reset(state, model, np.ascontiguousarray(idx, dtype=np.int64), _NO_KEYS, track,
-           (base_keys, episode, max_episode_steps))
+           np.ascontiguousarray(keys, dtype=np.uint64), track)
 
 
 _NO_KEYS = np.zeros(0, dtype=np.uint64)
 
 
-def _reset(state, model, idx, keys, track, autoreset) -> None:
+def _reset(state, model, idx, keys, track) -> None:
     m = model
     cm = compiled(m, state)
     if track is None and m.cfg.scenario == "replay":
@@ -510,6 +505,24 @@ def _reset(state, model, idx, keys, track, autoreset) -> None:
             "scenario 'replay' needs a prey_trajectory: pass prey_trajectory=... to the env or "
             "reset(options={'prey_trajectory': ...})"
         )
+    ep_len_new, replay_new = _episode_setup(state, m, track, None)
+    _own_obs_buffer(state)
+    _pick(cm, _RESET, idx.shape[0], PARALLEL_MIN_RESETS)(
+        idx, keys, ep_len_new, replay_new, state.t, state.ep_len, state.key, state.chaser_pos,
+        state.chaser_vel, state.fw_speed, state.fw_heading, state.fw_trig, state.prey, state.prey_end,
+        state.in_fov_hist, state.replay_id, cm_tables(state), cm.route(state), state.ring, state.head,
+        state.sense_start, state.drop_run, state.last_valid_c, state.last_action, state.waypoint,
+        state.oov, state.weave, state.obs_buf, m.obs_low64[:, 0], m.obs_high64[:, 0], cm.cf, cm.ci,
+        cm.sopt, cm.plan, state.first_fill,
+    )
+    if m.wind_on:
+        keys_now = state.key[idx]
+        state.wind[idx] = ref._draw_wind(keys_now, model)
+
+
+def _episode_setup(state, m, track: np.ndarray | None, cap: int | None) -> tuple[int, int]:
+    """What the sub-envs reset now share: their horizon (capped at ``cap``) and the replay
+    table of ``track`` (-1 without one); the route arrays are allocated at the first reset."""
     replay_new = -1
     if m.lazy:
         if track is None:
@@ -521,25 +534,9 @@ def _reset(state, model, idx, keys, track, autoreset) -> None:
         else:
             replay_new = ref._replay_table(state, m, track)
     ep_len_new = m.K if track is None else min(m.K, track.shape[0] - 1)
-    if autoreset is None:
-        base, episode, fout, bout = _NO_KEYS, _NO_KEYS, cm.no_info[0], cm.no_info[1]
-    else:
-        base, episode, cap = autoreset
-        fout, bout = state.step_blocks
-        if cap is not None:
-            ep_len_new = min(ep_len_new, int(cap))
-    _own_obs_buffer(state)
-    _pick(cm, _RESET, idx.shape[0], PARALLEL_MIN_RESETS)(
-        idx, keys, ep_len_new, replay_new, state.t, state.ep_len, state.key, state.chaser_pos,
-        state.chaser_vel, state.fw_speed, state.fw_heading, state.fw_trig, state.prey, state.prey_end,
-        state.in_fov_hist, state.replay_id, cm_tables(state), cm.route(state), state.ring, state.head,
-        state.sense_start, state.drop_run, state.last_valid_c, state.last_action, state.waypoint,
-        state.oov, state.weave, state.obs_buf, m.obs_low64[:, 0], m.obs_high64[:, 0], cm.cf, cm.ci,
-        cm.sopt, cm.plan, state.first_fill, base, episode, fout, bout,
-    )
-    if m.wind_on:
-        keys_now = state.key[idx]
-        state.wind[idx] = ref._draw_wind(keys_now, model)
+    if cap is not None:
+        ep_len_new = min(ep_len_new, int(cap))
+    return ep_len_new, replay_new
 
 
 def _own_obs_buffer(state) -> None:
@@ -553,20 +550,37 @@ def _own_obs_buffer(state) -> None:
 def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_heading, fw_trig, prey,
                  prey_end, in_fov_hist, replay_id, tables, R, ring, head, sense, sense_start,
                  drop_run, last_valid_c, last_action, waypoint, oov, weave, wind, obs, low, high,
-                 fout, bout, cf, ci, sopt, plan):
+                 fout, bout, cf, ci, sopt, plan, pending, base_keys, episode, ep_len_new, replay_new,
+                 first_fill, done):
+    """Step every sub-env; or, where ``pending`` (if not empty) is set, reset it instead as
+    ``_reset_kernel``'s next-step autoreset does (advance its episode counter, derive its key,
+    write its reset info). ``done``: terminated or truncated, per sub-env."""
     salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
     h_new = (head - 1) % ci[0]
     n_env = t.shape[0]
+    autoreset = pending.shape[0] > 0
     for chunk in numba.prange((n_env + STEP_CHUNK - 1) // STEP_CHUNK):  # independent: any thread
         # Per chunk: the constants (a NamedTuple cannot enter a threaded loop from outside it)
         # and the scratch of a prey block and of a sensing block's noise (an allocation per
         # sub-env would cost as much as the block's arithmetic; numba.get_thread_id() breaks
         # when the kernel is cached).
         p, c, evasive_prm = _unpack(cf, ci)
-        prey_scratch = np.empty((c.prey_block + 1, 2))
-        noise_scratch = np.empty(4 * c.block)
+        prey_scratch = np.empty((max(c.prey_block, first_fill) + 1, 2))
+        noise_scratch = np.empty(4 * max(c.block, c.H))
+        pre = np.empty((1, c.H, 6))
         H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
         for i in range(chunk * STEP_CHUNK, min(n_env, (chunk + 1) * STEP_CHUNK)):
+            if autoreset and pending[i]:
+                episode[i] += np.uint64(1)
+                _reset_one(i, episode_key(base_keys[i], episode[i]), ep_len_new, replay_new, t, ep_len,
+                           key, chaser_pos, chaser_vel, fw_speed, fw_heading, fw_trig, prey, prey_end,
+                           in_fov_hist, replay_id, tables, R, ring, h_new, sense_start, drop_run,
+                           last_valid_c, last_action, waypoint, oov, weave, obs, low, high, p, c, sopt,
+                           plan, first_fill, prey_scratch, pre, noise_scratch)
+                _reset_info_row(i, i, fout, bout, chaser_pos, chaser_vel, prey, t, ring, h_new,
+                                waypoint, c)
+                done[i] = False
+                continue
             ti = t[i]
             i_now = P + ti
             a0, a1, a2 = action[i, 0], action[i, 1], action[i, 2]
@@ -674,8 +688,11 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
             fout[i, F_REW] = total
             bout[i, B_FOV] = inside
             bout[i, B_VALID] = valid
-            bout[i, B_TERM] = o >= c.n_lost
-            bout[i, B_TRUNC] = ti >= ep_len[i]
+            term = o >= c.n_lost
+            trunc = ti >= ep_len[i]
+            bout[i, B_TERM] = term
+            bout[i, B_TRUNC] = trunc
+            done[i] = term or trunc
             _observe_one(i, obs, ring, h_new, chaser_pos, chaser_vel, last_action, t, last_valid_c,
                          low, high, c)
     return h_new
@@ -684,16 +701,26 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
 _STEP = _variants(_step_kernel)
 
 
-def step_arrays(state, model, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Run the step kernel; the float and bool info blocks ``(N, N_FLOAT)``, ``(N, N_BOOL)``."""
+def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run the step kernel: the float and bool info blocks ``(N, N_FLOAT)``, ``(N, N_BOOL)``
+    and whether each sub-env's episode ended.
+
+    ``autoreset``: ``(pending, base_keys, episode, max_episode_steps, track)`` resets the
+    sub-envs ``pending`` marks instead of stepping them (see :func:`step_autoreset`)."""
     m = model
     cm = compiled(m, state)
     n = state.n
+    if autoreset is None:
+        pending, base, episode, ep_len_new, replay_new = _NO_PENDING, _NO_KEYS, _NO_KEYS, 0, -1
+    else:
+        pending, base, episode, cap, track = autoreset
+        ep_len_new, replay_new = _episode_setup(state, m, track, cap)
     fout = np.empty((n, N_FLOAT))
     bout = np.empty((n, N_BOOL), dtype=np.bool_)
+    done = np.empty(n, dtype=np.bool_)
     state.obs_buf = np.empty_like(state.obs_buf)  # every row is written by the kernel
     state.obs_given = False
-    state.step_blocks = (fout, bout)  # for autoreset_into_step
     wind = state.wind if m.wind_on else cm.no_wind
     state.head = _pick(cm, _STEP, n)(
         action, state.t, state.ep_len, state.key, state.chaser_pos, state.chaser_vel,
@@ -701,9 +728,13 @@ def step_arrays(state, model, action: np.ndarray) -> tuple[np.ndarray, np.ndarra
         state.replay_id, cm_tables(state), cm.route(state), state.ring, state.head, state.sense,
         state.sense_start, state.drop_run, state.last_valid_c, state.last_action, state.waypoint,
         state.oov, state.weave, wind, state.obs_buf, m.obs_low64[:, 0], m.obs_high64[:, 0],
-        fout, bout, cm.cf, cm.ci, cm.sopt, cm.plan,
+        fout, bout, cm.cf, cm.ci, cm.sopt, cm.plan, pending, base, episode, ep_len_new, replay_new,
+        state.first_fill, done,
     )
-    return fout, bout
+    return fout, bout, done
+
+
+_NO_PENDING = np.zeros(0, dtype=np.bool_)
 
 
 _NO_TABLES = np.zeros((1, 1, 4))
@@ -748,13 +779,34 @@ def clip_actions(a: np.ndarray) -> np.ndarray:
 
 def step(state, model, action: np.ndarray):
     """``sim.step`` through the kernel: reward, terminated, truncated and the info arrays."""
-    fout, bout = step_arrays(state, model, action)
+    fout, bout, _ = step_arrays(state, model, action)
     return fout[:, F_REW], bout[:, B_TERM], bout[:, B_TRUNC], _info_dict(fout, bout)
+
+
+def step_autoreset(state, model, action: np.ndarray, pending: np.ndarray, base_keys: np.ndarray,
+                   episode: np.ndarray, max_episode_steps: int | None, track: np.ndarray | None):
+    """:func:`step` with the vector env's next-step autoreset in the same compiled call: the
+    sub-envs ``pending`` marks are reset instead of stepped (their ``episode`` counters
+    advanced, keys ``rng.episode_keys(base_keys, episode)``, horizon capped at
+    ``max_episode_steps``), and their rows of the info hold their reset info with zero reward
+    and flags: what stepping every sub-env and then resetting these would return.
+
+    Returns:
+        reward, terminated, truncated, the info arrays, and terminated or truncated (a new
+        array: the next step's ``pending``).
+    """
+    fout, bout, done = step_arrays(state, model, action, (pending, base_keys, episode,
+                                                          max_episode_steps, track))
+    if model.wind_on:
+        idx = np.flatnonzero(pending)
+        if idx.shape[0]:
+            state.wind[idx] = ref._draw_wind(state.key[idx], model)
+    return fout[:, F_REW], bout[:, B_TERM], bout[:, B_TRUNC], _info_dict(fout, bout), done
 
 
 def step_single(state, model, action: list[float]):
     """``sim.step_single`` through the kernel (N = 1): Python scalars and the single env's info."""
-    fout, bout = step_arrays(state, model, np.array([action], dtype=np.float64))
+    fout, bout, _ = step_arrays(state, model, np.array([action], dtype=np.float64))
     f = fout[0].tolist()
     b = bout[0].tolist()
     info = {
