@@ -22,6 +22,7 @@ from numba.core import types
 from numba.extending import intrinsic
 
 from uav_chase_env.core.numba_kernels.rng import uniform_at
+from uav_chase_env.core.numba_kernels.trig import sin_cos_small
 from uav_chase_env.core.sensing import SensingPlan
 
 
@@ -92,11 +93,6 @@ def log_positive(x):
     return k * _LN2_HI - ((hfsq - (s * (hfsq + r) + k * _LN2_LO)) - f)
 
 
-# Taylor coefficients of sin and cos; on |x| <= pi/4 the first omitted terms are below 1e-17.
-_S1, _S2, _S3, _S4 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0
-_S5, _S6, _S7, _S8 = -1.0 / 39916800.0, 1.0 / 6227020800.0, -1.0 / 1307674368000.0, 1.0 / 355687428096000.0
-_C1, _C2, _C3, _C4 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0
-_C5, _C6, _C7, _C8 = -1.0 / 3628800.0, 1.0 / 479001600.0, -1.0 / 87178291200.0, 1.0 / 20922789888000.0
 _TWO_PI = 2.0 * math.pi
 
 
@@ -110,13 +106,9 @@ def cos_2pi(u):
     """
     q = math.floor(4.0 * u + 0.5)
     x = (u - 0.25 * q) * _TWO_PI
-    x2 = x * x
     quadrant = np.int64(q) & 3
     # Both polynomials, then a select: the quadrant is random, so a branch would mispredict.
-    sin_x = x + x * x2 * (_S1 + x2 * (_S2 + x2 * (_S3 + x2 * (_S4 + x2 * (_S5 + x2 * (
-        _S6 + x2 * (_S7 + x2 * _S8)))))))
-    cos_x = 1.0 + x2 * (_C1 + x2 * (_C2 + x2 * (_C3 + x2 * (_C4 + x2 * (_C5 + x2 * (
-        _C6 + x2 * (_C7 + x2 * _C8)))))))
+    sin_x, cos_x = sin_cos_small(x)
     val = sin_x if quadrant & 1 else cos_x
     return -val if ((quadrant + 1) >> 1) & 1 else val
 

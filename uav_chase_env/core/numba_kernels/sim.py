@@ -34,7 +34,7 @@ import numpy as np
 
 from uav_chase_env.core import chaser, reward, scenarios
 from uav_chase_env.core import sim as ref
-from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes, simd
+from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes, simd, trig
 from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.rng import Stream
@@ -400,7 +400,7 @@ def _reset_one(i, k, ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_
     chaser_pos[i, 0], chaser_pos[i, 1], chaser_pos[i, 2] = cx, cy, cz
     fw_speed[i] = speed
     fw_heading[i] = hd
-    ch, sh = math.cos(hd), math.sin(hd)
+    sh, ch = trig.sincos(hd)
     vx, vy, vz = _fw_velocity_cols(ops, speed, hd, 0.0, ch, sh)
     chaser_vel[i, 0], chaser_vel[i, 1], chaser_vel[i, 2] = vx, vy, vz
     fw_trig[i, 0], fw_trig[i, 1] = ch, sh
@@ -613,7 +613,7 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
                     npx, npy, npz, spd, hd, nvz = _fixed_wing_cols(
                         ops, p, cx, cy, cz, fw_speed[i], fw_heading[i], chaser_vel[i, 2], wx, wy, wz,
                         None, None, ch, sh)
-                ch, sh = math.cos(hd), math.sin(hd)
+                sh, ch = trig.sincos(hd)  # (within 2 ulp of libm, no calls: tests/test_numba_trig.py)
                 nvx, nvy, nvz = _fw_velocity_cols(ops, spd, hd, nvz, ch, sh)
                 fw_speed[i] = spd
                 fw_heading[i] = hd
