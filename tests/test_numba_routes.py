@@ -6,10 +6,14 @@ NumPy's einsum adds the components in the order the kernel models
 (``routes.einsum_order_matches``, true for the x86-64 wheels); elsewhere they are bounded.
 """
 
+import math
+
 import numpy as np
 import pytest
 
 pytest.importorskip("numba")
+
+import numba  # noqa: E402
 
 from uav_chase_env.core import rng, scenarios  # noqa: E402
 from uav_chase_env.core.numba_kernels import routes  # noqa: E402
@@ -231,3 +235,13 @@ def test_pack_options_rejects_other_scenarios_and_bad_options():
         routes.pack_options("random", {"n_components": 0})
     sopt = routes.pack_options("stop_and_go", {"heading_random": False, "stop_time": (0.5, 2.0)})
     assert sopt.dtype == np.float64 and 0.0 in sopt and 0.5 in sopt and 2.0 in sopt
+
+
+def test_axis_atan2_answers_the_special_cases_as_the_c_library():
+    f = numba.njit(lambda y, x: routes._axis_atan2(y, x))
+    values = [0.0, -0.0, 1.0, -1.0, 3.5e-300, -7.25, 1e300, math.inf, -math.inf, math.nan]
+    for y in values:
+        for x in values:
+            got, want = f(y, x), math.atan2(y, x)
+            assert (math.isnan(got) and math.isnan(want)) or (
+                got == want and math.copysign(1.0, got) == math.copysign(1.0, want)), (y, x)

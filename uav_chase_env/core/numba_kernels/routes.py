@@ -242,6 +242,22 @@ def _fill_first_k(t_start, first_k, i, dt, cap):
 
 # --------------------------------------------------------------------------- paper
 @numba.njit(inline="always", cache=True)
+def _axis_atan2(y, x):
+    """``math.atan2(y, x)``, with its IEEE special cases for a zero argument answered without
+    the library call (about 30 ns, and a route's reset takes one per leg): the road grid's
+    arcs start at axis-aligned radii, so one component is a (signed) zero."""
+    if y == 0.0 and x > 0.0:
+        return y  # +-0
+    if y == 0.0 and x < 0.0:
+        return math.copysign(math.pi, y)
+    if x == 0.0 and y > 0.0:
+        return 0.5 * math.pi
+    if x == 0.0 and y < 0.0:
+        return -0.5 * math.pi
+    return math.atan2(y, x)
+
+
+@numba.njit(inline="always", cache=True)
 def _paper_leg(key, leg, row, n_rows, n_east, n_vert, block):
     """Direction, displacement and the row after leg ``leg`` (``scenarios._paper_route``)."""
     u0 = uniform_at(key, _SALT_ROUTE, 3 * leg)
@@ -319,7 +335,7 @@ def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt):
         ctr_x, ctr_y = bx + rt * -dy, by + rt * dx
         table[i, leg, 7] = ctr_x
         table[i, leg, 8] = ctr_y
-        table[i, leg, 9] = math.atan2(by - ctr_y, bx - ctr_x)
+        table[i, leg, 9] = _axis_atan2(by - ctr_y, bx - ctr_x)
         table[i, leg, 10] = turns * omega_turn
         t_run = t_run + (t_arc_turn if turning else 0.0)
         t_start[i, 2 * leg + 2] = t_run
