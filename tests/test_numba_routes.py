@@ -149,7 +149,7 @@ def test_blocks_equal_route_block(name, options, n_samples, dt):
     while first[0] < n_samples + 40:  # past the end of the track too
         want = scenarios.route_block(name, ref, rows, first, n, n_samples, dt, opt)
         for i in range(M):
-            routes.positions_one(code, tup, i, int(first[i]), n, sopt, n_samples, dt, out)
+            routes.positions_one(code, keys[i], tup, i, int(first[i]), n, sopt, n_samples, dt, out)
             check(out[:n], want[i], f"{name} episode {i} samples {first[i]}..")
             track[i, first[i] : first[i] + n] = out[:n]
         if name == "random":  # the carried position is the block's last one, in both
@@ -169,12 +169,12 @@ def test_block_sizes_do_not_change_positions(name, options):
     one = np.empty((n_samples + 60, 2))
     out = np.empty((64, 2))
     for i in range(m):
-        routes.positions_one(code, tup, i, 0, one.shape[0], sopt, n_samples, dt, one)
+        routes.positions_one(code, keys[i], tup, i, 0, one.shape[0], sopt, n_samples, dt, one)
         if "carry" in got:
             got["carry"][i] = 0.0  # start the episode over
         first, pieces = 0, []
         for size in [1, 2, 5, 17, 64, 3, 33] * 10:
-            routes.positions_one(code, tup, i, first, size, sopt, n_samples, dt, out)
+            routes.positions_one(code, keys[i], tup, i, first, size, sopt, n_samples, dt, out)
             pieces.append(out[: size - 1].copy())
             first += size - 1
             if first >= one.shape[0]:
@@ -193,7 +193,7 @@ def test_samples_past_the_cap_follow_route_block(name):
     want = scenarios.route_block(name, ref, np.arange(M), first, 12, n_samples, dt, opt)
     out = np.empty((12, 2))
     for i in range(M):
-        routes.positions_one(code, tup, i, int(first[i]), 12, sopt, n_samples, dt, out)
+        routes.positions_one(code, keys[i], tup, i, int(first[i]), 12, sopt, n_samples, dt, out)
         _assert_bits(out, want[i], f"{name} episode {i}")
 
 
@@ -245,3 +245,36 @@ def test_axis_atan2_answers_the_special_cases_as_the_c_library():
             got, want = f(y, x), math.atan2(y, x)
             assert (math.isnan(got) and math.isnan(want)) or (
                 got == want and math.copysign(1.0, got) == math.copysign(1.0, want)), (y, x)
+
+
+@pytest.mark.parametrize("options", OPTIONS["paper"], ids=[f"paper-{j}" for j in range(3)])
+def test_paper_legs_built_on_demand_equal_the_whole_route(options):
+    """With a ``resume`` array (the compiled backend's states) a reset only starts the road
+    route; blocks build the legs they reach: the same positions, and once the samples pass the
+    cap the same whole-route arrays as route_params."""
+    opt = scenarios.validate_options("paper", options)
+    n_samples, dt = 427, 0.1
+    keys = _keys(M, salt=17)
+    ref = scenarios.route_params("paper", keys, n_samples, dt, opt)
+    got = routes.to_kernel_layout({k: np.full_like(v, 7) for k, v in ref.items()})
+    got["resume"] = np.zeros((M, routes.RESUME_LEN))
+    tup, sopt = routes.route_tuple(got), routes.pack_options("paper", opt)
+    cap = n_samples + scenarios._SAMPLE_CAP_MARGIN
+    for i in range(M):
+        routes.params_one(0, keys[i], i, tup, sopt, n_samples, dt)
+    assert (got["first_k"][:, 1:] == cap + 1).all() and (got["resume"][:, 0] == 0).all()
+    out = np.empty((40, 2))
+    first, n = np.zeros(M, dtype=np.int64), 20
+    built_early = []
+    while first[0] <= cap:
+        want = scenarios.route_block("paper", ref, np.arange(M), first, n, n_samples, dt, opt)
+        for i in range(M):
+            routes.positions_one(0, keys[i], tup, i, int(first[i]), n, sopt, n_samples, dt, out)
+            _assert_bits(out[:n], want[i], f"episode {i} samples {first[i]}..")
+        if not built_early and first[0] >= 50:
+            built_early.append(got["resume"][:, 0].copy())
+        first += n - 1
+        n = 40
+    assert built_early and built_early[0].max() < ref["leg"].shape[2] / 2  # few legs built early
+    for field in ("t_start", "first_k", "leg"):
+        _assert_bits(got[field], ref[field], f"paper {field} after the cap")

@@ -38,7 +38,12 @@ from uav_chase_env.core.numba_kernels.rng import stream_salt, uniform_at
 from uav_chase_env.core.rng import Stream
 
 SCENARIO_CODE = {"paper": 0, "random": 1, "stop_and_go": 2}
-ROUTE_FIELDS = ("t_start", "first_k", "leg", "amp", "w", "phase", "mean", "carry", "cyc", "heading")
+ROUTE_FIELDS = ("t_start", "first_k", "leg", "amp", "w", "phase", "mean", "carry", "cyc", "heading",
+                "resume")
+
+#: Length of a row of the paper route's ``resume`` array (compiled backend only): where the
+#: leg-by-leg construction of an episode's route stopped (see :func:`params_one`).
+RESUME_LEN = 10
 
 # dtype and ndim of each field; a scenario without the field gets a (1, ...) dummy of this kind
 # so that every scenario's tuple has one Numba type (one compilation for all of them).
@@ -46,7 +51,7 @@ _FIELD_KIND = {
     "t_start": (np.float64, 2), "first_k": (np.int64, 2), "leg": (np.float64, 3),
     "amp": (np.float64, 3), "w": (np.float64, 3), "phase": (np.float64, 3),
     "mean": (np.float64, 2), "carry": (np.float64, 2), "cyc": (np.float64, 3),
-    "heading": (np.float64, 2),
+    "heading": (np.float64, 2), "resume": (np.float64, 2),
 }
 
 # Module-level NumPy scalars and ints are frozen into the compiled code as constants.
@@ -281,24 +286,55 @@ def _paper_leg(key, leg, row, n_rows, n_east, n_vert, block):
 
 
 @numba.njit(cache=True)
-def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt):
+def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt, resume):
+    """``scenarios._paper_route`` for episode ``i``: the legs' table, piece start times and
+    first samples, streamed leg by leg (:func:`_paper_legs`). With a ``resume`` array of
+    ``RESUME_LEN`` columns only the start is made, and the legs are built as samples reach
+    them; otherwise all of them now."""
+    block, n_rows = sopt[_P_BLOCK], np.int64(sopt[_P_ROWS])
+    n_east, n_vert = np.int64(sopt[_P_EAST]), np.int64(sopt[_P_VERT])
+    cap = n_samples + _CAP_MARGIN
+    row = np.int64(math.floor(uniform_at(key, _SALT_ROUTE, 2) * n_rows))
+    # Corner l (cx, cy), corner l + 1 (nx, ny) and the direction of leg l (dx, dy) are all the
+    # next leg and the turn after it need. Corners are running sums of the displacements, as
+    # the reference's cumsum.
+    cx, cy = 0.0, row * block
+    dx, dy, ex, ey, row = _paper_leg(key, 0, row, n_rows, n_east, n_vert, block)
+    t_start[i, 0] = 0.0
+    first_k[i, 0] = _first_sample(0.0, dt, cap)
+    for q in range(1, t_start.shape[1]):
+        first_k[i, q] = cap + 1  # not built yet: no sample reaches the piece
+    start = (np.int64(0), row, cx, cy, cx + ex, cy + ey, dx, dy, 0.0, 0.0)
+    if resume.shape[1] == RESUME_LEN:
+        _store_resume(resume, i, start)
+    else:
+        _paper_legs(key, i, t_start, first_k, table, sopt, dt, cap, cap, start)
+
+
+@numba.njit(inline="always", cache=True)
+def _store_resume(resume, i, st):
+    leg, row, cx, cy, nx, ny, dx, dy, trim_s, t_run = st
+    resume[i, 0], resume[i, 1], resume[i, 2], resume[i, 3], resume[i, 4] = leg, row, cx, cy, nx
+    resume[i, 5], resume[i, 6], resume[i, 7], resume[i, 8], resume[i, 9] = ny, dx, dy, trim_s, t_run
+
+
+@numba.njit(cache=True)
+def _paper_legs(key, i, t_start, first_k, table, sopt, dt, cap, q_last, st):
+    """Build legs of episode ``i`` from the loop state ``st`` (next leg, grid row, corners
+    ``cx, cy, nx, ny``, direction ``dx, dy``, trim at the leg's start, running time) until the
+    next leg's straight starts after sample ``q_last`` (all legs for ``q_last >= cap``), and
+    return the advanced state. Each leg writes its table row and the start times and first
+    samples of its arc and of the next straight, as the reference's whole-route arrays have
+    them; the same operations in the same order, so bit for bit its values."""
     n_legs = table.shape[1]  # (N, legs, 11): see route_tuple
     block, n_rows = sopt[_P_BLOCK], np.int64(sopt[_P_ROWS])
     n_east, n_vert = np.int64(sopt[_P_EAST]), np.int64(sopt[_P_VERT])
     v_t, v_max, acc = sopt[_P_VT], sopt[_P_VMAX], sopt[_P_ACC]
     radius, v_t2, two_acc = sopt[_P_RADIUS], sopt[_P_VT2], sopt[_P_2ACC]
     t_arc_turn, omega_turn = sopt[_P_T_ARC], sopt[_P_OMEGA]
-    row = np.int64(math.floor(uniform_at(key, _SALT_ROUTE, 2) * n_rows))
-    # Streamed over legs: corner l (cx, cy), corner l + 1 (nx, ny) and the directions of legs
-    # l (dx, dy) and l + 1 are all that leg l's straight and the turn after it need. Corners
-    # are running sums of the displacements, as the reference's cumsum.
-    cx, cy = 0.0, row * block
-    dx, dy, ex, ey, row = _paper_leg(key, 0, row, n_rows, n_east, n_vert, block)
-    nx, ny = cx + ex, cy + ey
-    trim_s = 0.0
-    t_run = 0.0
-    t_start[i, 0] = 0.0
-    for leg in range(n_legs):
+    leg, row, cx, cy, nx, ny, dx, dy, trim_s, t_run = st
+    leg, row = np.int64(leg), np.int64(row)
+    while leg < n_legs and first_k[i, 2 * leg] <= q_last:
         last = leg == n_legs - 1
         turns = 0.0
         d1x, d1y, e1x, e1y = 0.0, 0.0, 0.0, 0.0
@@ -326,8 +362,10 @@ def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt):
         if last:
             for q in range(7, 11):
                 table[i, leg, q] = 0.0
+            leg += 1
             break
         t_start[i, 2 * leg + 1] = t_run
+        first_k[i, 2 * leg + 1] = _first_sample(t_run, dt, cap)
         # The quarter circle after leg l: its centre lies a radius to the side of the point a
         # radius before corner l + 1.
         bx, by = nx - radius * dx, ny - radius * dy
@@ -339,16 +377,26 @@ def _paper_params(key, i, t_start, first_k, table, sopt, n_samples, dt):
         table[i, leg, 10] = turns * omega_turn
         t_run = t_run + (t_arc_turn if turning else 0.0)
         t_start[i, 2 * leg + 2] = t_run
+        first_k[i, 2 * leg + 2] = _first_sample(t_run, dt, cap)
         cx, cy, nx, ny = nx, ny, nx + e1x, ny + e1y
         dx, dy = d1x, d1y
         trim_s = trim_e
-    _fill_first_k(t_start, first_k, i, dt, n_samples + _CAP_MARGIN)
+        leg += 1
+    return leg, row, cx, cy, nx, ny, dx, dy, trim_s, t_run
 
 
 @numba.njit(cache=True)
-def _paper_positions(t_start, first_k, table, i, first, n, sopt, n_samples, dt, out):
+def _paper_positions(key, t_start, first_k, table, resume, i, first, n, sopt, n_samples, dt, out):
     v_t, radius, half_acc = sopt[_P_VT], sopt[_P_RADIUS], sopt[_P_HALF_ACC]
     cap = n_samples + _CAP_MARGIN
+    if resume.shape[1] == RESUME_LEN:  # build the legs the block reaches (_paper_params)
+        q_last = min(first + n - 1, cap)
+        leg = np.int64(resume[i, 0])
+        if leg < table.shape[1] and first_k[i, 2 * leg] <= q_last:
+            st = (leg, np.int64(resume[i, 1]), resume[i, 2], resume[i, 3], resume[i, 4], resume[i, 5],
+                  resume[i, 6], resume[i, 7], resume[i, 8], resume[i, 9])
+            _store_resume(resume, i, _paper_legs(key, i, t_start, first_k, table, sopt, dt, cap, q_last,
+                                                  st))
     started = _started(first_k, i, min(first, cap))
     for j in range(n):
         started, piece, tau = _piece_at(t_start, first_k, i, started, first + j, cap, dt)
@@ -595,6 +643,12 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
     (legs, components, cycles) are taken as allocated by ``route_params`` for the same
     ``(scenario, n_samples, dt, opt)``.
 
+    If ``R`` has a ``resume`` array (``RESUME_LEN`` columns; the compiled backend's states
+    have one), the paper route is only started: :func:`positions_one` builds its legs as the
+    blocks reach them (a 400-step episode reaches at most a third of its 24 legs, a reset
+    costs a fraction of the whole table), with the same values; the pieces not built yet
+    have ``first_k`` past the sample cap, so that no sample selects them.
+
     Args:
         code: ``SCENARIO_CODE[scenario]``.
         key: the episode key (``np.uint64``; a signed integer is reinterpreted).
@@ -606,7 +660,7 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
     """
     key = np.uint64(key)  # an int64 key would turn the hash's mixed-sign arithmetic into floats
     if code == 0:
-        _paper_params(key, i, R[0], R[1], R[2], sopt, n_samples, dt)
+        _paper_params(key, i, R[0], R[1], R[2], sopt, n_samples, dt, R[10])
     elif code == 1:
         _random_params(key, i, R[3], R[4], R[5], R[6], R[7], sopt)
     else:
@@ -614,7 +668,7 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
 
 
 @numba.njit(cache=True)
-def positions_one(code, R, i, first, n, sopt, n_samples, dt, out):
+def positions_one(code, key, R, i, first, n, sopt, n_samples, dt, out):
     """Positions of samples ``first .. first + n - 1`` of episode ``i`` into ``out[:n]``.
 
     Equal to row ``i`` of ``route_block(scenario, params, rows, first, n, n_samples, dt, opt)``.
@@ -623,6 +677,7 @@ def positions_one(code, R, i, first, n, sopt, n_samples, dt, out):
 
     Args:
         code: ``SCENARIO_CODE[scenario]``.
+        key: the episode key (the paper route builds its legs as the blocks reach them).
         R: :func:`route_tuple` of the arrays filled by :func:`params_one` (or ``route_params``).
         i: the episode's row.
         first: the block's first sample index.
@@ -633,7 +688,8 @@ def positions_one(code, R, i, first, n, sopt, n_samples, dt, out):
         out: float64 ``(>= n, 2)`` scratch that receives the positions [m].
     """
     if code == 0:
-        _paper_positions(R[0], R[1], R[2], i, first, n, sopt, n_samples, dt, out)
+        _paper_positions(np.uint64(key), R[0], R[1], R[2], R[10], i, first, n, sopt, n_samples, dt,
+                         out)
     elif code == 1:
         _random_positions(R[3], R[4], R[5], R[6], R[7], i, first, n, dt, out)
     else:

@@ -218,9 +218,9 @@ def _wrap(k, W):
 
 # --------------------------------------------------------------------------- prey samples
 @numba.njit(cache=True)
-def _fill_prey_one(i, first, count, prey, prey_end, replay_id, tables, R, sopt, c, scratch):
-    """``sim._fill_prey`` for sub-env ``i``: samples ``first .. first + count - 1``
-    (``scratch``: at least ``count + 1`` rows of 2)."""
+def _fill_prey_one(i, k, first, count, prey, prey_end, replay_id, tables, R, sopt, c, scratch):
+    """``sim._fill_prey`` for sub-env ``i`` (episode key ``k``): samples ``first .. first +
+    count - 1`` (``scratch``: at least ``count + 1`` rows of 2)."""
     W, L, dt = c.W, c.L, c.dt
     rep = replay_id[i]
     if rep >= 0:
@@ -231,7 +231,7 @@ def _fill_prey_one(i, first, count, prey, prey_end, replay_id, tables, R, sopt, 
             for q in range(4):
                 prey[i, _wrap(k, W), q] = tab[kk, q]
     else:
-        routes.positions_one(c.code, R, i, first, count + 1, sopt, c.n_route, dt, scratch)
+        routes.positions_one(c.code, k, R, i, first, count + 1, sopt, c.n_route, dt, scratch)
         pvx = pvy = 0.0
         for j in range(count):
             k = first + j
@@ -380,7 +380,7 @@ def _reset_one(i, k, ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_
         replay_id[i] = replay_new
         if replay_new < 0:
             routes.params_one(c.code, k, i, R, sopt, c.n_route, dt)
-        _fill_prey_one(i, 0, first_fill, prey, prey_end, replay_id, tables, R, sopt, c,
+        _fill_prey_one(i, k, 0, first_fill, prey, prey_end, replay_id, tables, R, sopt, c,
                        prey_scratch)
     s0 = P % W
     p0x, p0y, vpx, vpy = prey[i, s0, 0], prey[i, s0, 1], prey[i, s0, 2], prey[i, s0, 3]
@@ -531,6 +531,8 @@ def _episode_setup(state, m, track: np.ndarray | None, cap: int | None) -> tuple
                                                 m.cfg.scenario_options)
                 state.route = {name: np.zeros((state.n,) + v.shape[1:], v.dtype)
                                for name, v in params.items()}  # cm.route() lays it out
+                if m.cfg.scenario == "paper":  # legs are built as the episode reaches them
+                    state.route["resume"] = np.zeros((state.n, routes.RESUME_LEN))
         else:
             replay_new = ref._replay_table(state, m, track)
     ep_len_new = m.K if track is None else min(m.K, track.shape[0] - 1)
@@ -596,8 +598,8 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
                                                      weave[i, 1], dt, evasive_prm)
             else:
                 if i_now + 1 >= prey_end[i]:
-                    _fill_prey_one(i, prey_end[i], c.prey_block, prey, prey_end, replay_id, tables, R,
-                                   sopt, c, prey_scratch)
+                    _fill_prey_one(i, key[i], prey_end[i], c.prey_block, prey, prey_end, replay_id,
+                                   tables, R, sopt, c, prey_scratch)
                 s = _wrap(i_now + 1, W)
                 qx, qy, qvx, qvy = prey[i, s, 0], prey[i, s, 1], prey[i, s, 2], prey[i, s, 3]
             # Chaser.
