@@ -113,7 +113,9 @@ def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
     return _best(lambda: compiled_sim.reset(st, m, idx, keys, None), repeats, 20) / batch
 
 
-@numba.njit(cache=True)
+# The loops below are not cached: Numba's cache would not see changes to the kernel code they
+# inline (see numba_kernels.cache), and they compile in seconds.
+@numba.njit
 def _sensing_blocks(keys, out, salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit):
     noise = np.empty(4 * out.shape[1])
     for i in range(keys.shape[0]):
@@ -121,14 +123,14 @@ def _sensing_blocks(keys, out, salts, mul, add, scale, c_start, c_len, c_jit, d_
                                        scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit)
 
 
-@numba.njit(cache=True)
+@numba.njit
 def _observations(obs, ring, head, cpos, cvel, last_a, t, last_valid, low, high, cf, ci):
     _, c, _ = compiled_sim._unpack(cf, ci)
     for i in range(obs.shape[0]):
         compiled_sim._observe_one(i, obs, ring, head, cpos, cvel, last_a, t, last_valid, low, high, c)
 
 
-@numba.njit(cache=True)
+@numba.njit
 def _dynamics(cpos, cvel, a, cf, ci, out):
     p, c, _ = compiled_sim._unpack(cf, ci)
     for i in range(cpos.shape[0]):
