@@ -36,7 +36,7 @@ def _half_pi_split() -> tuple[float, float]:
         # pi by Machin's formula: 16 atan(1/5) - 4 atan(1/239).
         def atan_inv(k: int) -> decimal.Decimal:
             x, total, term, n = decimal.Decimal(1) / k, decimal.Decimal(0), decimal.Decimal(1) / k, 0
-            while term != 0:
+            while term > decimal.Decimal(10) ** -70:  # (a Decimal only reaches 0 at underflow)
                 total += term if n % 2 == 0 else -term
                 n += 1
                 term = x ** (2 * n + 1) / (2 * n + 1)
