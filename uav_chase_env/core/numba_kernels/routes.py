@@ -390,13 +390,10 @@ def _paper_positions(key, t_start, first_k, table, resume, i, first, n, sopt, n_
     v_t, radius, half_acc = sopt[_P_VT], sopt[_P_RADIUS], sopt[_P_HALF_ACC]
     cap = n_samples + _CAP_MARGIN
     if resume.shape[1] == RESUME_LEN:  # build the legs the block reaches (_paper_params)
-        q_last = min(first + n - 1, cap)
-        leg = np.int64(resume[i, 0])
-        if leg < table.shape[1] and first_k[i, 2 * leg] <= q_last:
-            st = (leg, np.int64(resume[i, 1]), resume[i, 2], resume[i, 3], resume[i, 4], resume[i, 5],
-                  resume[i, 6], resume[i, 7], resume[i, 8], resume[i, 9])
-            _store_resume(resume, i, _paper_legs(key, i, t_start, first_k, table, sopt, dt, cap, q_last,
-                                                  st))
+        st = (np.int64(resume[i, 0]), np.int64(resume[i, 1]), resume[i, 2], resume[i, 3], resume[i, 4],
+              resume[i, 5], resume[i, 6], resume[i, 7], resume[i, 8], resume[i, 9])
+        _store_resume(resume, i, _paper_legs(key, i, t_start, first_k, table, sopt, dt, cap,
+                                              min(first + n - 1, cap), st))
     started = _started(first_k, i, min(first, cap))
     for j in range(n):
         started, piece, tau = _piece_at(t_start, first_k, i, started, first + j, cap, dt)

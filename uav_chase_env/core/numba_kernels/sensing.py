@@ -13,6 +13,7 @@ most of a step's arithmetic.
 
 from __future__ import annotations
 
+import decimal
 import math
 
 import numba
@@ -22,7 +23,7 @@ from numba.core import types
 from numba.extending import intrinsic
 
 from uav_chase_env.core.numba_kernels.rng import uniform_at
-from uav_chase_env.core.numba_kernels.trig import sin_cos_small
+from uav_chase_env.core.numba_kernels.trig import sin_cos_small, split_constant
 from uav_chase_env.core.sensing import SensingPlan
 
 
@@ -42,19 +43,8 @@ def _bits_f64(typingctx, b):
     return types.float64(types.int64), codegen
 
 
-def _ln2_split() -> tuple[float, float]:
-    """ln 2 as a head with 32 significant bits (``e * head`` is exact for any exponent ``e``
-    of a double) and the rest, from 60-digit decimal arithmetic."""
-    import decimal
-
-    with decimal.localcontext() as ctx:
-        ctx.prec = 60
-        ln2 = decimal.Decimal(2).ln()
-        head = int(ln2 * (1 << 32)) / float(1 << 32)
-        return head, float(ln2 - decimal.Decimal(head))
-
-
-_LN2_HI, _LN2_LO = _ln2_split()
+# ln 2 with a 32-bit head (``e * head`` is exact for any exponent ``e`` of a double).
+_LN2_HI, _LN2_LO = split_constant(decimal.Context(prec=60).ln(decimal.Decimal(2)))
 _SQRT2 = math.sqrt(2.0)
 _MANTISSA = np.int64((1 << 52) - 1)
 _EXP_ONE = np.int64(1023 << 52)

@@ -28,12 +28,21 @@ _C1, _C2, _C3, _C4 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0
 _C5, _C6, _C7, _C8 = -1.0 / 3628800.0, 1.0 / 479001600.0, -1.0 / 87178291200.0, 1.0 / 20922789888000.0
 
 
-def _half_pi_split() -> tuple[float, float]:
-    """pi/2 as a head with 33 significant bits (``n * head`` is exact for ``|n| < 2^20``) and
-    the rest, from 60-digit decimal arithmetic."""
+def split_constant(value: decimal.Decimal) -> tuple[float, float]:
+    """``value`` (a 60-digit Decimal) as a double with 32 bits after the binary point and the
+    double nearest the rest: for a constant below 2, a head of at most 33 significant bits, so
+    that its product with a small integer is exact (Cody and Waite's two-part constants)."""
     with decimal.localcontext() as ctx:
         ctx.prec = 60
-        # pi by Machin's formula: 16 atan(1/5) - 4 atan(1/239).
+        head = int(value * (1 << 32)) / float(1 << 32)
+        return head, float(value - decimal.Decimal(head))
+
+
+def _half_pi() -> decimal.Decimal:
+    """pi/2 to 60 digits, by Machin's formula: pi = 16 atan(1/5) - 4 atan(1/239)."""
+    with decimal.localcontext() as ctx:
+        ctx.prec = 60
+
         def atan_inv(k: int) -> decimal.Decimal:
             x, total, term, n = decimal.Decimal(1) / k, decimal.Decimal(0), decimal.Decimal(1) / k, 0
             while term > decimal.Decimal(10) ** -70:  # (a Decimal only reaches 0 at underflow)
@@ -41,12 +50,11 @@ def _half_pi_split() -> tuple[float, float]:
                 n += 1
                 term = x ** (2 * n + 1) / (2 * n + 1)
             return total
-        half_pi = (16 * atan_inv(5) - 4 * atan_inv(239)) / 2
-        head = int(half_pi * (1 << 32)) / float(1 << 32)
-        return head, float(half_pi - decimal.Decimal(head))
+
+        return (16 * atan_inv(5) - 4 * atan_inv(239)) / 2
 
 
-_HALF_PI_HI, _HALF_PI_LO = _half_pi_split()
+_HALF_PI_HI, _HALF_PI_LO = split_constant(_half_pi())  # 33 significant bits: n * hi is exact
 _INV_HALF_PI = 2.0 / math.pi
 
 
