@@ -44,7 +44,7 @@ import numpy as np
 from gymnasium.envs.classic_control.cartpole import CartPoleEnv, CartPoleVectorEnv
 
 import uav_chase_env
-from uav_chase_env import UAVChaseEnv
+from uav_chase_env import UAVChaseEnv, backends
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS
 
 IDS = {"hover": "uav_chase_env/HoverChase-v0", "fixed_wing": "uav_chase_env/FixedWingChase-v0"}
@@ -208,9 +208,8 @@ BACKEND_SPECS = ("numpy", "numba", "numba-threads")
 
 def default_backends() -> tuple[str, ...]:
     """``numpy``, and the two Numba variants if Numba is installed."""
-    from uav_chase_env.core import numba_kernels
 
-    return BACKEND_SPECS if numba_kernels.available() else ("numpy",)
+    return BACKEND_SPECS if backends.numba_available() else ("numpy",)
 
 
 def backend_kwargs(spec: str) -> dict[str, Any]:
@@ -357,14 +356,13 @@ def _parse_sizes(text: str) -> tuple[int, ...]:
 
 
 def _parse_backends(text: str) -> tuple[str, ...]:
-    from uav_chase_env.core import numba_kernels
 
     names = tuple(t.strip() for t in text.split(",") if t.strip())
     bad = [b for b in names if b not in BACKEND_SPECS]
     if not names or bad:
         raise argparse.ArgumentTypeError(
             f"--backends must be a comma-separated subset of {BACKEND_SPECS}, got {text!r}")
-    if any(b != "numpy" for b in names) and not numba_kernels.available():
+    if any(b != "numpy" for b in names) and not backends.numba_available():
         raise argparse.ArgumentTypeError("--backends numba: Numba is not installed (pip install numba)")
     return names
 

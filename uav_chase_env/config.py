@@ -17,9 +17,11 @@ from typing import Any
 
 import numpy as np
 
+from uav_chase_env import backends
+from uav_chase_env.backends import BACKENDS
+
 AIRFRAMES = ("hover", "fixed_wing")
 SCENARIOS = ("paper", "random", "stop_and_go", "evasive", "replay")
-BACKENDS = ("numpy", "numba")
 REWARD_TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 
 #: Default reward weights. ``in_view`` (+1 per step the prey is inside the footprint) is the
@@ -113,13 +115,15 @@ class ChaseConfig:
         obs_pos_bound: relative positions in the observation are clipped to +- this [m].
         obs_vel_bound: velocities in the observation are clipped to +- this [m/s].
         obs_age_cap: ages in the observation are clipped to this [s].
-        backend: ``"numpy"`` (the reference) or ``"numba"`` (compiled kernels, several times
-            faster, needs the ``fast`` extra; agrees with ``"numpy"`` up to the rounding of
-            NumPy's SIMD transcendental functions, see ``core.numba_kernels``).
-        threads: threads the ``numba`` backend may use to step a vector env of 256 or more
-            sub-envs (Numba's thread pool, at most ``NUMBA_NUM_THREADS``); results do not
-            depend on it. 1 steps serially. Like PyTorch's, Numba's OpenMP pool does not
-            survive ``fork``: start worker processes before stepping a threaded env (SB3's
+        backend: ``"auto"`` (default: the compiled path where Numba imports, NumPy otherwise),
+            ``"numba"`` (compiled kernels; an error where Numba is missing) or ``"numpy"``. The
+            two agree within the tolerances of ``docs/performance.md``; the resolved one is
+            :attr:`resolved_backend` (``env.unwrapped.backend``).
+        threads: threads the compiled path may use to step a vector env of 256 or more
+            sub-envs (Numba's thread pool, at most ``NUMBA_NUM_THREADS``); ``None`` (default):
+            the cores this process may use (:attr:`resolved_threads`). Results do not depend
+            on it; 1 steps serially. Like PyTorch's, Numba's OpenMP pool does not survive
+            ``fork``: start worker processes before stepping a threaded env (SB3's
             ``SubprocVecEnv`` and Ray start fresh processes).
     """
 
@@ -159,8 +163,8 @@ class ChaseConfig:
     obs_pos_bound: float = 1000.0
     obs_vel_bound: float = 100.0
     obs_age_cap: float = 10.0
-    backend: str = "numpy"
-    threads: int = 1
+    backend: str = "auto"
+    threads: int | None = None
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -234,16 +238,14 @@ class ChaseConfig:
             raise bad("scenario", f"must be one of {SCENARIOS}")
         if self.backend not in BACKENDS:
             raise bad("backend", f"must be one of {BACKENDS}")
-        if self.backend == "numba":
-            from uav_chase_env.core import numba_kernels
-
-            numba_kernels.require()
         threads = self.threads
-        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-            raise bad("threads", "must be an integer >= 1")
-        object.__setattr__(self, "threads", int(self.threads))
-        if self.threads > 1 and self.backend != "numba":
-            raise bad("threads", "more than one thread needs backend='numba'")
+        if threads is not None:
+            if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+                raise bad("threads", "must be an integer >= 1 (or None for the machine's cores)")
+            object.__setattr__(self, "threads", int(self.threads))
+            if self.threads > 1 and self.backend == "numpy":
+                raise bad("threads", "more than one thread needs the compiled path "
+                                     "(backend='auto' or 'numba')")
         if self.dt <= 0:
             raise bad("dt", "must be > 0")
         for name in ("delay", "delay_jitter"):
@@ -323,8 +325,25 @@ class ChaseConfig:
         elif self.scenario == "replay":
             # A replay without a track is allowed only if every reset brings one.
             pass
+        # Last, when every field is valid: which path runs it (raises for an explicit
+        # backend="numba" that cannot).
+        backend = backends.resolve_backend(self.backend, backends.compiled_unsupported(self))
+        object.__setattr__(self, "_resolved_backend", backend)
 
     # ------------------------------------------------------------------ derived constants
+    @property
+    def resolved_backend(self) -> str:
+        """``"numba"`` or ``"numpy"``: the path that runs this config (``backend`` resolved)."""
+        return self._resolved_backend
+
+    @cached_property
+    def resolved_threads(self) -> int:
+        """Threads of the compiled path: ``threads``, or the machine's cores if ``None``
+        (1 on the NumPy path)."""
+        if self.resolved_backend != "numba":
+            return 1
+        return self.threads if self.threads is not None else backends.default_threads()
+
     @cached_property
     def n_delay(self) -> int:
         """Delay in steps, n = delay / dt."""

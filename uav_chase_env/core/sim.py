@@ -87,7 +87,8 @@ class Model:
         # Exogenous prey tracks are evaluated lazily (see ChaseState.W); the evasive prey is
         # integrated step by step and keeps its whole track.
         self.lazy = not self.evasive
-        self.numba = cfg.backend == "numba"
+        self.backend = cfg.resolved_backend  # "numba" or "numpy"
+        self.numba = self.backend == "numba"
         self.evasive_prm = scenarios.evasive_params(cfg.scenario_options) if self.evasive else ()
 
 

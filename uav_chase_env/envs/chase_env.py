@@ -227,6 +227,12 @@ class UAVChaseEnv(gym.Env):
 
     # ------------------------------------------------------------------ introspection
     @property
+    def backend(self) -> str:
+        """The path that steps this env: ``"numba"`` (compiled) or ``"numpy"``
+        (``config.backend`` resolved, see ``uav_chase_env.backends``)."""
+        return self._model.backend
+
+    @property
     def model(self) -> sim.Model:
         """Derived constants (sizes, time constants) of this env's configuration."""
         return self._model

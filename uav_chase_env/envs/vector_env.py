@@ -236,6 +236,12 @@ class UAVChaseVectorEnv(VectorEnv):
         return chaser.waypoint_to_action(wp, o, self._model.cp).astype(np.float32)
 
     @property
+    def backend(self) -> str:
+        """The path that steps this vector env: ``"numba"`` (compiled) or ``"numpy"``
+        (``config.backend`` resolved, see ``uav_chase_env.backends``)."""
+        return self._model.backend
+
+    @property
     def model(self) -> sim.Model:
         return self._model
 

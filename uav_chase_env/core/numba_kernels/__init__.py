@@ -1,8 +1,8 @@
-"""The optional compiled backend (``backend="numba"``): the hot path as Numba kernels.
+"""The compiled backend (``backend="numba"``, what ``"auto"`` resolves to): Numba kernels.
 
-The NumPy backend is the reference. This package re-expresses its per-sub-env work (resets,
-lazy prey blocks, sensing rows, the step, the observation) as loops over sub-envs compiled by
-Numba, so a step costs one kernel call instead of a few hundred NumPy calls. The dynamics,
+This package runs the per-sub-env work (resets, lazy prey blocks, sensing rows, the step, the
+observation) as loops over sub-envs compiled by Numba, so a step costs one kernel call instead
+of a few hundred NumPy calls. The dynamics,
 the FOV geometry, the reward terms and the evasive prey are not rewritten: the column functions
 of ``core.chaser``, ``core.reward`` and ``core.scenarios`` are compiled as they are, with
 :mod:`.ops` as their ``xp`` namespace.
@@ -13,27 +13,45 @@ differ from the C library's by an ulp now and then, while Numba calls the C libr
 (``tests/test_numba_backend.py`` bounds the difference). Within the backend everything is exact:
 sub-env ``i`` of the vector env reproduces a single env seeded the same way bit for bit.
 
-Nothing here imports Numba until a model asks for this backend.
+Nothing here imports Numba until a model asks for this backend (``uav_chase_env.backends``
+resolves ``backend="auto"`` without importing this package).
 """
 
 from __future__ import annotations
 
-import importlib.util
+import sys
+import threading
+
+#: A first call that takes longer than this [s] is compiling: say so on stderr.
+COMPILE_NOTICE_S = 2.0
+
+_WARM: set = set()
 
 #: Vector envs with fewer sub-envs step serially whatever ``threads`` says: waking Numba's
 #: thread pool costs more than it saves.
 PARALLEL_MIN_ENVS = 256
 
 
-def available() -> bool:
-    """Whether Numba can be imported (the ``fast`` extra)."""
-    return importlib.util.find_spec("numba") is not None
+def first_use(kernel):
+    """``kernel``, or on its first use in this process a wrapper that runs it and, if that takes
+    more than :data:`COMPILE_NOTICE_S` (compiling rather than loading from Numba's disk cache),
+    prints one line saying so on stderr. Later calls get the kernel itself (no overhead)."""
+    if kernel in _WARM:
+        return kernel
+    _WARM.add(kernel)
 
+    def announced(*args):
+        def notice() -> None:
+            print(f"uav_chase_env: compiling the Numba kernels ({kernel.__name__}); this happens once, "
+                  f"later runs load them from the cache (or use backend='numpy')",
+                  file=sys.stderr, flush=True)
 
-def require() -> None:
-    """Raise a clear error if Numba is missing."""
-    if not available():
-        raise ValueError(
-            "invalid backend='numba': Numba is not installed; pip install 'uav-chase-env[fast]' "
-            "(or numba) or use backend='numpy'"
-        )
+        timer = threading.Timer(COMPILE_NOTICE_S, notice)
+        timer.daemon = True
+        timer.start()
+        try:
+            return kernel(*args)
+        finally:
+            timer.cancel()
+
+    return announced

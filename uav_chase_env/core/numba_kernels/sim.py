@@ -34,7 +34,7 @@ import numpy as np
 
 from uav_chase_env.core import chaser, reward, scenarios
 from uav_chase_env.core import sim as ref
-from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes, simd, trig
+from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, first_use, ops, routes, simd, trig
 from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.rng import Stream
@@ -177,7 +177,7 @@ class Compiled:
         else:
             self.sopt = np.zeros(1)
         self.no_wind = np.zeros((1, 1, 2))
-        self.threads = cfg.threads
+        self.threads = cfg.resolved_threads
         self._route_key: object = ()
         self._route: tuple = ()
 
@@ -341,7 +341,7 @@ def reset_info(state, model, idx: np.ndarray | None = None) -> dict:
     idx = state.ar if idx is None else np.ascontiguousarray(idx, dtype=np.int64)
     fout = np.empty((idx.shape[0], N_FLOAT))
     bout = np.empty((idx.shape[0], N_BOOL), dtype=np.bool_)
-    _reset_info_kernel(idx, fout, bout, state.chaser_pos, state.chaser_vel, state.prey, state.t,
+    first_use(_reset_info_kernel)(idx, fout, bout, state.chaser_pos, state.chaser_vel, state.prey, state.t,
                        state.ring, state.head, state.waypoint, cm.cf, cm.ci)
     return _info_dict(fout, bout)
 
@@ -484,8 +484,8 @@ def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
         want = min(cm.threads, numba.config.NUMBA_NUM_THREADS)
         if numba.get_num_threads() != want:  # (per calling thread; the call is not free)
             numba.set_num_threads(want)
-        return kernels[True]
-    return kernels[False]
+        return first_use(kernels[True])
+    return first_use(kernels[False])
 
 
 def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | None) -> None:
@@ -774,7 +774,7 @@ def _clip_actions(a, out):
 def clip_actions(a: np.ndarray) -> np.ndarray:
     """``sim.check_action``'s finiteness check and clip of a float ``(N, 3)`` array, in one pass."""
     out = np.empty(a.shape, dtype=np.float64)
-    if not _clip_actions(a, out):
+    if not first_use(_clip_actions)(a, out):
         raise ValueError("action contains NaN or inf")
     return out
 
