@@ -36,7 +36,8 @@ def test_blocks_equal_whole_track(name, dt):
 @pytest.mark.parametrize("scenario", ["paper", "random", "stop_and_go", "replay"])
 @pytest.mark.parametrize("n", [1, 3])
 def test_state_ring_holds_the_whole_track(scenario, n):
-    kw = {"scenario": scenario, "lost_time": float("inf"), "delay_jitter": 0.2, "fov_gated": True}
+    kw = {"scenario": scenario, "lost_time": float("inf"), "delay_jitter": 0.2, "fov_gated": True,
+          "backend": "numpy"}  # the NumPy driver's layout (the compiled one always uses a ring)
     if scenario == "replay":
         kw["prey_trajectory"] = np.cumsum(np.random.default_rng(1).normal(0, 1, (500, 2)), 0)
     cfg = ChaseConfig.from_kwargs(**kw)

@@ -126,12 +126,6 @@ def test_unknown_backend_is_rejected():
         ChaseConfig(backend="cuda")
 
 
-def test_missing_numba_is_a_clear_error(monkeypatch):
-    monkeypatch.setattr(numba_kernels, "available", lambda: False)
-    with pytest.raises(ValueError, match=r"backend='numba'.*pip install"):
-        ChaseConfig(backend="numba")
-
-
 @pytest.mark.parametrize("kwargs", [{}, {"airframe": "fixed_wing", "scenario": "evasive", "fov_gated": True,
                                          "wind_speed": 1.0, "lost_time": float("inf")}])
 def test_constants_cross_into_compiled_code_unchanged(kwargs):
@@ -174,7 +168,7 @@ def test_threads_do_not_change_results(env_id):
 @pytest.mark.parametrize("kwargs, msg", [
     ({"threads": 0}, "invalid threads=0"),
     ({"threads": 1.5}, "invalid threads=1.5"),
-    ({"threads": 2}, "needs backend='numba'"),
+    ({"threads": 2, "backend": "numpy"}, "needs the compiled path"),
 ])
 def test_bad_threads_are_rejected(kwargs, msg):
     with pytest.raises(ValueError, match=msg):
