@@ -16,6 +16,13 @@ Per-env estimator state lives in the controller and is reset where ``episode_sta
 returned ``state`` is passed through unchanged (``None`` for these controllers, like SB3's
 non-recurrent policies). After each call ``last_prediction`` holds the ``(N, 2)`` estimated
 current prey position relative to the chaser (what a renderer may draw).
+
+Gimbal. When the env's action space has shape ``(5,)`` (or its configuration says
+``camera="gimbal"``), actions get two more entries: the gimbal's pointing set point, a ground
+offset from the point beneath the chaser scaled by ``max_offset`` like the waypoint, aimed at
+``last_prediction`` and clipped to [-1, 1] (:func:`pointing_action`). Entries 0-2 are the same
+as on a ``(3,)`` space, and a ``(3,)`` space (a body-fixed camera) gets exactly the 3-entry
+action it always got: a body camera cannot be pointed, so the policies ignore it.
 """
 
 from __future__ import annotations
@@ -51,6 +58,61 @@ def config_of(env: Any) -> ChaseConfig:
             "environment (single or vector, wrapped or not) or a ChaseConfig"
         )
     return cfg
+
+
+#: Action sizes the controllers can emit: the waypoint, or the waypoint and the gimbal set point.
+WAYPOINT_ACTION, GIMBAL_ACTION = 3, 5
+
+
+def action_size(env: Any, cfg: ChaseConfig) -> int:
+    """Number of action entries the controllers emit for ``env``: 3, or 5 with a gimbal.
+
+    5 when ``cfg.camera == "gimbal"`` or the env's (single) action space has shape ``(5,)``;
+    3 when it has shape ``(3,)`` or there is no action space to read (a bare ``ChaseConfig``).
+
+    Raises:
+        ValueError: if the action space has another shape.
+    """
+    if getattr(cfg, "camera", None) == "gimbal":
+        return GIMBAL_ACTION
+    space = getattr(env, "single_action_space", None)  # a vector env's is per sub-env
+    if space is None:
+        space = getattr(env, "action_space", None)
+    shape = getattr(space, "shape", None)
+    if not shape:
+        return WAYPOINT_ACTION
+    if len(shape) != 1 or shape[0] not in (WAYPOINT_ACTION, GIMBAL_ACTION):
+        raise ValueError(
+            f"unsupported action space of shape {tuple(shape)}: the classical controllers emit "
+            "(3,) waypoint actions or (5,) waypoint + gimbal actions"
+        )
+    return int(shape[0])
+
+
+def pointing_action(target: np.ndarray, max_offset: float) -> np.ndarray:
+    """Gimbal entries ``(N, 2)`` in [-1, 1] aiming at ``target`` ``(N, 2)``, a planar offset [m]
+    from the point beneath the chaser (the env scales them by ``max_offset`` like the waypoint)."""
+    return np.clip(target / max_offset, -1.0, 1.0)
+
+
+def require_fixed_wing(cfg: ChaseConfig, name: str) -> None:
+    """``ValueError`` unless ``cfg`` has a minimum airspeed (the loitering controllers need one).
+
+    Args:
+        cfg: the env configuration.
+        name: the controller's name, for the message.
+    """
+    if cfg.speed_min <= 0:
+        raise ValueError(
+            f"the {name} policy needs a fixed-wing airframe (speed_min > 0); "
+            f"this env has airframe={cfg.airframe!r}, speed_min={cfg.speed_min}"
+        )
+
+
+def covering_altitude(cfg: ChaseConfig, reach: float) -> float:
+    """The altitude [m] whose footprint radius ``z tan(alpha/2)`` is ``reach`` [m], clipped to
+    the altitude band."""
+    return float(np.clip(reach / cfg.tan_half_fov, cfg.alt_min, cfg.alt_max))
 
 
 def check_number(name: str, value: Any, low: float = 0.0, strict: bool = False) -> float:
@@ -120,6 +182,8 @@ class ChasePolicy:
 
     Attributes:
         config: the env's configuration.
+        action_dim: entries per action, 3 (waypoint) or 5 (waypoint + gimbal set point), see
+            :func:`action_size`.
         last_prediction: ``(N, 2)`` estimated current prey position relative to the chaser after
             the last ``predict`` (``None`` before the first call).
         last_estimate: dict of the last estimate of the prey now, ``pos`` (relative to the
@@ -137,6 +201,7 @@ class ChasePolicy:
         self.history_len = cfg.history_len
         self.obs_dim = observation.obs_size(cfg.history_len)
         self.cp = chaser.ChaserParams(cfg)
+        self.action_dim = action_size(env, cfg)
         self.last_prediction: np.ndarray | None = None
         self.last_estimate: dict[str, np.ndarray] | None = None
         self.n_envs: int | None = None
@@ -177,7 +242,8 @@ class ChasePolicy:
             deterministic: ignored (the controllers are deterministic).
 
         Returns:
-            ``(action, state)``: action ``(3,)`` or ``(N, 3)`` float32 in [-1, 1].
+            ``(action, state)``: action ``(A,)`` or ``(N, A)`` float32 in [-1, 1], ``A`` =
+            :attr:`action_dim` (3, or 5 with the gimbal's set point at the prediction).
 
         Raises:
             ValueError: on an observation of the wrong size or with non-finite values, or
@@ -218,7 +284,10 @@ class ChasePolicy:
         self._fresh = False
         self._prev_obs = obs.copy()
         self.last_prediction = pred
-        action = chaser.waypoint_to_action(wp, np.zeros((n, 2)), self.cp).astype(np.float32)
+        action = chaser.waypoint_to_action(wp, np.zeros((n, 2)), self.cp)
+        if self.action_dim == GIMBAL_ACTION:
+            action = np.concatenate([action, pointing_action(pred, self.cp.max_offset)], axis=1)
+        action = action.astype(np.float32)
         return (action[0] if single else action), state
 
     # ------------------------------------------------------------------ subclass hooks

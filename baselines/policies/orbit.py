@@ -6,9 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from baselines.policies import estimation
-from baselines.policies.base import ChasePolicy, check_number
-from baselines.policies.kalman_filter import DelayedKalmanFilter
+from baselines.policies.base import ChasePolicy, check_number, covering_altitude, require_fixed_wing
+from baselines.policies.tracker import PreyTracker
 
 
 class OrbitController(ChasePolicy):
@@ -66,49 +65,29 @@ class OrbitController(ChasePolicy):
         convergence_gain = check_number("convergence_gain", convergence_gain, strict=True)
         margin = check_number("margin", margin)
         lead = check_number("lead", lead)
-        if estimator not in ("kalman", "paper"):
-            raise ValueError(f"invalid estimator={estimator!r}: must be 'kalman' or 'paper'")
+        self.tracker = PreyTracker(self.config, estimator, accel_noise)
         cfg = self.config
-        if cfg.speed_min <= 0:
-            raise ValueError(
-                "the orbit policy needs a fixed-wing airframe (speed_min > 0); "
-                f"this env has airframe={cfg.airframe!r}, speed_min={cfg.speed_min}"
-            )
+        require_fixed_wing(cfg, self.name)
         self.estimator = estimator
         self.v_min, self.v_max = cfg.speed_min, cfg.speed_max
         self.radius = radius_factor * cfg.speed_min**2 / cfg.accel_max
         self.gain = convergence_gain
         self.lead = float(lead)
-        z = (self.radius + margin) / cfg.tan_half_fov
-        self.altitude_cmd = float(np.clip(z, cfg.alt_min, cfg.alt_max))
-        self.filter = DelayedKalmanFilter(cfg, accel_noise=accel_noise) if estimator == "kalman" else None
-        self._pos = self._vel = self._acc = np.zeros((0, 2))
+        self.altitude_cmd = covering_altitude(cfg, self.radius + margin)
         self._sense = np.ones(0)
 
     def _allocate(self, n: int) -> None:
-        if self.filter is not None:
-            self.filter.allocate(n)
-        self._pos, self._vel, self._acc = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+        self.tracker.allocate(n)
         self._sense = np.ones(n)
 
     def _start(self, idx: np.ndarray, obs: np.ndarray) -> None:
-        if self.filter is not None:
-            self.filter.start(idx)
-        self._pos[idx], self._vel[idx], self._acc[idx] = 0.0, obs[:, 0:2], 0.0
+        self.tracker.start(idx, obs)
         self._sense[idx] = 1.0
 
-    def _estimate(self, obs, start, shift):
-        """Current prey position (relative to the chaser) and velocity, ``(N, 2)`` each."""
-        if self.filter is not None:
-            est = self.filter.step(obs, start, shift)
-            return est["pos"], est["vel"]
-        self._pos, self._vel, self._acc = estimation.tracked_estimate(
-            obs, self.history_len, self.dt, self._pos, self._vel, self._acc, start, shift
-        )
-        return self._pos.copy(), self._vel.copy()
-
     def _control(self, obs, start, shift):
-        prey, v_prey = self._estimate(obs, start, shift)
+        est = self.tracker.step(obs, start, shift)
+        self.last_estimate = est
+        prey, v_prey = est["pos"], est["vel"]
         e = -(prey + self.lead * v_prey)  # chaser relative to the orbit centre
         d = np.hypot(e[:, 0], e[:, 1])
         u_r = np.where((d > 1e-6)[:, None], e / np.maximum(d, 1e-6)[:, None], np.array([1.0, 0.0]))
