@@ -13,6 +13,7 @@ from baselines.policies import (
     NaiveController,
     OrbitController,
     PaperController,
+    StandoffController,
 )
 from baselines.registry import POLICIES, make_policy
 
@@ -23,5 +24,6 @@ __all__ = [
     "NaiveController",
     "OrbitController",
     "PaperController",
+    "StandoffController",
     "make_policy",
 ]

@@ -2,7 +2,7 @@
 
 A spec is one of
 
-* a controller name, ``paper``, ``naive``, ``kalman`` or ``orbit``, optionally with keyword
+* a controller name, ``paper``, ``naive``, ``kalman``, ``orbit`` or ``standoff``, optionally with keyword
   arguments, ``NAME:key=value[,key=value...]`` (values parsed with ``yaml.safe_load``), e.g.
   ``paper:gamma=5`` or ``kalman:accel_noise=2``;
 * the path of a Stable-Baselines3 run directory (anything with a path separator, or an existing
@@ -16,13 +16,20 @@ from typing import Any
 
 import yaml
 
-from baselines.policies import KalmanController, NaiveController, OrbitController, PaperController
+from baselines.policies import (
+    KalmanController,
+    NaiveController,
+    OrbitController,
+    PaperController,
+    StandoffController,
+)
 
 POLICIES: dict[str, type] = {
     "paper": PaperController,
     "naive": NaiveController,
     "kalman": KalmanController,
     "orbit": OrbitController,
+    "standoff": StandoffController,
 }
 
 

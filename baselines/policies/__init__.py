@@ -4,6 +4,7 @@
 * :class:`NaiveController`: flies to the newest measurement.
 * :class:`KalmanController`: a delay-aware constant-acceleration Kalman filter feeding the same laws.
 * :class:`OrbitController`: fixed-wing loiter around the predicted prey.
+* :class:`StandoffController`: fixed-wing Lyapunov-field standoff circle around the predicted prey.
 
 Build each from the env it will act in, e.g. ``PaperController(env)``.
 """
@@ -13,6 +14,7 @@ from baselines.policies.kalman import KalmanController
 from baselines.policies.naive import NaiveController
 from baselines.policies.orbit import OrbitController
 from baselines.policies.paper import PaperController
+from baselines.policies.standoff import StandoffController
 
 __all__ = [
     "ChasePolicy",
@@ -20,5 +22,6 @@ __all__ = [
     "NaiveController",
     "OrbitController",
     "PaperController",
+    "StandoffController",
     "config_of",
 ]

@@ -109,10 +109,10 @@ def require_fixed_wing(cfg: ChaseConfig, name: str) -> None:
         )
 
 
-def covering_altitude(cfg: ChaseConfig, reach: float) -> float:
-    """The altitude [m] whose footprint radius ``z tan(alpha/2)`` is ``reach`` [m], clipped to
-    the altitude band."""
-    return float(np.clip(reach / cfg.tan_half_fov, cfg.alt_min, cfg.alt_max))
+def covering_altitude(cfg: ChaseConfig, reach: Any) -> Any:
+    """The altitude [m] whose footprint radius ``z tan(alpha/2)`` is ``reach`` [m] (a number or
+    an array), clipped to the altitude band."""
+    return np.clip(reach / cfg.tan_half_fov, cfg.alt_min, cfg.alt_max)
 
 
 def check_number(name: str, value: Any, low: float = 0.0, strict: bool = False) -> float:

@@ -73,7 +73,7 @@ class OrbitController(ChasePolicy):
         self.radius = radius_factor * cfg.speed_min**2 / cfg.accel_max
         self.gain = convergence_gain
         self.lead = float(lead)
-        self.altitude_cmd = covering_altitude(cfg, self.radius + margin)
+        self.altitude_cmd = float(covering_altitude(cfg, self.radius + margin))
         self._sense = np.ones(0)
 
     def _allocate(self, n: int) -> None:
