@@ -96,8 +96,8 @@ class StandoffController(ChasePolicy):
        field is read ``lookahead`` (default ``tau_psi``) seconds ahead on the chaser's relative
        motion: the heading loop turns at ``heading error / tau_psi``, so it lags a steady turn
        by ``tau_psi`` times the turn rate, and without the look-ahead the chaser settles where
-       the field's inward angle equals that lag, outside the circle (93 m on an 81 m circle in
-       the tests' 3 m/s case);
+       the field's inward angle equals that lag, outside the circle (more than 10 % outside
+       in the tests' 3 m/s case);
     4. the ground velocity ``v_t + v0 u_hat`` with ``v0`` solved for the airspeed
        ``V = clip(|v_t| + speed_excess, v_min, v_max)`` (:func:`relative_speed`): the minimum
        airspeed (the tightest turns) for a slow prey, enough to close in on a fast one;
