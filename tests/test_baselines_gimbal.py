@@ -115,7 +115,7 @@ def test_vector_env_with_a_gimbal_gets_n_by_5_actions():
 def test_camera_field_of_the_config_decides_and_odd_spaces_are_refused():
     cfg = gym.make(HOVER).unwrapped.config
     assert PaperController(cfg).action_dim == 3  # no space, no camera field: the waypoint only
-    object.__setattr__(cfg, "camera", "gimbal")  # the env's coming config field
+    object.__setattr__(cfg, "camera", "gimbal")  # the config field of a pointable camera
     assert action_size(None, cfg) == 5 and PaperController(cfg).action_dim == 5
     object.__setattr__(cfg, "camera", "body")  # a body camera cannot be pointed: ignored
     assert action_size(gym.make(HOVER), cfg) == 3
