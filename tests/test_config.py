@@ -95,3 +95,56 @@ def test_reward_weights_merge_with_defaults():
 def test_numpy_numbers_accepted():
     cfg = ChaseConfig.from_kwargs("hover", delay=np.float32(1.0), history_len=np.int64(10))
     assert cfg.n_delay == 10 and cfg.history_len == 10
+
+
+@pytest.mark.parametrize("kwargs, fields", [
+    ({"dt": 1e-7}, ("dt", "episode_seconds")),
+    ({"dt": 1e-320}, ("dt", "episode_seconds")),  # the step count overflows a float
+    ({"episode_seconds": 1e9}, ("dt", "episode_seconds")),
+    ({"delay": 1e5}, ("delay",)),
+    ({"delay_jitter": 1e5}, ("delay_jitter",)),
+    ({"history_len": 10**6}, ("history_len",)),
+    ({"history_len": 60_000, "delay": 5_000.0, "episode_seconds": 5_000.0}, ("history_len", "delay")),
+])
+def test_buffer_sizes_are_capped_before_anything_is_allocated(kwargs, fields):
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError) as err:
+            gym.make(HOVER, **kwargs)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert all(f in str(err.value) for f in fields), err.value
+    assert peak < 8 * 2**20  # refused up front: nothing sized by the request was allocated
+
+
+def test_state_bytes_bounds_the_state_it_caps():
+    from uav_chase_env.config import MAX_EPISODE_STEPS, MAX_STATE_BYTES
+    from uav_chase_env.core import sim
+
+    for kw in ({}, {"delay": 2.0, "delay_jitter": 0.5, "history_len": 40, "wind_speed": 3.0},
+               {"dt": 0.01, "scenario": "evasive"}):
+        cfg = ChaseConfig.from_kwargs("hover", **kw)
+        used = sim.ChaseState(sim.Model(cfg), 1).nbytes()
+        assert used <= cfg.state_bytes() < 3 * used
+    # The step caps alone stay well inside the byte cap: it only stops a huge history.
+    longest = ChaseConfig.from_kwargs("hover", dt=0.01, episode_seconds=MAX_EPISODE_STEPS * 0.01,
+                                      delay=MAX_EPISODE_STEPS * 0.01, wind_speed=1.0)
+    assert longest.n_steps == MAX_EPISODE_STEPS and longest.state_bytes() < MAX_STATE_BYTES / 2
+    assert ChaseConfig.from_kwargs("hover", history_len=50_000).state_bytes() < MAX_STATE_BYTES
+
+
+def test_prey_trajectory_needs_the_replay_scenario():
+    track = np.stack([np.linspace(0.0, 30.0, 40), np.zeros(40)], 1)
+    for scenario in ("paper", "random", "evasive"):
+        with pytest.raises(ValueError, match=f"prey_trajectory.*scenario='{scenario}'"):
+            ChaseConfig.from_kwargs("hover", scenario=scenario, prey_trajectory=track)
+    assert ChaseConfig.from_kwargs("hover", scenario="replay", prey_trajectory=track).scenario == "replay"
+
+
+@pytest.mark.parametrize("value", [0.0, -5.0, float("nan"), "fast"])
+def test_replay_speed_max_is_validated(value):
+    with pytest.raises(ValueError, match="replay_speed_max"):
+        ChaseConfig.from_kwargs("hover", replay_speed_max=value)

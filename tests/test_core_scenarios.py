@@ -146,3 +146,23 @@ def test_random_heading_option():
     pos = scenarios.exogenous_tracks("stop_and_go", _keys(4), 300, DT, opt)
     assert np.abs(pos[..., 1]).max() == 0.0
     assert math.isclose(pos[0, 0, 0], 0.0)
+
+
+def test_tracks_with_impossible_speeds_are_refused():
+    track = np.stack([np.linspace(0.0, 30.0, 40), np.zeros(40)], 1)  # 7.7 m/s
+    jump = track.copy()
+    jump[17:] += [5000.0, 0.0]  # a 5 km jump between samples 16 and 17
+    with pytest.raises(ValueError, match="samples 16 and 17 imply 5.*replay_speed_max=60"):
+        scenarios.load_track(jump, DT, speed_max=60.0)
+    with pytest.raises(ValueError, match="prey_trajectory: samples 16 and 17"):
+        gym.make(HOVER, scenario="replay", prey_trajectory=jump)
+    env = gym.make(HOVER, scenario="replay", prey_trajectory=track)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="samples 16 and 17"):
+        env.reset(options={"prey_trajectory": jump})
+    assert env.reset(seed=0)[1]["prey_pos"].tolist() == track[0].tolist()  # the old track holds
+    slow = gym.make(HOVER, scenario="replay", replay_speed_max=5.0)
+    with pytest.raises(ValueError, match="replay_speed_max=5"):
+        slow.reset(seed=0, options={"prey_trajectory": track})
+    with pytest.raises(ValueError, match="samples 0 and 1"):
+        gym.make(HOVER, scenario="replay", prey_trajectory=track, replay_speed_max=5.0)

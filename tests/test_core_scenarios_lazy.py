@@ -64,7 +64,7 @@ def test_state_ring_holds_the_whole_track(scenario, n):
 def test_vector_replay_tables_are_shared_and_forgotten():
     from uav_chase_env.envs import UAVChaseVectorEnv
 
-    tracks = [np.cumsum(np.full((60 + 10 * i, 2), 1.0 + i), 0) for i in range(5)]
+    tracks = [np.cumsum(np.full((60 + 10 * i, 2), 0.2 * (1.0 + i)), 0) for i in range(5)]
     env = UAVChaseVectorEnv(num_envs=4, scenario="replay", prey_trajectory=tracks[0])
     env.reset(seed=0)
     for track in tracks[1:]:

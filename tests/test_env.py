@@ -210,7 +210,7 @@ def test_zero_delay_noise_free_tracking_converges_at_eigenvalue_rate():
     t = np.arange(500) * T
     track = np.stack([12.0 * t, 4.0 * t], 1)  # constant velocity (12, 4) m/s
     env = gym.make(HOVER, delay=0.0, pos_noise_var=0.0, vel_noise_var=0.0, init_offset=1.5,
-                   prey_trajectory=track, episode_seconds=30.0, max_episode_steps=300)
+                   scenario="replay", prey_trajectory=track, episode_seconds=30.0, max_episode_steps=300)
     obs, info = env.reset(seed=2)
     dx = info["chaser_pos"][:2] - info["prey_pos"]
     dv = info["chaser_vel"][:2] - info["prey_vel"]
@@ -251,3 +251,47 @@ def test_observation_stays_in_space(env_id, noise, dropout, gated, scenario, del
         obs, r, *_ = env.step(np.array(a, np.float32))
         assert env.observation_space.contains(obs), obs
         assert np.isfinite(r)
+
+
+def test_the_ids_airframe_holds_with_a_config():
+    from uav_chase_env import ChaseConfig
+
+    with pytest.raises(ValueError, match="airframe='hover' contradicts.*'fixed_wing'"):
+        gym.make(FIXED, config=ChaseConfig(delay=1.0))
+    fw = gym.make(FIXED, config=ChaseConfig.from_kwargs("fixed_wing", delay=1.0), fov_deg=100.0)
+    assert fw.unwrapped.config.airframe == "fixed_wing" and fw.unwrapped.config.delay == 1.0
+    assert fw.unwrapped.config.fov_deg == 100.0
+    assert gym.make(HOVER, config=ChaseConfig(delay=1.0)).unwrapped.config.airframe == "hover"
+    # Constructed directly, the config's own airframe is used.
+    assert UAVChaseEnv(config=ChaseConfig.from_kwargs("fixed_wing")).config.airframe == "fixed_wing"
+    with pytest.raises(ValueError, match="ChaseConfig"):
+        gym.make(HOVER, config={"delay": 1.0})
+
+
+@pytest.mark.parametrize("options, msg", [
+    ("garbage", "options must be a dict"), (5, "options must be a dict"),
+    ([("prey_trajectory", None)], "options must be a dict"), ({"warp": 9}, "unknown reset option.*'warp'"),
+])
+def test_reset_options_must_be_a_dict_of_known_keys(options, msg):
+    env = gym.make(HOVER)
+    env.reset(seed=0)
+    env.step(np.zeros(3, np.float32))
+    before = env.unwrapped.state.chaser_pos.copy()
+    with pytest.raises(ValueError, match=msg):
+        env.reset(options=options)
+    np.testing.assert_array_equal(before, env.unwrapped.state.chaser_pos)
+
+
+@pytest.mark.parametrize("action", [np.ones(3, bool), np.array([0.1 + 1j, 0, 0]), [True, False, True],
+                                    np.array(["0.1", "0", "0"]), np.array([0.1, None, 0.0], dtype=object)])
+def test_non_real_actions_are_refused(action):
+    env = gym.make(HOVER)
+    env.reset(seed=0)
+    twin = copy.deepcopy(env)
+    with pytest.raises(ValueError, match="numeric.*dtype"):
+        env.step(action)
+    with pytest.raises(ValueError, match="numeric.*dtype"):
+        env.unwrapped.action_to_waypoint(action)
+    a = np.array([0.5, -0.25, 1.0])
+    for dtype in (np.float32, np.float64, np.int64, np.float16):  # real numbers still act
+        np.testing.assert_array_equal(env.step(a.astype(dtype))[0], twin.step(a.astype(dtype))[0])

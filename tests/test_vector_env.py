@@ -138,3 +138,30 @@ def test_state_memory_is_linear_in_n():
     a = UAVChaseVectorEnv(num_envs=10).state.nbytes()
     b = UAVChaseVectorEnv(num_envs=40).state.nbytes()
     assert b / a == pytest.approx(4.0, rel=0.02)
+
+
+@pytest.mark.parametrize("backend", ["numpy", pytest.param("numba", marks=_NUMBA)])
+@pytest.mark.parametrize("actions", [np.ones((4, 3), bool), np.zeros((4, 3), complex)])
+def test_non_real_batched_actions_are_refused(actions, backend):
+    vec = UAVChaseVectorEnv(num_envs=4, backend=backend)
+    vec.reset(seed=0)
+    before = vec.state.chaser_pos.copy()
+    with pytest.raises(ValueError, match="numeric.*dtype"):
+        vec.step(actions)
+    np.testing.assert_array_equal(before, vec.state.chaser_pos)
+
+
+def test_vector_reset_options_and_airframe_are_validated():
+    from uav_chase_env import ChaseConfig
+
+    vec = UAVChaseVectorEnv(num_envs=2)
+    vec.reset(seed=0)
+    for bad in ("garbage", 5):
+        with pytest.raises(ValueError, match="options must be a dict"):
+            vec.reset(options=bad)
+    with pytest.raises(ValueError, match="unknown reset option.*'warp'"):
+        vec.reset(options={"warp": 1})
+    with pytest.raises(ValueError, match="contradicts"):
+        gym.make_vec(FIXED, num_envs=2, vectorization_mode="vector_entry_point", config=ChaseConfig())
+    with pytest.raises(ValueError, match="episode_seconds"):
+        gym.make_vec(HOVER, num_envs=2, vectorization_mode="vector_entry_point", dt=1e-7)

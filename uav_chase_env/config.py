@@ -66,6 +66,18 @@ _AIRFRAME_DEFAULTS: dict[str, dict[str, float]] = {
 
 _EPS = 1e-9
 
+#: Most steps one episode may have (``episode_seconds / dt``), checked before anything is
+#: allocated: buffers grow with the horizon, and a typo such as ``dt=1e-7`` would otherwise ask
+#: for gigabytes.
+MAX_EPISODE_STEPS = 100_000
+
+#: Most bytes the state of one sub-env may hold (see :meth:`ChaseConfig.state_bytes`): the
+#: prey track ring grows with ``(delay + delay_jitter) / dt`` and ``episode_seconds / dt``,
+#: the measurement ring and observation with ``history_len``. The step caps alone keep the
+#: track well below it (tests/test_config.py); what it stops is a huge ``history_len``, alone or
+#: on top of a long delay and horizon.
+MAX_STATE_BYTES = 16 * 2**20
+
 
 def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, Any]:
     return FrozenMap(value)
@@ -101,7 +113,10 @@ class ChaseConfig:
         history_len: number H of past measurement slots in the observation (>= 6 for the FIR).
         scenario: prey motion: ``paper``, ``random``, ``stop_and_go``, ``evasive``, ``replay``.
         scenario_options: options of the scenario (see ``uav_chase_env.core.scenarios``).
-        prey_trajectory: recorded ``(K, 2)`` track or CSV path for ``scenario="replay"``.
+        prey_trajectory: recorded ``(K, 2)`` track or CSV path; only with ``scenario="replay"``
+            (any other scenario refuses it, so a config never silently replays a track).
+        replay_speed_max: fastest plausible prey [m/s]: a replayed track whose consecutive
+            samples imply a higher speed (a jump, a unit error) is refused, naming the sample.
         init_offset: chaser start offset from the prey, uniform in a disc of this radius [m].
         init_heading_range: chaser start heading offset from the prey's, uniform +- [deg].
         init_speed_range: chaser start speed offset from the prey's, uniform +- [m/s].
@@ -149,6 +164,7 @@ class ChaseConfig:
     scenario: str = "paper"
     scenario_options: Mapping[str, Any] = field(default_factory=dict)
     prey_trajectory: Any = None
+    replay_speed_max: float = 60.0
     init_offset: float = 0.0
     init_heading_range: float = 0.0
     init_speed_range: float = 0.0
@@ -246,11 +262,18 @@ class ChaseConfig:
             raise bad("threads", "more than one thread needs backend='numba'")
         if self.dt <= 0:
             raise bad("dt", "must be > 0")
+        # Caps before any integer step count is formed: a float ratio may overflow to inf.
+        if self.episode_seconds / self.dt > MAX_EPISODE_STEPS + 0.5:
+            raise bad("dt", f"episode_seconds / dt = {self.episode_seconds / self.dt:.4g} steps per "
+                            f"episode; at most {MAX_EPISODE_STEPS} (raise dt or lower "
+                            f"episode_seconds={self.episode_seconds})")
         for name in ("delay", "delay_jitter"):
             v = getattr(self, name)
             if v < 0:
                 raise bad(name, "must be >= 0")
             steps = v / self.dt
+            if steps > MAX_EPISODE_STEPS + 0.5:
+                raise bad(name, f"{name} / dt = {steps:.4g} steps; at most {MAX_EPISODE_STEPS}")
             if abs(steps - round(steps)) > 1e-6:
                 raise bad(name, f"must be a whole multiple of dt={self.dt}")
         if self.episode_seconds < self.dt:
@@ -291,9 +314,16 @@ class ChaseConfig:
                 raise bad(name, "must be >= 0")
         if self.lost_time <= 0:
             raise bad("lost_time", "must be > 0 (use inf to never terminate)")
-        for name in ("obs_pos_bound", "obs_vel_bound"):
+        for name in ("obs_pos_bound", "obs_vel_bound", "replay_speed_max"):
             if getattr(self, name) <= 0:
                 raise bad(name, "must be > 0")
+        if self.state_bytes() > MAX_STATE_BYTES:
+            raise ValueError(
+                f"invalid delay={self.delay!r}, delay_jitter={self.delay_jitter!r}, "
+                f"history_len={self.history_len!r}, episode_seconds={self.episode_seconds!r}, "
+                f"dt={self.dt!r}: a sub-env's state would take {self.state_bytes() / 2**20:.1f} MiB, "
+                f"more than the cap of {MAX_STATE_BYTES / 2**20:.0f} MiB"
+            )
 
         if not isinstance(self.scenario_options, Mapping):
             raise bad("scenario_options", "must be a mapping of option names to values")
@@ -318,13 +348,31 @@ class ChaseConfig:
         opts = scenarios.validate_options(self.scenario, self.scenario_options)
         object.__setattr__(self, "scenario_options", FrozenMap(opts))
         if self.prey_trajectory is not None:
-            track = scenarios.load_track(self.prey_trajectory, self.dt, field="prey_trajectory")
+            if self.scenario != "replay":
+                raise ValueError(
+                    f"invalid prey_trajectory with scenario={self.scenario!r}: a recorded track "
+                    "is replayed only with scenario='replay' (pass it, or drop prey_trajectory)"
+                )
+            track = scenarios.load_track(self.prey_trajectory, self.dt, field="prey_trajectory",
+                                         speed_max=self.replay_speed_max)
             object.__setattr__(self, "prey_trajectory", track)
-        elif self.scenario == "replay":
-            # A replay without a track is allowed only if every reset brings one.
-            pass
+        # scenario='replay' without a track is allowed if every reset brings one.
 
     # ------------------------------------------------------------------ derived constants
+    def state_bytes(self) -> int:
+        """Upper bound of the bytes one sub-env's state holds [B] (capped by ``MAX_STATE_BYTES``).
+
+        Computed from float step counts, so that it is defined before the integer ones are. The
+        single env keeps the whole prey track (positions, velocities, FOV flags: 33 B a sample)
+        of ``n_preroll + n_steps + 3`` samples; wind adds 16 B a step; the measurement ring,
+        its copy and the observation scratch grow with ``history_len`` (at most 200 B a slot);
+        4 KiB covers the fixed-size rest (sensing block, scalars).
+        """
+        steps = self.episode_seconds / self.dt
+        samples = self.history_len + (self.delay + self.delay_jitter) / self.dt + steps + 3
+        wind = 16 * (steps + 1) if (self.wind_speed > 0 or self.gust_std > 0) else 0
+        return int(math.ceil(33 * samples + wind + 200 * self.history_len + 4096))
+
     @cached_property
     def n_delay(self) -> int:
         """Delay in steps, n = delay / dt."""

@@ -134,14 +134,19 @@ def validate_options(scenario: str, options: Mapping[str, Any]) -> dict[str, Any
     return out
 
 
-def load_track(value: Any, dt: float, field: str = "prey_trajectory") -> np.ndarray:
+def load_track(value: Any, dt: float, field: str = "prey_trajectory",
+               speed_max: float = math.inf) -> np.ndarray:
     """Validate a recorded track: a ``(K, 2)`` array-like of positions [m] or a CSV path.
 
     The CSV has two numeric columns (x, y), comma separated, optionally a header line.
+    Consecutive samples are ``dt`` [s] apart; the speed they imply must not exceed
+    ``speed_max`` [m/s] (the config's ``replay_speed_max``): a jump in a recording is an error
+    of the recording, not a prey the chaser could follow.
 
     Raises:
         ValueError: naming ``field`` and what is wrong (missing/unreadable file, non-numeric
-            content, wrong shape, fewer than 3 samples, NaN or inf).
+            content, wrong shape, fewer than 3 samples, NaN or inf, an implied speed above
+            ``speed_max`` at a named sample).
     """
     if isinstance(value, (str, os.PathLike)):
         path = os.fspath(value)
@@ -175,6 +180,13 @@ def load_track(value: Any, dt: float, field: str = "prey_trajectory") -> np.ndar
     if not np.isfinite(track).all():
         bad = int(np.argwhere(~np.isfinite(track))[0, 0])
         raise ValueError(f"invalid {field}: non-finite value (NaN/inf) at sample {bad}")
+    speed = np.hypot(*np.diff(track, axis=0).T) / dt  # (K-1,) [m/s] from sample i to i + 1
+    if speed.max() > speed_max:
+        i = int(np.argmax(speed > speed_max))
+        raise ValueError(
+            f"invalid {field}: samples {i} and {i + 1} imply {speed[i]:.4g} m/s, above "
+            f"replay_speed_max={speed_max:g} m/s (a jump in the recording, or the wrong dt={dt:g} s)"
+        )
     track.setflags(write=False)
     return track
 

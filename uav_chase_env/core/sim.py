@@ -483,10 +483,7 @@ def check_action(action: Any, n: int, batched: bool, compiled: bool = False) -> 
     if compiled and batched and isinstance(action, np.ndarray) and action.shape == (n, 3) \
             and action.dtype in (np.float32, np.float64):
         return _compiled().clip_actions(action)
-    try:
-        a = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"action must be numeric, got {type(action).__name__}") from None
+    a = _real_array(action).astype(np.float64, copy=False)
     want = (n, 3) if batched else (3,)
     if a.shape != want:
         raise ValueError(f"action has shape {a.shape}, expected {want}")
@@ -498,12 +495,29 @@ def check_action(action: Any, n: int, batched: bool, compiled: bool = False) -> 
     return a.reshape(n, 3)
 
 
-def check_action_single(action: Any) -> list[float]:
-    """:func:`check_action` for a single ``(3,)`` action, returned as three Python floats."""
+def _real_array(action: Any) -> np.ndarray:
+    """``action`` as an array of real numbers: its own float dtype (up to float64), or float64.
+
+    ``np.asarray(x, dtype=float64)`` alone would turn booleans into 0/1, drop the imaginary part
+    of complex numbers and parse numeric strings: each a caller's bug, refused here instead.
+    Float arrays are not converted (the single env reads them with ``tolist``, exactly).
+    """
     try:
-        a = np.asarray(action, dtype=np.float64)
+        a = np.asarray(action)
     except (TypeError, ValueError):
         raise ValueError(f"action must be numeric, got {type(action).__name__}") from None
+    kind = a.dtype.kind
+    if kind != "f" or a.itemsize > 8:
+        if kind not in "fiu":
+            raise ValueError(f"action must be numeric (real numbers: a float or int array), got dtype "
+                             f"{a.dtype} ({type(action).__name__})")
+        a = a.astype(np.float64)
+    return a
+
+
+def check_action_single(action: Any) -> list[float]:
+    """:func:`check_action` for a single ``(3,)`` action, returned as three Python floats."""
+    a = _real_array(action)
     if a.shape != (3,):
         raise ValueError(f"action has shape {a.shape}, expected (3,)")
     vals = a.tolist()

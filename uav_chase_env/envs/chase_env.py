@@ -10,7 +10,8 @@ import numpy as np
 from gymnasium import spaces
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import chaser, observation, rng, scenarios, sim
+from uav_chase_env.core import chaser, observation, rng, sim
+from uav_chase_env.envs import arguments
 
 
 class UAVChaseEnv(gym.Env):
@@ -37,8 +38,9 @@ class UAVChaseEnv(gym.Env):
     | 1 | planar y offset | ``max_offset * a[1]`` m |
     | 2 | altitude set point | ``alt_min + (a[2] + 1) / 2 * (alt_max - alt_min)`` m |
 
-    Finite out-of-range actions are clipped to [-1, 1]; NaN, inf or a wrong shape raise
-    ``ValueError`` before any state changes. ``env.unwrapped.waypoint_to_action(wp)`` and
+    Finite out-of-range actions are clipped to [-1, 1]; NaN, inf, a wrong shape or a dtype that
+    is not real numbers (bool, complex, strings, objects) raise ``ValueError`` before any state
+    changes. ``env.unwrapped.waypoint_to_action(wp)`` and
     ``env.unwrapped.action_to_waypoint(a)`` convert between actions and world waypoints.
 
     ## Observation space
@@ -96,9 +98,20 @@ class UAVChaseEnv(gym.Env):
     :class:`uav_chase_env.config.ChaseConfig` (``dt``, ``delay``, ``pos_noise_var``,
     ``vel_noise_var``, ``scenario``, ``scenario_options``, ``dropout_prob``, ``fov_gated``, ...)
     or ``config=ChaseConfig(...)``; ``render_mode`` in ``{None, "rgb_array", "human"}``. Unknown
-    keys and invalid values raise ``ValueError`` naming the field. ``reset(options=...)`` takes
-    ``prey_trajectory`` (a ``(K, 2)`` array or CSV path), which stays in force for later resets
-    until another one is given.
+    keys and invalid values raise ``ValueError`` naming the field. The id fixes the airframe: a
+    ``config`` of the other airframe is refused (``ValueError``), never converted; build it with
+    ``ChaseConfig.from_kwargs("fixed_wing", ...)`` for ``FixedWingChase-v0``. Limits that
+    protect memory: at most ``MAX_EPISODE_STEPS`` (100 000) steps per episode
+    (``episode_seconds / dt``), as many steps of ``delay`` and of ``delay_jitter``, and a
+    per-sub-env state of at most ``MAX_STATE_BYTES`` (32 MiB), see ``uav_chase_env.config``.
+
+    ``reset(options=...)`` takes a dict (or ``None``; anything else, and unknown keys, raise
+    ``ValueError``) with ``prey_trajectory`` (a ``(K, 2)`` array or CSV path), which stays in
+    force for later resets until another one is given, whatever the scenario (an explicit
+    request for those resets). The field ``prey_trajectory`` instead needs
+    ``scenario="replay"``: with any other scenario the config is refused, naming both fields,
+    as the track would silently replace the scenario. A track whose consecutive samples imply
+    a speed above ``replay_speed_max`` (default 60 m/s) is refused, naming the samples.
 
     ``backend="numba"`` (with the ``fast`` extra) steps the same model through compiled kernels
     (``uav_chase_env.core.numba_kernels``): same episodes up to floating-point rounding of a few
@@ -116,13 +129,10 @@ class UAVChaseEnv(gym.Env):
         self,
         render_mode: str | None = None,
         config: ChaseConfig | None = None,
-        airframe: str = "hover",
+        airframe: str | None = None,
         **kwargs: Any,
     ) -> None:
-        if config is None:
-            config = ChaseConfig.from_kwargs(airframe=airframe, **kwargs)
-        elif kwargs:
-            config = config.replace(**kwargs)
+        config = arguments.build_config(config, airframe, kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"invalid render_mode={render_mode!r}: must be one of {self.metadata['render_modes']} or None"
@@ -144,17 +154,7 @@ class UAVChaseEnv(gym.Env):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        track = self._track
-        options = dict(options or {})
-        if "prey_trajectory" in options:
-            track = scenarios.load_track(options.pop("prey_trajectory"), self.config.dt)
-        if options:
-            raise ValueError(f"unknown reset option(s) {sorted(options)}; known: ['prey_trajectory']")
-        if self.config.scenario == "replay" and track is None:
-            raise ValueError(
-                "scenario 'replay' needs a prey_trajectory: pass prey_trajectory=... to the env "
-                "or reset(options={'prey_trajectory': ...})"
-            )
+        _, track = arguments.reset_options(options, self.config, ("prey_trajectory",), self._track)
         super().reset(seed=seed)
         if seed is not None or self._base_key is None:
             self._base_key = rng.base_key_from_generator(self.np_random)

@@ -11,7 +11,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import chaser, rng, scenarios, sim
+from uav_chase_env.core import chaser, rng, sim
+from uav_chase_env.envs import arguments
 
 
 class UAVChaseVectorEnv(VectorEnv):
@@ -37,7 +38,9 @@ class UAVChaseVectorEnv(VectorEnv):
 
     ``info`` holds the single env's keys as ``(N, ...)`` arrays (with Gymnasium's ``_key``
     masks, all True). ``reset(options={"prey_trajectory": track})`` replays ``track`` in the
-    reset sub-envs and in their later autoresets.
+    reset sub-envs and in their later autoresets, whatever the scenario. Arguments,
+    options and actions are validated as in the single env (the id's airframe holds; options
+    must be a dict; actions must be real numbers).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -49,7 +52,7 @@ class UAVChaseVectorEnv(VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         max_episode_steps: int | None = None,
         config: ChaseConfig | None = None,
-        airframe: str = "hover",
+        airframe: str | None = None,
         **kwargs: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
@@ -65,10 +68,7 @@ class UAVChaseVectorEnv(VectorEnv):
             or max_episode_steps < 1
         ):
             raise ValueError(f"invalid max_episode_steps={max_episode_steps!r}: must be an integer >= 1")
-        if config is None:
-            config = ChaseConfig.from_kwargs(airframe=airframe, **kwargs)
-        elif kwargs:
-            config = config.replace(**kwargs)
+        config = arguments.build_config(config, airframe, kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"invalid render_mode={render_mode!r}: must be 'rgb_array' or None")
         self.config = config
@@ -114,17 +114,9 @@ class UAVChaseVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
-        options = dict(options or {})
-        track = self._track
-        if "prey_trajectory" in options:
-            track = scenarios.load_track(options.pop("prey_trajectory"), self.config.dt)
+        options, track = arguments.reset_options(options, self.config, ("prey_trajectory", "reset_mask"),
+                                                 self._track)
         mask = options.pop("reset_mask", None)
-        if options:
-            raise ValueError(
-                f"unknown reset option(s) {sorted(options)}; known: ['prey_trajectory', 'reset_mask']"
-            )
-        if self.config.scenario == "replay" and track is None:
-            raise ValueError("scenario 'replay' needs a prey_trajectory (keyword or reset option)")
         if mask is not None:
             mask = np.asarray(mask)
             if mask.shape != (self.num_envs,) or mask.dtype != bool:

@@ -1,0 +1,68 @@
+"""Constructor and ``reset`` arguments shared by the single and the vector env, validated."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from uav_chase_env.config import ChaseConfig
+from uav_chase_env.core import scenarios
+
+
+def build_config(config: ChaseConfig | None, airframe: str | None, kwargs: dict[str, Any]) -> ChaseConfig:
+    """The env's config from ``config=`` and/or keyword fields; the id's airframe holds.
+
+    A registered id passes its ``airframe``. A ``config`` built for another airframe is refused
+    rather than converted: the airframe also sets defaults (the speed limits) that the config
+    already carries, so a silent switch would give a chaser that neither id describes.
+
+    Raises:
+        ValueError: ``config`` is not a :class:`ChaseConfig`, its airframe contradicts
+            ``airframe``, or a field is invalid.
+    """
+    if config is None:
+        return ChaseConfig.from_kwargs(airframe=airframe or "hover", **kwargs)
+    if not isinstance(config, ChaseConfig):
+        raise ValueError(f"invalid config={config!r}: must be a ChaseConfig (or pass the fields as "
+                         "keyword arguments)")
+    if airframe is not None and config.airframe != airframe:
+        raise ValueError(
+            f"invalid config: its airframe={config.airframe!r} contradicts the env's "
+            f"airframe={airframe!r}; build it with ChaseConfig.from_kwargs({airframe!r}, ...) or "
+            "make the id of that airframe"
+        )
+    return config.replace(**kwargs) if kwargs else config
+
+
+def reset_options(options: Any, config: ChaseConfig, known: tuple[str, ...],
+                  track: np.ndarray | None) -> tuple[dict[str, Any], np.ndarray | None]:
+    """Validate ``reset(options=...)``: the remaining options and the track in force.
+
+    ``track`` is the track of the previous reset (or the config's); an option
+    ``prey_trajectory`` replaces it: an explicit request to replay that track in the reset
+    sub-envs, whatever the scenario (a vector env may mix replayed and generated tracks).
+
+    Raises:
+        ValueError: ``options`` is not a dict (or ``None``), has unknown keys, or its track is
+            invalid.
+    """
+    if options is None:
+        options = {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"invalid options={options!r}: reset options must be a dict such as "
+                         f"{{'prey_trajectory': track}} or None, not {type(options).__name__}")
+    options = dict(options)
+    unknown = sorted(map(repr, set(options) - set(known)))
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {', '.join(unknown)}; known: {list(known)}")
+    if "prey_trajectory" in options:
+        track = scenarios.load_track(options.pop("prey_trajectory"), config.dt,
+                                     speed_max=config.replay_speed_max)
+    if config.scenario == "replay" and track is None:
+        raise ValueError(
+            "scenario 'replay' needs a prey_trajectory: pass prey_trajectory=... to the env "
+            "or reset(options={'prey_trajectory': ...})"
+        )
+    return options, track
