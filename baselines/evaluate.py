@@ -33,7 +33,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 import uav_chase_env
-from baselines.cli import ArgumentParser, positive_int
+from baselines.cli import ArgumentParser, nonnegative_int, positive_int
 from baselines.metrics import EpisodeData, summarize
 from baselines.registry import POLICIES, make_policy, parse_assignments, policy_label
 
@@ -294,7 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"controllers ({', '.join(POLICIES)}; NAME:key=value,... for options) "
                         "and/or SB3 run directories")
     p.add_argument("--episodes", type=positive_int, default=20, help="episodes per policy (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="base seed S: episode i uses seed S+i (default 0)")
+    p.add_argument("--seed", type=nonnegative_int, default=0,
+                   help="base seed S: episode i uses seed S+i (default 0)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="env configuration fields, values parsed as YAML (0.5, true, [1, 2])")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON to PATH")

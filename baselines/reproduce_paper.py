@@ -34,7 +34,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_chase_env  # noqa: F401  (registers the ids)
-from baselines.cli import ArgumentParser, positive_int
+from baselines.cli import ArgumentParser, nonnegative_int, positive_int
 from baselines.policies import PaperController
 from baselines.policies.estimation import FIR_WEIGHTS, paper_estimate
 
@@ -179,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m baselines.reproduce_paper", description=__doc__.split("\n")[0]
     )
     parser.add_argument("--out", required=True, help="folder for the PNG figures and summary.json")
-    parser.add_argument("--seed", type=int, default=0,
+    parser.add_argument("--seed", type=nonnegative_int, default=0,
                         help="seed of the figure's chase and first of the seed list")
     parser.add_argument("--episodes", type=positive_int, default=20,
                         help="seeded chases for the statistics (>= 1)")

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.cli import ArgumentParser, positive_int
+from baselines.cli import ArgumentParser, nonnegative_int, positive_int
 from baselines.evaluate import evaluate_policies
 
 DELAYS = (0.0, 0.25, 0.5, 1.0)
@@ -132,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True, help="output folder (JSON, markdown, heatmaps)")
     parser.add_argument("--episodes", type=positive_int, default=20,
                         help="episodes per cell and policy (>= 1)")
-    parser.add_argument("--seed", type=int, default=2000, help="first seed of the episode list")
+    parser.add_argument("--seed", type=nonnegative_int, default=2000, help="first seed of the episode list")
     parser.add_argument("--progress", action="store_true", help="show progress bars")
     args = parser.parse_args(argv)
     try:

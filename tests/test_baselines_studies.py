@@ -51,3 +51,16 @@ def test_robustness_study_small_grid(tmp_path):
     assert "| paper | 0.5 |" in md
     paths = robustness.write_heatmaps(study, str(tmp_path))
     assert len(paths) == 4 and all(_png_ok(p) for p in paths)
+
+
+@pytest.mark.parametrize("module", ["robustness", "reproduce_paper"])
+@pytest.mark.parametrize("argv", [["--seed", "-1"], ["--episodes", "0"]])
+def test_numeric_flags_are_checked_by_the_parser(tmp_path, capsys, module, argv):
+    import importlib
+
+    mod = importlib.import_module(f"baselines.{module}")
+    with pytest.raises(SystemExit) as e:
+        mod.main(["--out", str(tmp_path / "o"), *argv])
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and err.startswith("error:") and argv[0] in err and "\n" not in err
+    assert not (tmp_path / "o").exists()

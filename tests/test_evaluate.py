@@ -138,3 +138,11 @@ def test_the_real_command_line_exits_2_without_traceback():
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "Traceback" not in proc.stderr
     assert proc.stderr.startswith("error: unknown policy")
+
+
+@pytest.mark.parametrize("argv", [["--seed", "-1"], ["--episodes", "0"], ["--chunk-size", "-4"]])
+def test_numeric_flags_are_checked_by_the_parser(capsys, argv):
+    with pytest.raises(SystemExit) as e:
+        main(["--env", "HoverChase-v0", "--policy", "paper", *argv])
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and err.startswith("error:") and argv[0] in err and "\n" not in err

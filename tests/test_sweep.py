@@ -130,6 +130,14 @@ def test_seed_summary_mean_and_sample_std():
       "--out", "X"], "need --search optuna"),
     (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--seeds", "0,x", "--out", "X"], "not an integer"),
     (["train", "--algo", "dqn", "--env", "HoverChase-v0", "--out", "X"], "unknown algorithm"),
+    (["eval", "--env", "HoverChase-v0", "--policy", "paper", "--seed", "-1", "--out", "X"], "--seed"),
+    (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--eval-freq", "-1", "--out", "X"], "--eval-freq"),
+    (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--cpus-per-trial", "0", "--out", "X"],
+     "--cpus-per-trial"),
+    (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--cpus-per-trial", "nan", "--out", "X"],
+     "--cpus-per-trial"),
+    (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--search-seed", "-2", "--out", "X"], "--search-seed"),
+    (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--seeds", "0,-1", "--out", "X"], "must be >= 0"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(argv, match, tmp_path, capsys):
     argv = [str(tmp_path / "out") if a == "X" else a for a in argv]

@@ -40,7 +40,11 @@ def test_record_gif(tiny_run, tmp_path):
                                         (["--episodes", "0"], "episodes"),
                                         (["--env-kwargs", "warp=1"], "warp")])
 def test_bad_input(tiny_run, capsys, argv, words):
-    assert main([str(tiny_run), *argv]) == 2
+    try:
+        code = main([str(tiny_run), *argv])
+    except SystemExit as e:  # argparse-level errors
+        code = e.code
+    assert code == 2
     err = capsys.readouterr().err
     assert err.startswith("error:") and words in err
 
@@ -48,3 +52,39 @@ def test_bad_input(tiny_run, capsys, argv, words):
 def test_missing_run(capsys, tmp_path):
     assert main([str(tmp_path / "nope")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--record", "/nonexistent/fw.gif"], "does not exist"),
+    (["--record", "{tmp}/folder.gif"], "is a folder"),
+    (["--record", "{tmp}/out.avi"], ".mp4 or .gif"),
+    (["--frame-skip", "0"], "--frame-skip"),
+    (["--episodes", "-3"], "--episodes"),
+    (["--seed", "-1"], "--seed"),
+])
+def test_bad_output_and_numbers_fail_before_any_episode(tiny_run, capsys, tmp_path, argv, words):
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    (tmp_path / "folder.gif").mkdir()
+    try:
+        code = main([str(tiny_run), *argv])
+    except SystemExit as e:  # argparse-level errors
+        code = e.code
+    assert code == 2
+    out, err = capsys.readouterr()
+    assert err.startswith("error:") and words in err and "\n" not in err.strip(), err
+    assert "episode 0" not in out  # refused up front, not after playing the episode
+
+
+def test_unwritable_record_folder(tiny_run, capsys, tmp_path):
+    import os
+
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if os.access(locked, os.W_OK):
+            pytest.skip("running as a user who can write anywhere")
+        assert main([str(tiny_run), "--record", str(locked / "a.gif")]) == 2
+        assert "not writable" in capsys.readouterr().err
+    finally:
+        locked.chmod(0o700)

@@ -54,3 +54,28 @@ def test_compare_refuses_seeds_that_are_not_held_out(tiny_run, seed, episodes):
     with pytest.raises(ValueError, match="held out"):
         compare("HoverChase-v0", str(tiny_run), episodes=episodes, seed=seed, settings=["default"],
                 policies=["naive"])
+
+
+def test_export_never_overwrites_a_run(tiny_run, tmp_path, capsys):
+    import shutil
+
+    other = tmp_path / "other"
+    shutil.copytree(tiny_run, other)
+    before = (other / rundir.MODEL).read_bytes()
+    assert export_main([str(tiny_run), str(other)]) == 2
+    assert "holds a training run" in capsys.readouterr().err
+    assert (other / rundir.MODEL).read_bytes() == before
+    assert export_main([str(tiny_run), str(tiny_run)]) == 2
+    assert "the folder being exported" in capsys.readouterr().err
+    agent = export_run(tiny_run, tmp_path / "agent")
+    assert export_main([str(tiny_run), str(agent), "--best"]) == 0  # an earlier export is replaced
+    assert "selected_at_timesteps" in yaml.safe_load((agent / rundir.CONFIG).read_text())
+
+
+@pytest.mark.parametrize("argv", [["--episodes", "0"], ["--seed", "-1"]])
+def test_compare_numeric_flags(capsys, argv):
+    from train.compare import main as compare_main
+
+    with pytest.raises(SystemExit) as e:
+        compare_main(["--env", "HoverChase-v0", "--agent", "x", *argv])
+    assert e.value.code == 2 and argv[0] in capsys.readouterr().err

@@ -71,3 +71,60 @@ def test_seed_ranges_do_not_overlap():
     with pytest.raises(ValueError, match="training range"):
         training_seeds(-1, 2)
     assert min(eval_seeds(5)) == 10_000
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+@pytest.mark.parametrize("env", ["HoverChase-v0", "FixedWingChase-v0"])
+def test_shipped_files_pass_the_check(algo, env):
+    from train.hp_check import check_hyperparams
+
+    check_hyperparams(algo, load_hyperparams(algo, env))
+
+
+def test_every_schedule_argument_is_converted():
+    from train.common import algo_class
+    from train.hp_check import schedule_args
+    from train.hyperparams import SCHEDULE_KEYS
+
+    assert "clip_range" in schedule_args(algo_class("ppo"))
+    for algo in ALGOS:
+        assert schedule_args(algo_class(algo)) <= set(SCHEDULE_KEYS), algo
+
+
+@pytest.mark.parametrize("algo,hp,words", [
+    ("ppo", {"bogus_param": 1}, "unknown hyperparameter 'bogus_param' for ppo"),
+    ("sac", {"n_epochs": 3}, "unknown hyperparameter 'n_epochs' for sac"),
+    ("ppo", {"seed": 3}, "set by train.train (--seed)"),
+    ("ppo", {"n_steps": -1}, "n_steps=-1: must be an integer >= 1"),
+    ("ppo", {"n_steps": 6.5}, "n_steps=6.5"),
+    ("ppo", {"batch_size": True}, "batch_size=True"),
+    ("ppo", {"batch_size": 1}, "PPO needs >= 2"),
+    ("ppo", {"gamma": 1.5}, "gamma=1.5: must be a finite number > 0 and <= 1"),
+    ("ppo", {"gae_lambda": -0.1}, "gae_lambda"),
+    ("ppo", {"clip_range": "lin_x"}, "clip_range='lin_x'"),
+    ("ppo", {"clip_range": -0.2}, "clip_range=-0.2"),
+    ("ppo", {"learning_rate": "lin_0"}, "learning_rate='lin_0'"),
+    ("td3", {"tau": 0}, "tau=0"),
+    ("sac", {"ent_coef": -1.0}, "ent_coef=-1.0"),
+    ("sac", {"buffer_size": "big"}, "buffer_size='big'"),
+    ("ppo", {"policy": "CnnPolicyy"}, "policy='CnnPolicyy'"),
+    ("ppo", {"policy_kwargs": {"net_archh": [8]}}, "unknown policy_kwargs key 'net_archh'"),
+    ("sac", {"policy_kwargs": {"ortho_init": False}}, "unknown policy_kwargs key 'ortho_init'"),
+    ("ppo", {"policy_kwargs": {"net_arch": [64, 0]}}, "net_arch"),
+])
+def test_check_hyperparams_names_the_key(algo, hp, words):
+    from train.hp_check import check_hyperparams
+
+    with pytest.raises(ValueError) as err:
+        check_hyperparams(algo, hp)
+    assert words in str(err.value)
+
+
+def test_zoo_forms_pass_the_check():
+    from train.hp_check import check_hyperparams
+
+    check_hyperparams("ppo", {"clip_range": "lin_0.2", "learning_rate": "lin_3e-4", "clip_range_vf": None,
+                              "target_kl": None, "policy_kwargs": {"net_arch": {"pi": [8], "vf": [8]}}})
+    check_hyperparams("sac", {"ent_coef": "auto_0.1", "train_freq": [1, "episode"], "gradient_steps": -1})
+    kw = build_algo_kwargs({"clip_range": "lin_0.2"})
+    assert kw["clip_range"](1.0) == pytest.approx(0.2) and kw["clip_range"](0.25) == pytest.approx(0.05)

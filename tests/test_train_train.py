@@ -188,3 +188,176 @@ def test_training_on_the_compiled_backend(tmp_path):
     assert cfg["env_kwargs"] == {"backend": "numba"}
     final = json.loads((run / rundir.EVAL).read_text())
     assert set(final["policies"]) == {"learned:run", "paper"}
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--params", "bogus_param=1"], "unknown hyperparameter 'bogus_param'"),
+    (["--params", "n_steps=-1"], "n_steps=-1"),
+    (["--params", "clip_range=lin_x"], "clip_range"),
+    (["--params", "policy_kwargs={net_archh: [8]}"], "net_archh"),
+    (["--eval-freq", "-1"], "--eval-freq"),
+    (["--checkpoint-freq", "-5"], "--checkpoint-freq"),
+    (["--threads", "0"], "--threads"),
+    (["--timesteps", "0"], "--timesteps"),
+    (["--n-envs", "0"], "--n-envs"),
+    (["--eval-episodes", "0"], "--eval-episodes"),
+    (["--seed", "-1"], "--seed"),
+    (["--verbose", "7"], "--verbose"),
+])
+def test_bad_hyperparameters_and_flags_create_nothing(argv, words, capsys, tmp_path):
+    code = None
+    try:
+        code = main(["--algo", "ppo", "--env", "HoverChase-v0", *argv, "--out", str(tmp_path / "r")])
+    except SystemExit as e:  # argparse-level errors
+        code = e.code
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and words in err and "\n" not in err, err
+    assert not (tmp_path / "r").exists()  # not even command.txt
+
+
+def _tree(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_resume_refuses_an_export_and_points_to_init_from(tmp_path, capsys):
+    import shutil
+    from pathlib import Path
+
+    agent = tmp_path / "HoverChase-v0"
+    shutil.copytree(Path(__file__).parents[1] / "train" / "pretrained" / "HoverChase-v0", agent)
+    before = _tree(agent)
+    for argv in (["--resume", str(agent)], ["--algo", "ppo", "--env", "HoverChase-v0", "--out", str(agent)]):
+        assert main([*argv, "--no-progress-bar"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("error:") and "\n" not in err
+    assert _tree(agent) == before  # nothing written into the export
+    assert main(["--resume", str(agent)]) == 2
+    assert f"--init-from {agent}" in capsys.readouterr().err
+    for argv, words in ((["--init-from", str(agent)], "--timesteps"),
+                        (["--init-from", str(agent), "--timesteps", "64", "--params", "policy_kwargs={net_arch: [8]}"],
+                         "policy_kwargs"),
+                        (["--init-from", str(agent), "--timesteps", "64", "--env-kwargs", "history_len=10"],
+                         "history_len"),
+                        (["--init-from", str(agent), "--algo", "sac", "--timesteps", "64"], "does not match"),
+                        (["--init-from", str(agent), "--resume", str(agent)], "exclude each other")):
+        assert main([*argv, "--out", str(tmp_path / "new")]) == 2
+        assert words in capsys.readouterr().err
+        assert not (tmp_path / "new").exists()
+
+
+class _Weights(BaseCallback):
+    """Records the policy's weights when training starts."""
+
+    def _on_training_start(self) -> None:
+        self.start = {k: v.clone() for k, v in self.model.policy.state_dict().items()}
+
+    def _on_step(self) -> bool:
+        return True
+
+
+@pytest.fixture(scope="module")
+def lin_run(tmp_path_factory):
+    """A finished tiny PPO run trained with the zoo's schedule form ``clip_range: lin_0.2``."""
+    run = tmp_path_factory.mktemp("lin") / "run"
+    argv = tiny_argv("ppo", run, timesteps=128)
+    argv[argv.index("n_steps=64")] = "clip_range=lin_0.2"
+    argv += ["--eval-freq", "0", "--checkpoint-freq", "0"]
+    assert main(argv) == 0
+    return run
+
+
+def test_init_from_fine_tunes_an_export_into_a_new_run(lin_run, tmp_path):
+    import torch
+
+    from train.agent import load_run
+    from train.export import export_run
+
+    agent = export_run(lin_run, tmp_path / "agent")
+    before = _tree(agent)
+    new = tmp_path / "tuned"
+    rec = _Weights()
+    assert main(["--init-from", str(agent), "--timesteps", "128", "--out", str(new), "--params", "n_steps=32",
+                 "--env-kwargs", "delay=1.0", "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar"],
+                callbacks=[rec]) == 0
+    exported = load_run(agent).model.policy.state_dict()
+    assert all(torch.equal(rec.start[k], exported[k]) for k in exported)  # started from the export
+    cfg = _config(new)
+    assert cfg["init_from"] == str(agent) and cfg["env_kwargs"] == {"episode_seconds": 3.0, "delay": 1.0}
+    assert cfg["hyperparams"]["n_steps"] == 32 and cfg["hyperparams"]["clip_range"] == "lin_0.2"
+    assert cfg["timesteps_done"] >= 128 and not cfg["interrupted"]
+    assert _tree(agent) == before
+
+
+def test_interrupt_during_set_up_removes_a_new_run(tmp_path, capsys, monkeypatch):
+    import train.train as tt
+
+    def stop(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tt, "_make_envs", stop)
+    run = tmp_path / "run"
+    assert main(tiny_argv("ppo", run)) == EXIT_INTERRUPTED
+    assert "interrupted during set-up: removed" in capsys.readouterr().err
+    assert not run.exists()
+    kept = tmp_path / "kept"  # an existing --out folder keeps what it held before
+    kept.mkdir()
+    (kept / "notes.txt").write_text("mine")
+    assert main(tiny_argv("ppo", kept)) == EXIT_INTERRUPTED
+    assert [p.name for p in kept.iterdir()] == ["notes.txt"]
+
+
+def test_interrupt_during_set_up_of_a_resume_keeps_the_run(lin_run, tmp_path, capsys, monkeypatch):
+    import shutil
+
+    import train.train as tt
+
+    run = tmp_path / "run"
+    shutil.copytree(lin_run, run)
+    before = _tree(run)
+
+    def stop(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tt, "_make_envs", stop)
+    assert main(["--resume", str(run), "--timesteps", "512"]) == EXIT_INTERRUPTED
+    assert "still resumable" in capsys.readouterr().err
+    after = _tree(run)
+    assert {k: v for k, v in after.items() if k.name != rundir.COMMAND} == \
+        {k: v for k, v in before.items() if k.name != rundir.COMMAND}
+    monkeypatch.undo()
+    assert main(["--resume", str(run), "--timesteps", "512", "--no-progress-bar"]) == 0
+    assert _config(run)["timesteps_done"] >= 512
+
+
+def test_sigterm_during_set_up_leaves_no_half_run(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    run, ready = tmp_path / "run", tmp_path / "ready"
+    # Set-up is held deterministically inside _make_envs (after the folder and command.txt
+    # exist) until the test has signalled.
+    code = (
+        "import sys, time, pathlib\n"
+        "import train.train as tt\n"
+        "real = tt._make_envs\n"
+        "def held(*a, **k):\n"
+        f"    pathlib.Path({str(ready)!r}).write_text('x')\n"
+        "    time.sleep(120)\n"
+        "    return real(*a, **k)\n"
+        "tt._make_envs = held\n"
+        "sys.exit(tt.main(sys.argv[1:]))\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code, *tiny_argv("ppo", run)], stderr=subprocess.PIPE,
+                            text=True)
+    deadline = time.time() + 60
+    while not ready.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert ready.exists() and (run / rundir.COMMAND).is_file()
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == EXIT_INTERRUPTED, err
+    assert "interrupted during set-up" in err and "Traceback" not in err
+    assert not run.exists()

@@ -23,7 +23,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from baselines.cli import ArgumentParser
+from baselines.cli import ArgumentParser, nonnegative_int, positive_int
 from train.common import EVAL_SEED_START, HELDOUT_SEED_START, parse_env_kwargs
 
 #: The harder settings of the results tables (env kwargs on top of the defaults).
@@ -92,8 +92,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = ArgumentParser(prog="python -m train.compare", description=__doc__.split("\n\n")[0])
     p.add_argument("--env", required=True)
     p.add_argument("--agent", required=True, help="run folder of the learned agent")
-    p.add_argument("--episodes", type=int, default=50)
-    p.add_argument("--seed", type=int, default=HELDOUT_SEED_START)
+    p.add_argument("--episodes", type=positive_int, default=50)
+    p.add_argument("--seed", type=nonnegative_int, default=HELDOUT_SEED_START)
     p.add_argument("--settings", nargs="+", default=list(SETTINGS))
     p.add_argument("--policies", nargs="+", default=["paper", "kalman", "naive", "orbit"])
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.cli import ArgumentParser
+from baselines.cli import ArgumentParser, nonnegative_int, positive_int
 from train.common import HELDOUT_SEED_START, parse_env_kwargs
 
 RECORD_SUFFIXES = (".mp4", ".gif")
@@ -30,12 +30,13 @@ RECORD_SUFFIXES = (".mp4", ".gif")
 def build_parser() -> argparse.ArgumentParser:
     p = ArgumentParser(prog="python -m train.enjoy", description="Watch or record a trained agent.")
     p.add_argument("run_dir", help="run folder (model.zip, vecnormalize.pkl, config.yml)")
-    p.add_argument("--episodes", type=int, default=1, help="episodes to run (default 1)")
-    p.add_argument("--seed", type=int, default=HELDOUT_SEED_START, help="seed of the first episode")
+    p.add_argument("--episodes", type=positive_int, default=1, help="episodes to run (default 1)")
+    p.add_argument("--seed", type=nonnegative_int, default=HELDOUT_SEED_START,
+                   help="seed of the first episode")
     p.add_argument("--record", metavar="OUT", help="write the frames to OUT (.mp4 or .gif)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="override env config fields of the run (e.g. delay=1.0)")
-    p.add_argument("--frame-skip", type=int, default=None,
+    p.add_argument("--frame-skip", type=positive_int, default=None,
                    help="record every K-th frame (default 1 for mp4, 2 for gif)")
     p.add_argument("--stochastic", action="store_true", help="sample actions instead of the mean")
     return p
@@ -71,6 +72,29 @@ class _Recorder:
         return len(self.frames)
 
 
+def check_record_path(path: Path) -> None:
+    """Refuse a ``--record`` target that could not be written, before any episode is played.
+
+    Raises:
+        ValueError: the suffix is not ``.mp4`` / ``.gif``, the path is a folder, its folder does
+            not exist or is not writable, or the writer for the suffix is not installed.
+    """
+    if path.suffix.lower() not in RECORD_SUFFIXES:
+        raise ValueError(f"--record {path}: the file must end in .mp4 or .gif")
+    if path.is_dir():
+        raise ValueError(f"--record {path}: is a folder, give a file name")
+    folder = path.parent
+    if not folder.is_dir():
+        raise ValueError(f"--record {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ValueError(f"--record {path}: not writable")
+    import importlib.util
+
+    module = "imageio_ffmpeg" if path.suffix.lower() == ".mp4" else "imageio"
+    if importlib.util.find_spec(module) is None:
+        raise ValueError(f"--record {path}: needs the {module} package (the render extra)")
+
+
 def run(args: argparse.Namespace) -> list[dict[str, float]]:
     """Run the episodes; returns their statistics."""
     import gymnasium as gym
@@ -81,8 +105,8 @@ def run(args: argparse.Namespace) -> list[dict[str, float]]:
     if args.episodes < 1:
         raise ValueError(f"invalid --episodes={args.episodes}: must be >= 1")
     record = Path(args.record) if args.record else None
-    if record is not None and record.suffix.lower() not in RECORD_SUFFIXES:
-        raise ValueError(f"--record {record}: the file must end in .mp4 or .gif")
+    if record is not None:
+        check_record_path(record)
     policy = load_run(args.run_dir)
     env_kwargs = dict(policy.config.get("env_kwargs") or {})
     env_kwargs.update(parse_env_kwargs(args.env_kwargs))
@@ -92,8 +116,6 @@ def run(args: argparse.Namespace) -> list[dict[str, float]]:
     env = gym.make(policy.config["env"], render_mode=render_mode, **env_kwargs)
     load_run(args.run_dir, env)  # checks the observation size against the env
     skip = args.frame_skip or (2 if record is not None and record.suffix.lower() == ".gif" else 1)
-    if skip < 1:
-        raise ValueError(f"invalid --frame-skip={skip}: must be >= 1")
     fps = env.metadata.get("render_fps", 10) / skip
     recorder = None
     stats = []

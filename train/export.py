@@ -7,7 +7,10 @@ Usage::
 ``DEST`` receives only ``model.zip``, ``vecnormalize.pkl`` and ``config.yml``; the config gains
 ``command`` (the training command lines from ``command.txt``), ``export_command``, ``source_run``
 and, with ``--best``, the timestep at which the EvalCallback selected the model. This is how
-``train/pretrained/<env id>/`` is produced (see docs/training.md).
+``train/pretrained/<env id>/`` is produced (see docs/training.md). ``export_command`` marks the
+folder as an export (:data:`train.rundir.SNAPSHOT_KEYS`): ``train.train --resume`` refuses it
+and ``--init-from`` fine-tunes from it into a new run. ``DEST`` may be an earlier export (it is
+replaced), never a training run or the exported folder itself.
 """
 
 from __future__ import annotations
@@ -32,6 +35,17 @@ def export_run(run_dir: str | Path, dest: str | Path, best: bool = False,
     run = Path(run_dir)
     src = run / rundir.BEST if best else run
     load_run(src)  # validates every file (clear ValueError if missing/corrupt)
+    out = Path(dest)
+    if out.resolve() == src.resolve() or out.resolve() == run.resolve():
+        raise ValueError(f"{dest} is the folder being exported: export into another folder")
+    if (out / rundir.CONFIG).is_file():
+        try:
+            marker = rundir.snapshot_marker(rundir.read_config(out))
+        except ValueError:
+            marker = None
+        if marker is None:  # only an earlier export may be replaced, never a run
+            raise ValueError(f"{dest} holds a training run (or an unreadable config.yml), not an "
+                             "export: export into a new folder")
     cfg = rundir.read_config(src)
     top = rundir.read_config(run)
     commands = (run / rundir.COMMAND).read_text().splitlines() if (run / rundir.COMMAND).is_file() else []
@@ -41,7 +55,6 @@ def export_run(run_dir: str | Path, dest: str | Path, best: bool = False,
     cfg["source_run"] = str(run)
     cfg["wall_seconds_total_run"] = top.get("wall_seconds")
     cfg["timesteps_total_run"] = top.get("timesteps_done")
-    out = Path(dest)
     out.mkdir(parents=True, exist_ok=True)
     for name in (rundir.MODEL, rundir.VECNORM):
         shutil.copyfile(src / name, out / name)

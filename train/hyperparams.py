@@ -7,7 +7,8 @@ sub-envs are split evenly over these settings, e.g. ``[{}, {delay: 1.0}, {fov_ga
 Everything else goes to the algorithm's constructor after
 conversion:
 
-* ``learning_rate``: a number, or ``lin_<x>`` for a linear decay from ``x`` to 0 (zoo);
+* ``learning_rate`` and the other :data:`SCHEDULE_KEYS` (PPO's ``clip_range``,
+  ``clip_range_vf``): a number, or ``lin_<x>`` for a linear decay from ``x`` to 0 (zoo);
 * ``policy_kwargs``: a dict (``activation_fn`` as ``tanh`` / ``relu`` / ``elu`` / ``nn.Tanh``),
   or a zoo string such as ``"dict(net_arch=[64, 64], activation_fn=nn.Tanh)"``;
 * ``action_noise`` (TD3/SAC): ``normal_<sigma>``.
@@ -26,6 +27,8 @@ from train.common import ALGOS
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 META_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_mix")
+#: Constructor arguments SB3 types ``float | Schedule`` (``train.hp_check`` checks the list).
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
 _ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU", "silu": "SiLU"}
 
 
@@ -97,11 +100,11 @@ def linear_schedule(initial: float):
 def build_algo_kwargs(hp: dict[str, Any], n_actions: int = 3) -> dict[str, Any]:
     """Algorithm constructor kwargs from a hyperparameter dict (meta keys removed, values converted)."""
     kw = {k: copy.deepcopy(v) for k, v in hp.items() if k not in META_KEYS}
-    lr = kw.get("learning_rate")
-    if isinstance(lr, str):
-        if not lr.startswith("lin_"):
-            raise ValueError(f"learning_rate {lr!r}: use a number or lin_<initial>")
-        kw["learning_rate"] = linear_schedule(float(lr[4:]))
+    for key in SCHEDULE_KEYS:
+        if isinstance(kw.get(key), str):
+            from train.hp_check import parse_schedule
+
+            kw[key] = parse_schedule(key, kw[key])
     pk = kw.get("policy_kwargs")
     if isinstance(pk, str):
         pk = _parse_zoo_dict(pk, "policy_kwargs")

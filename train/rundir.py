@@ -11,6 +11,7 @@ Layout of ``RUN_DIR``::
     evaluations.npz     SB3 EvalCallback's file (timesteps, results, ep_lengths)
     eval.json           the final evaluation on the eval seeds
     best/               model.zip + vecnormalize.pkl + config.yml of the best evaluation
+                        (a snapshot: its config.yml has ``selected_at_timesteps``)
     checkpoints/        CheckpointCallback's periodic saves
     tb/                 tensorboard logs
 """
@@ -37,6 +38,18 @@ EVAL = "eval.json"
 BEST = "best"
 CHECKPOINTS = "checkpoints"
 TENSORBOARD = "tb"
+
+
+#: ``config.yml`` keys that mark a copy of a model rather than a run: ``train.export``'s agent
+#: folder (``export_command``, as in ``train/pretrained/<id>``) and a run's ``best/``
+#: (``selected_at_timesteps``). Such a folder is evaluated or fine-tuned from
+#: (``train.train --init-from``), never resumed or written into.
+SNAPSHOT_KEYS = ("export_command", "selected_at_timesteps")
+
+
+def snapshot_marker(cfg: dict[str, Any]) -> str | None:
+    """The :data:`SNAPSHOT_KEYS` entry ``cfg`` holds (a copy of a model), or ``None`` (a run)."""
+    return next((k for k in SNAPSHOT_KEYS if k in cfg), None)
 
 
 def default_run_dir(algo: str, env_short: str, seed: int, root: str | Path = "runs") -> Path:

@@ -25,7 +25,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from baselines.cli import ArgumentParser, positive_int
+from baselines.cli import ArgumentParser, nonnegative_int, positive_float, positive_int
 
 EXIT_FAILED_CELLS = 1
 EXIT_BAD_INPUT = 2
@@ -67,8 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
                    help="fixed env kwargs of every cell (e.g. episode_seconds=20)")
     e.add_argument("--episodes", type=_positive, default=20, help="episodes per policy and cell (default 20)")
-    e.add_argument("--seed", type=int, default=0, help="base seed S: episode i uses seed S+i in every cell "
-                                                       "(default 0)")
+    e.add_argument("--seed", type=nonnegative_int, default=0,
+                   help="base seed S: episode i uses seed S+i in every cell (default 0)")
     e.add_argument("--out", required=True, metavar="DIR", help="sweep folder (created; reused to resume)")
     e.add_argument("--heatmap-metrics", nargs="*", default=list(METRICS), metavar="METRIC",
                    help=f"metrics to draw heatmaps of (default all: {', '.join(METRICS)}; none: no maps)")
@@ -89,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fixed hyperparameter overrides (train.train --params)")
     t.add_argument("--eval-episodes", type=_positive, default=20,
                    help="episodes of each run's final evaluation, eval.json (default 20)")
-    t.add_argument("--eval-freq", type=int, help="train.train --eval-freq (default: its own)")
+    t.add_argument("--eval-freq", type=nonnegative_int, help="train.train --eval-freq (default: its own)")
     t.add_argument("--search", choices=("grid", "optuna"), default="grid",
                    help="grid: every cell x seed (default); optuna: OptunaSearch over the --grid ranges")
     t.add_argument("--num-samples", type=_positive, default=10,
@@ -97,8 +97,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--metric", default="in_view_fraction", choices=METRICS,
                    help="eval metric optimised by Optuna (mean over seeds; default in_view_fraction)")
     t.add_argument("--mode", choices=("max", "min"), help="default: the metric's better direction")
-    t.add_argument("--search-seed", type=int, default=0, help="seed of Optuna's TPE sampler (default 0)")
-    t.add_argument("--cpus-per-trial", type=float, default=1.0, help="Ray CPUs per trial (default 1)")
+    t.add_argument("--search-seed", type=nonnegative_int, default=0,
+                   help="seed of Optuna's TPE sampler (default 0)")
+    t.add_argument("--cpus-per-trial", type=positive_float, default=1.0,
+                   help="Ray CPUs per trial (default 1)")
     t.add_argument("--max-concurrent", type=_positive, help="cap on trials running at once")
     t.add_argument("--out", required=True, metavar="DIR", help="sweep folder (created; reused to resume)")
     _add_ray_args(t)

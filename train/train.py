@@ -7,10 +7,17 @@ Usage::
         [--vec-env {native,dummy,subproc}] [--params key=value ...]
 
 Hyperparameters come from ``train/hyperparams/<algo>.yml`` (``--params`` and the
-``--timesteps`` / ``--n-envs`` flags override them). The run folder layout is in
+``--timesteps`` / ``--n-envs`` flags override them) and are checked against the algorithm
+(:mod:`train.hp_check`) before anything is created. The run folder layout is in
 :mod:`train.rundir`. Ctrl-C saves the model, the normalisation statistics (and the replay
 buffer) and exits with status 130 (so do ``kill -INT`` and ``kill -TERM``, also of a background
-job); ``--resume RUN_DIR`` continues to the target timesteps.
+job); ``--resume RUN_DIR`` continues to the target timesteps. Interrupted during set-up (before
+the first timestep), a new run's folder is removed and a resumed one is left resumable.
+
+An exported agent (``train.export``, e.g. ``train/pretrained/<id>``) or a run's ``best/`` is not
+a run: ``--resume`` refuses it; ``--init-from DIR --timesteps N [--out NEW_DIR]`` fine-tunes
+from its weights and normalisation statistics into a new run, with its algorithm, env kwargs
+and hyperparameters (``--env-kwargs`` / ``--params`` override all but the network).
 """
 
 from __future__ import annotations
@@ -27,11 +34,12 @@ from typing import Any
 import numpy as np
 import yaml
 
-from baselines.cli import ArgumentParser
+from baselines.cli import ArgumentParser, nonnegative_int, positive_int
 from train import rundir
 from train.common import (
     ALGOS,
     OFF_POLICY,
+    airframe_of,
     algo_class,
     check_env_kwargs,
     eval_seeds,
@@ -39,6 +47,7 @@ from train.common import (
     resolve_env_id,
     training_seeds,
 )
+from train.hp_check import check_hyperparams
 from train.hyperparams import build_algo_kwargs, json_safe, load_hyperparams, normalize_kwargs
 from train.vec_adapter import mix_groups
 
@@ -52,11 +61,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--env", help="HoverChase-v0 or FixedWingChase-v0 (required unless --resume)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="env config fields, e.g. delay=1.0 fov_gated=true")
-    p.add_argument("--timesteps", type=int, help="total timesteps (default: the YAML's n_timesteps)")
-    p.add_argument("--n-envs", type=int, help="parallel sub-envs (default: the YAML's n_envs)")
-    p.add_argument("--seed", type=int, default=0, help="training seed S: sub-env i gets S+i (default 0)")
+    p.add_argument("--timesteps", type=positive_int, help="total timesteps (default: the YAML's n_timesteps)")
+    p.add_argument("--n-envs", type=positive_int, help="parallel sub-envs (default: the YAML's n_envs)")
+    p.add_argument("--seed", type=nonnegative_int, default=0,
+                   help="training seed S: sub-env i gets S+i (default 0)")
     p.add_argument("--out", help="run folder (default runs/<algo>_<env>_<seed>_<timestamp>)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue a run (timesteps, normalisation, buffer)")
+    p.add_argument("--init-from", metavar="EXPORT_DIR",
+                   help="fine-tune from an exported agent (or a run's best/) into a new run folder; "
+                        "needs --timesteps")
     p.add_argument("--vec-env", choices=("native", "dummy", "subproc"), default="native",
                    help="native batched adapter (default) or SB3's DummyVecEnv/SubprocVecEnv")
     p.add_argument("--params", nargs="*", default=[], metavar="KEY=VALUE",
@@ -64,23 +77,34 @@ def build_parser() -> argparse.ArgumentParser:
                         "'policy_kwargs={net_arch: [32]}'")
     p.add_argument("--hyperparams", metavar="YML",
                    help="hyperparameter file (default train/hyperparams/<algo>.yml)")
-    p.add_argument("--eval-freq", type=int, help=f"evaluate every this many timesteps (0: never; default "
+    p.add_argument("--eval-freq", type=nonnegative_int,
+                   help=f"evaluate every this many timesteps (0: never; default "
                    f"{DEFAULTS['eval_freq']}, or the resumed run's)")
-    p.add_argument("--eval-episodes", type=int, help=f"episodes per evaluation, seeds 10000+j (default "
+    p.add_argument("--eval-episodes", type=positive_int,
+                   help=f"episodes per evaluation, seeds 10000+j (default "
                    f"{DEFAULTS['eval_episodes']}; fixed for a resumed run)")
-    p.add_argument("--checkpoint-freq", type=int, help=f"checkpoint every this many timesteps (default "
+    p.add_argument("--checkpoint-freq", type=nonnegative_int,
+                   help=f"checkpoint every this many timesteps (default "
                    f"{DEFAULTS['checkpoint_freq']}, or the resumed run's)")
-    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    p.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
     p.add_argument("--no-progress-bar", action="store_true", help="disable SB3's progress bar")
-    p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity")
+    p.add_argument("--verbose", type=int, choices=(0, 1, 2), default=0, help="SB3 verbosity")
     return p
 
 
 # --------------------------------------------------------------------------- setup
 def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     """Everything that defines the run, from the CLI (fresh) or config.yml (resume)."""
+    if args.resume and args.init_from:
+        raise ValueError("--resume and --init-from exclude each other: --resume continues a run in "
+                         "place, --init-from starts a new run from an exported agent")
     if args.resume:
         cfg = rundir.read_config(args.resume)
+        marker = rundir.snapshot_marker(cfg)
+        if marker is not None:
+            raise ValueError(f"{args.resume} is an exported or selected model (its config.yml has "
+                             f"{marker!r}), not a resumable run; fine-tune from it into a new folder "
+                             f"with --init-from {args.resume} --timesteps N --out NEW_DIR")
         for flag, key in (("algo", "algo"), ("env", "env")):
             given = getattr(args, flag)
             if given is not None and (resolve_env_id(given)[0] if flag == "env" else given) != cfg[key]:
@@ -99,18 +123,24 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
         s["run_dir"] = Path(args.resume)
         s["block"] = int(cfg.get("resumes", 0)) + 1
         s["config"] = cfg
+        s["init_from"] = cfg.get("init_from")
         done = int(cfg.get("timesteps_done", 0))
         if done >= s["n_timesteps"]:
             raise ValueError(f"{args.resume} already trained {done} >= {s['n_timesteps']} timesteps; "
                              "pass a larger --timesteps to continue")
         return s
-    if args.algo is None or args.env is None:
-        raise ValueError("--algo and --env are required (or --resume RUN_DIR)")
-    full, short = resolve_env_id(args.env)
-    env_kwargs = parse_env_kwargs(args.env_kwargs)
-    check_env_kwargs(full, env_kwargs)
-    hp = load_hyperparams(args.algo, short, args.hyperparams)
-    hp.update(parse_env_kwargs(args.params))
+    if args.init_from:
+        algo, full, env_kwargs, hp = _init_from_settings(args)
+    else:
+        if args.algo is None or args.env is None:
+            raise ValueError("--algo and --env are required (or --resume RUN_DIR, or --init-from DIR)")
+        algo = args.algo
+        full, short = resolve_env_id(args.env)
+        env_kwargs = parse_env_kwargs(args.env_kwargs)
+        check_env_kwargs(full, env_kwargs)
+        hp = load_hyperparams(algo, short, args.hyperparams)
+        hp.update(parse_env_kwargs(args.params))
+    short = resolve_env_id(full)[1]
     if args.n_envs is not None:
         hp["n_envs"] = args.n_envs
     if args.timesteps is not None:
@@ -124,7 +154,8 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     freqs = {k: int(getattr(args, k) if getattr(args, k) is not None else v) for k, v in DEFAULTS.items()}
     if freqs["eval_episodes"] < 1:
         raise ValueError(f"invalid --eval-episodes={freqs['eval_episodes']}: must be >= 1")
-    build_algo_kwargs(hp)  # validate early, before a folder is created
+    check_hyperparams(algo, hp)  # validate early, before a folder is created
+    build_algo_kwargs(hp)
     normalize_kwargs(hp)
     groups = mix_groups(env_kwargs, hp.get("env_mix"))
     for g in groups:
@@ -135,13 +166,63 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     if len(groups) > 1 and args.vec_env != "native":
         raise ValueError("env_mix needs --vec-env native")
     training_seeds(args.seed, n_envs)
-    run_dir = Path(args.out) if args.out else rundir.default_run_dir(args.algo, short, args.seed)
+    run_dir = Path(args.out) if args.out else rundir.default_run_dir(algo, short, args.seed)
     if (run_dir / rundir.MODEL).exists() or (run_dir / rundir.CONFIG).exists():
+        if (run_dir / rundir.CONFIG).is_file() and _is_snapshot(run_dir):
+            raise ValueError(f"{run_dir} holds an exported or selected model, never written into: "
+                             "pick a new --out")
         raise ValueError(f"{run_dir} already holds a run; use --resume {run_dir} or another --out")
-    return {"algo": args.algo, "env": full, "env_kwargs": env_kwargs, "seed": args.seed,
+    return {"algo": algo, "env": full, "env_kwargs": env_kwargs, "seed": args.seed,
             "hyperparams": json_safe(hp), "n_envs": n_envs, "mix": hp.get("env_mix"),
-            "n_timesteps": hp["n_timesteps"],
+            "n_timesteps": hp["n_timesteps"], "init_from": args.init_from,
             **freqs, "run_dir": run_dir, "block": 0, "config": None}
+
+
+def _is_snapshot(folder: Path) -> bool:
+    try:
+        return rundir.snapshot_marker(rundir.read_config(folder)) is not None
+    except ValueError:
+        return False
+
+
+def _init_from_settings(args: argparse.Namespace) -> tuple[str, str, dict[str, Any], dict[str, Any]]:
+    """``(algo, env id, env kwargs, hyperparameters)`` of a run fine-tuned from ``--init-from``.
+
+    The source's own settings, with ``--env-kwargs`` / ``--params`` on top; the network
+    (``policy``, ``policy_kwargs``) is the source's, and the model must fit the new env.
+    """
+    from train.agent import load_run
+
+    src = Path(args.init_from)
+    policy = load_run(src)  # every file present and loadable (ValueError naming it otherwise)
+    cfg = policy.config
+    for flag, key in (("algo", "algo"), ("env", "env")):
+        given = getattr(args, flag)
+        if given is not None and (resolve_env_id(given)[0] if flag == "env" else given) != cfg[key]:
+            raise ValueError(f"--{flag} {given} does not match --init-from's {key} {cfg[key]}")
+    if args.timesteps is None:
+        raise ValueError("--init-from needs --timesteps (the fine-tuning budget; the source's own "
+                         f"target was {cfg.get('n_timesteps')})")
+    if args.hyperparams:
+        raise ValueError("--init-from takes the source's hyperparameters: use --params to change some")
+    overrides = parse_env_kwargs(args.params)
+    fixed = sorted({"policy", "policy_kwargs"} & set(overrides))
+    if fixed:
+        raise ValueError(f"--init-from keeps the source's network: drop {', '.join(fixed)} from --params")
+    full = resolve_env_id(cfg["env"])[0]
+    env_kwargs = dict(cfg.get("env_kwargs") or {})
+    env_kwargs.update(parse_env_kwargs(args.env_kwargs))
+    check_env_kwargs(full, env_kwargs)
+    from uav_chase_env.config import ChaseConfig
+    from uav_chase_env.core.observation import obs_size
+
+    dim = obs_size(ChaseConfig.from_kwargs(airframe_of(full), **env_kwargs).history_len)
+    if dim != policy.obs_dim:
+        raise ValueError(f"--init-from {src}: its model takes {policy.obs_dim}-dim observations, the env "
+                         f"kwargs give {dim} (history_len must stay that of the source)")
+    hp = dict(cfg.get("hyperparams") or {})
+    hp.update(overrides)
+    return cfg["algo"], full, env_kwargs, hp
 
 
 def _make_envs(s: dict[str, Any], vec_kind: str):
@@ -159,10 +240,12 @@ def _make_envs(s: dict[str, Any], vec_kind: str):
     nk = normalize_kwargs(hp)
     if nk is not None:
         nk.setdefault("gamma", hp.get("gamma", 0.99))
-        vn_path = s["run_dir"] / rundir.VECNORM
-        if s["block"] > 0:
+        # Statistics carried over: the run's own (resume) or the fine-tuned source's.
+        source = s["run_dir"] if s["block"] > 0 else s.get("init_from")
+        if source is not None:
+            vn_path = Path(source) / rundir.VECNORM
             if not vn_path.is_file():
-                raise ValueError(f"{vn_path} does not exist: cannot resume the normalisation statistics")
+                raise ValueError(f"{vn_path} does not exist: cannot carry over the normalisation statistics")
             venv = VecNormalize.load(str(vn_path), venv)
             venv.training = True
         else:
@@ -206,6 +289,8 @@ class _Saver:
             "eval_seeds": [eval_seeds(1)[0], eval_seeds(s["eval_episodes"])[-1]],
             "hyperparams": s["hyperparams"], "history": self.history, "versions": rundir.versions(),
         }
+        if s.get("init_from"):
+            cfg["init_from"] = str(s["init_from"])
         cfg.update(extra or {})
         return cfg
 
@@ -229,13 +314,54 @@ def run_training(args: argparse.Namespace, argv: Sequence[str],
                  callbacks: Sequence[Any] = ()) -> tuple[Path, bool]:
     """Train (or resume) as the parsed ``args`` say. Returns ``(run_dir, interrupted)``."""
     import torch
+
+    torch.set_num_threads(args.threads)
+    # From here on SIGINT/SIGTERM raise KeyboardInterrupt: during set-up that removes a new run's
+    # folder (a resumed one stays resumable), during `learn` it saves the run.
+    previous = _graceful_signals()
+    try:
+        s = _resolve_settings(args)
+        run_dir: Path = s["run_dir"]
+        before = set(run_dir.iterdir()) if run_dir.is_dir() else None
+        try:
+            setup = _set_up(s, args, argv, callbacks)
+        except BaseException as e:
+            if s["block"] == 0:
+                _remove_new(run_dir, before)
+            if not isinstance(e, KeyboardInterrupt):
+                raise
+            where = (f"removed the new run folder {run_dir}" if s["block"] == 0 else
+                     f"{run_dir} is still resumable (python -m train.train --resume {run_dir})")
+            print(f"interrupted during set-up: {where}", file=sys.stderr)
+            _restore_signals(previous)
+            return run_dir, True
+    except BaseException:
+        _restore_signals(previous)
+        raise
+    return _learn_and_save(s, args, *setup, previous)
+
+
+def _remove_new(run_dir: Path, before: set[Path] | None) -> None:
+    """Remove what a new run's set-up wrote into ``run_dir`` (all of it if it created it)."""
+    import shutil
+
+    if before is None:
+        shutil.rmtree(run_dir, ignore_errors=True)
+        return
+    for path in set(run_dir.iterdir()) - before if run_dir.is_dir() else ():
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+
+
+def _set_up(s: dict[str, Any], args: argparse.Namespace, argv: Sequence[str], callbacks: Sequence[Any]):
+    """The run folder, envs, model and callbacks: everything before the first timestep."""
     from stable_baselines3.common.callbacks import CheckpointCallback
 
     from train.callbacks import ChaseEvalCallback, SaveBestCallback
     from train.evaluation import paper_reference
 
-    torch.set_num_threads(max(1, args.threads))
-    s = _resolve_settings(args)
     run_dir: Path = s["run_dir"]
     hp, algo = s["hyperparams"], s["algo"]
     cls = algo_class(algo)
@@ -248,11 +374,12 @@ def run_training(args: argparse.Namespace, argv: Sequence[str],
         kwargs = build_algo_kwargs(hp)
         model = cls(hp.get("policy", "MlpPolicy"), venv, seed=s["seed"], device="cpu", verbose=args.verbose,
                     tensorboard_log=str(run_dir / rundir.TENSORBOARD), **kwargs)
+        if s.get("init_from"):
+            _load_weights(model, Path(s["init_from"]))
         venv.seed(seeds[0])  # sub-env i: seed + i (the constructor seeded the same way)
     else:
         model = _load_for_resume(cls, run_dir, venv, algo, args.verbose)
         model.env.seed(seeds[0])
-    remaining = s["n_timesteps"] - model.num_timesteps
 
     ref_path = run_dir / rundir.REFERENCE
     if ref_path.is_file():
@@ -265,7 +392,6 @@ def run_training(args: argparse.Namespace, argv: Sequence[str],
             rundir.write_json(ref_path, reference)
 
     saver = _Saver(s, model, venv, seeds, t_start)
-    rundir.write_yaml(run_dir / rundir.CONFIG, saver.config(interrupted=True))  # until proven done
     n = s["n_envs"]
     cbs: list[Any] = []
     if s["checkpoint_freq"] > 0:
@@ -282,16 +408,26 @@ def run_training(args: argparse.Namespace, argv: Sequence[str],
             best_mean_reward=float(prev.get("best_mean_reward", -np.inf) or -np.inf),
         ))
     cbs.extend(callbacks)
+    # The last step of set-up: from here on the folder is a resumable run (until proven done).
+    rundir.write_yaml(run_dir / rundir.CONFIG, saver.config(interrupted=True))
+    return model, venv, eval_env, saver, cbs, reference
 
+
+def _learn_and_save(s: dict[str, Any], args: argparse.Namespace, model, venv, eval_env, saver, cbs,
+                    reference: dict[str, Any] | None, previous: dict[int, Any]) -> tuple[Path, bool]:
+    """Train for the remaining timesteps, save the run, evaluate it (unless interrupted)."""
+    from train.callbacks import ChaseEvalCallback
+
+    run_dir: Path = s["run_dir"]
+    remaining = s["n_timesteps"] - model.num_timesteps
     interrupted = False
-    previous = _graceful_signals()
     try:
         model.learn(total_timesteps=remaining, callback=cbs, reset_num_timesteps=s["block"] == 0,
                     progress_bar=not args.no_progress_bar, tb_log_name="run")
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        _restore_signals(previous)
+        _restore_signals(previous)  # a signal while saving must not leave half a model.zip
     extra = {}
     for cb in cbs:
         if isinstance(cb, ChaseEvalCallback) and np.isfinite(cb.best_mean_reward):
@@ -328,6 +464,15 @@ def _graceful_signals() -> dict[int, Any]:
 def _restore_signals(previous: dict[int, Any]) -> None:
     for sig, handler in previous.items():
         signal.signal(sig, handler)
+
+
+def _load_weights(model, source: Path) -> None:
+    """Start ``model`` from the weights (and optimiser state) of ``source/model.zip``."""
+    try:
+        model.set_parameters(str(source / rundir.MODEL), exact_match=True, device="cpu")
+    except (RuntimeError, ValueError, KeyError) as e:  # torch reports a shape mismatch as RuntimeError
+        raise ValueError(f"--init-from {source}: its model does not fit this run's network: "
+                         f"{str(e).splitlines()[0]}") from None
 
 
 def _load_for_resume(cls, run_dir: Path, venv, algo: str, verbose: int):
@@ -398,6 +543,9 @@ def main(argv: Sequence[str] | None = None, callbacks: Sequence[Any] = ()) -> in
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # before the run folder was chosen: nothing to save or remove
+        print("error: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if interrupted:
         return EXIT_INTERRUPTED
     print(f"run saved in {run_dir}")

@@ -121,8 +121,9 @@ def cell_id(cell: Mapping[str, Any]) -> str:
     return slug
 
 
-def parse_int_list(text: str, what: str) -> list[int]:
-    """``"0,1,2"`` -> ``[0, 1, 2]`` (ValueError naming ``what`` for anything else or duplicates)."""
+def parse_int_list(text: str, what: str, low: int | None = 0) -> list[int]:
+    """``"0,1,2"`` -> ``[0, 1, 2]`` (ValueError naming ``what`` for anything else, a value below
+    ``low`` (seeds are >= 0) or duplicates)."""
     out: list[int] = []
     for part in text.split(","):
         part = part.strip()
@@ -130,6 +131,8 @@ def parse_int_list(text: str, what: str) -> list[int]:
             out.append(int(part))
         except ValueError:
             raise ValueError(f"{what}: {part!r} is not an integer (expected e.g. 0,1,2)") from None
+        if low is not None and out[-1] < low:
+            raise ValueError(f"{what}: {part} must be >= {low}")
     if len(set(out)) != len(out):
         raise ValueError(f"{what}: {text!r} lists a value twice")
     return out
