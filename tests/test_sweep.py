@@ -136,7 +136,8 @@ def test_seed_summary_mean_and_sample_std():
      "--cpus-per-trial"),
     (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--cpus-per-trial", "nan", "--out", "X"],
      "--cpus-per-trial"),
-    (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--search-seed", "-2", "--out", "X"], "--search-seed"),
+    (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--search-seed", "-2", "--out", "X"],
+     "--search-seed"),
     (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--seeds", "0,-1", "--out", "X"], "must be >= 0"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(argv, match, tmp_path, capsys):

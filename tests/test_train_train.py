@@ -235,8 +235,8 @@ def test_resume_refuses_an_export_and_points_to_init_from(tmp_path, capsys):
     assert main(["--resume", str(agent)]) == 2
     assert f"--init-from {agent}" in capsys.readouterr().err
     for argv, words in ((["--init-from", str(agent)], "--timesteps"),
-                        (["--init-from", str(agent), "--timesteps", "64", "--params", "policy_kwargs={net_arch: [8]}"],
-                         "policy_kwargs"),
+                        (["--init-from", str(agent), "--timesteps", "64",
+                          "--params", "policy_kwargs={net_arch: [8]}"], "policy_kwargs"),
                         (["--init-from", str(agent), "--timesteps", "64", "--env-kwargs", "history_len=10"],
                          "history_len"),
                         (["--init-from", str(agent), "--algo", "sac", "--timesteps", "64"], "does not match"),
@@ -278,8 +278,8 @@ def test_init_from_fine_tunes_an_export_into_a_new_run(lin_run, tmp_path):
     new = tmp_path / "tuned"
     rec = _Weights()
     assert main(["--init-from", str(agent), "--timesteps", "128", "--out", str(new), "--params", "n_steps=32",
-                 "--env-kwargs", "delay=1.0", "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar"],
-                callbacks=[rec]) == 0
+                 "--env-kwargs", "delay=1.0", "--eval-freq", "0", "--checkpoint-freq", "0",
+                 "--no-progress-bar"], callbacks=[rec]) == 0
     exported = load_run(agent).model.policy.state_dict()
     assert all(torch.equal(rec.start[k], exported[k]) for k in exported)  # started from the export
     cfg = _config(new)
