@@ -148,3 +148,14 @@ def test_prey_trajectory_needs_the_replay_scenario():
 def test_replay_speed_max_is_validated(value):
     with pytest.raises(ValueError, match="replay_speed_max"):
         ChaseConfig.from_kwargs("hover", replay_speed_max=value)
+
+
+def test_the_limits_page_quotes_the_code():
+    from pathlib import Path
+
+    from uav_chase_env.config import MAX_EPISODE_STEPS, MAX_STATE_BYTES
+
+    text = (Path(__file__).parents[1] / "docs" / "limits.md").read_text()
+    assert f"`MAX_EPISODE_STEPS` = {MAX_EPISODE_STEPS} steps" in text
+    assert f"`MAX_STATE_BYTES` = {MAX_STATE_BYTES // 2**20} MiB" in text
+    assert f"(default {ChaseConfig().replay_speed_max:g} m/s)" in text

@@ -111,6 +111,7 @@ def test_every_schedule_argument_is_converted():
     ("ppo", {"policy_kwargs": {"net_archh": [8]}}, "unknown policy_kwargs key 'net_archh'"),
     ("sac", {"policy_kwargs": {"ortho_init": False}}, "unknown policy_kwargs key 'ortho_init'"),
     ("ppo", {"policy_kwargs": {"net_arch": [64, 0]}}, "net_arch"),
+    ("ppo", {"policy_kwargs": "dict(net_arch=[8], squash=True)"}, "unknown policy_kwargs key 'squash'"),
 ])
 def test_check_hyperparams_names_the_key(algo, hp, words):
     from train.hp_check import check_hyperparams

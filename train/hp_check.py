@@ -19,7 +19,7 @@ import math
 from typing import Any
 
 from train.common import algo_class
-from train.hyperparams import META_KEYS, SCHEDULE_KEYS, linear_schedule
+from train.hyperparams import META_KEYS, SCHEDULE_KEYS, build_algo_kwargs, linear_schedule
 
 #: Constructor arguments ``train.train`` passes itself (a ``--params`` copy would collide).
 RESERVED = {"policy": "the YAML's policy key", "env": "--env", "seed": "--seed", "device": "cpu",
@@ -149,8 +149,12 @@ def _check_policy(cls, algo: str, hp: dict[str, Any]) -> None:
     if name not in aliases:
         raise ValueError(f"invalid policy={name!r} for {algo}: one of {', '.join(sorted(aliases))}")
     pk = hp.get("policy_kwargs")
-    if not isinstance(pk, dict):  # a zoo string is parsed (and checked) by build_algo_kwargs
+    if pk is None:
         return
+    if isinstance(pk, str):  # the zoo's "dict(...)" string, parsed as training will parse it
+        pk = build_algo_kwargs({"policy_kwargs": pk})["policy_kwargs"]
+    if not isinstance(pk, dict):
+        raise ValueError(f"invalid policy_kwargs={pk!r}: must be a mapping")
     policy_cls = aliases[name]
     params = inspect.signature(policy_cls.__init__).parameters
     if any(p.kind == p.VAR_KEYWORD for p in params.values()):

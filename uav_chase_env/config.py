@@ -90,9 +90,13 @@ class ChaseConfig:
     Attributes:
         airframe: ``"hover"`` (eq. (2) per axis) or ``"fixed_wing"`` (loitering autopilot).
         dt: sampling time T [s]. The paper leaves it open; 0.1 s.
-        delay: sensing delay n T [s]; must be a whole multiple of ``dt``. The paper leaves it open.
-        delay_jitter: extra random delay, uniform on {0, dt, ..., delay_jitter} [s] per measurement.
-        episode_seconds: chase length [s] (the paper's chase is about 40 s).
+        delay: sensing delay n T [s]; must be a whole multiple of ``dt``, at most
+            ``MAX_EPISODE_STEPS`` steps. The paper leaves it open.
+        delay_jitter: extra random delay, uniform on {0, dt, ..., delay_jitter} [s] per measurement
+            (a whole multiple of ``dt``, at most ``MAX_EPISODE_STEPS`` steps).
+        episode_seconds: chase length [s] (the paper's chase is about 40 s); at most
+            ``MAX_EPISODE_STEPS`` steps of ``dt``, and the whole state of a sub-env at most
+            ``MAX_STATE_BYTES`` (:meth:`state_bytes`), both checked before anything is allocated.
         pos_noise_var: variance of the position measurement noise nu_1 [m^2] (paper: 5).
         vel_noise_var: variance of the velocity measurement noise nu_2 [m^2/s^2] (paper: 5).
         dropout_prob: per-step probability that a measurement dropout burst starts.

@@ -101,9 +101,10 @@ class UAVChaseEnv(gym.Env):
     keys and invalid values raise ``ValueError`` naming the field. The id fixes the airframe: a
     ``config`` of the other airframe is refused (``ValueError``), never converted; build it with
     ``ChaseConfig.from_kwargs("fixed_wing", ...)`` for ``FixedWingChase-v0``. Limits that
-    protect memory: at most ``MAX_EPISODE_STEPS`` (100 000) steps per episode
-    (``episode_seconds / dt``), as many steps of ``delay`` and of ``delay_jitter``, and a
-    per-sub-env state of at most ``MAX_STATE_BYTES`` (32 MiB), see ``uav_chase_env.config``.
+    protect memory, checked before anything is allocated: at most
+    ``uav_chase_env.config.MAX_EPISODE_STEPS`` steps per episode (``episode_seconds / dt``), as
+    many steps of ``delay`` and of ``delay_jitter``, and a per-sub-env state of at most
+    ``MAX_STATE_BYTES`` (``ChaseConfig.state_bytes``); see docs/limits.md.
 
     ``reset(options=...)`` takes a dict (or ``None``; anything else, and unknown keys, raise
     ``ValueError``) with ``prey_trajectory`` (a ``(K, 2)`` array or CSV path), which stays in
