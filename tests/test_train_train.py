@@ -227,13 +227,14 @@ def test_resume_refuses_an_export_and_points_to_init_from(tmp_path, capsys):
     agent = tmp_path / "HoverChase-v0"
     shutil.copytree(Path(__file__).parents[1] / "train" / "pretrained" / "HoverChase-v0", agent)
     before = _tree(agent)
-    for argv in (["--resume", str(agent)], ["--algo", "ppo", "--env", "HoverChase-v0", "--out", str(agent)]):
-        assert main([*argv, "--no-progress-bar"]) == 2
-        err = capsys.readouterr().err.strip()
-        assert err.startswith("error:") and "\n" not in err
+    # The shipped agent stopped short of its target (selected early): a resume would train on.
+    assert yaml.safe_load((agent / rundir.CONFIG).read_text())["timesteps_done"] < 2_000_000
+    assert main(["--resume", str(agent), "--timesteps", "2000000", "--no-progress-bar"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and "\n" not in err and f"--init-from {agent}" in err
+    assert main(["--algo", "ppo", "--env", "HoverChase-v0", "--out", str(agent)]) == 2
+    assert "never written into" in capsys.readouterr().err
     assert _tree(agent) == before  # nothing written into the export
-    assert main(["--resume", str(agent)]) == 2
-    assert f"--init-from {agent}" in capsys.readouterr().err
     for argv, words in ((["--init-from", str(agent)], "--timesteps"),
                         (["--init-from", str(agent), "--timesteps", "64",
                           "--params", "policy_kwargs={net_arch: [8]}"], "policy_kwargs"),
