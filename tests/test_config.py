@@ -159,3 +159,6 @@ def test_the_limits_page_quotes_the_code():
     assert f"`MAX_EPISODE_STEPS` = {MAX_EPISODE_STEPS} steps" in text
     assert f"`MAX_STATE_BYTES` = {MAX_STATE_BYTES // 2**20} MiB" in text
     assert f"(default {ChaseConfig().replay_speed_max:g} m/s)" in text
+    from uav_chase_env.core.scenarios import MIN_TRACK_LEN
+
+    assert f"At least {MIN_TRACK_LEN} finite" in text
