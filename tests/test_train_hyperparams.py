@@ -94,6 +94,7 @@ def test_every_schedule_argument_is_converted():
 @pytest.mark.parametrize("algo,hp,words", [
     ("ppo", {"bogus_param": 1}, "unknown hyperparameter 'bogus_param' for ppo"),
     ("sac", {"n_epochs": 3}, "unknown hyperparameter 'n_epochs' for sac"),
+    ("ppo", {"_init_setup_model": False}, "unknown hyperparameter '_init_setup_model'"),
     ("ppo", {"seed": 3}, "set by train.train (--seed)"),
     ("ppo", {"n_steps": -1}, "n_steps=-1: must be an integer >= 1"),
     ("ppo", {"n_steps": 6.5}, "n_steps=6.5"),

@@ -62,10 +62,11 @@ def _other_form(key: str, value: Any) -> bool:
 
 
 def constructor_args(cls) -> dict[str, inspect.Parameter]:
-    """The keyword arguments of ``cls.__init__`` (``self`` and ``*args``/``**kwargs`` left out)."""
+    """The public keyword arguments of ``cls.__init__`` (``self``, ``*args``/``**kwargs`` and
+    private ones such as SB3's ``_init_setup_model`` left out)."""
     params = inspect.signature(cls.__init__).parameters
     return {n: p for n, p in params.items()
-            if n != "self" and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
+            if n != "self" and not n.startswith("_") and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
 
 
 def schedule_args(cls) -> set[str]:
