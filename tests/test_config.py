@@ -121,7 +121,7 @@ def test_buffer_sizes_are_capped_before_anything_is_allocated(kwargs, fields):
 
 
 def test_state_bytes_bounds_the_state_it_caps():
-    from uav_chase_env.config import MAX_EPISODE_STEPS, MAX_STATE_BYTES
+    from uav_chase_env.config import EPISODE_STEPS_CAP, STATE_BYTES_CAP
     from uav_chase_env.core import sim
 
     for kw in ({}, {"delay": 2.0, "delay_jitter": 0.5, "history_len": 40, "wind_speed": 3.0},
@@ -130,10 +130,10 @@ def test_state_bytes_bounds_the_state_it_caps():
         used = sim.ChaseState(sim.Model(cfg), 1).nbytes()
         assert used <= cfg.state_bytes() < 3 * used
     # The step caps alone stay well inside the byte cap: it only stops a huge history.
-    longest = ChaseConfig.from_kwargs("hover", dt=0.01, episode_seconds=MAX_EPISODE_STEPS * 0.01,
-                                      delay=MAX_EPISODE_STEPS * 0.01, wind_speed=1.0)
-    assert longest.n_steps == MAX_EPISODE_STEPS and longest.state_bytes() < MAX_STATE_BYTES / 2
-    assert ChaseConfig.from_kwargs("hover", history_len=50_000).state_bytes() < MAX_STATE_BYTES
+    longest = ChaseConfig.from_kwargs("hover", dt=0.01, episode_seconds=EPISODE_STEPS_CAP * 0.01,
+                                      delay=EPISODE_STEPS_CAP * 0.01, wind_speed=1.0)
+    assert longest.n_steps == EPISODE_STEPS_CAP and longest.state_bytes() < STATE_BYTES_CAP / 2
+    assert ChaseConfig.from_kwargs("hover", history_len=50_000).state_bytes() < STATE_BYTES_CAP
 
 
 def test_prey_trajectory_needs_the_replay_scenario():
@@ -153,11 +153,11 @@ def test_replay_speed_max_is_validated(value):
 def test_the_limits_page_quotes_the_code():
     from pathlib import Path
 
-    from uav_chase_env.config import MAX_EPISODE_STEPS, MAX_STATE_BYTES
+    from uav_chase_env.config import EPISODE_STEPS_CAP, STATE_BYTES_CAP
 
     text = (Path(__file__).parents[1] / "docs" / "limits.md").read_text()
-    assert f"`MAX_EPISODE_STEPS` = {MAX_EPISODE_STEPS} steps" in text
-    assert f"`MAX_STATE_BYTES` = {MAX_STATE_BYTES // 2**20} MiB" in text
+    assert f"`EPISODE_STEPS_CAP` = {EPISODE_STEPS_CAP} steps" in text
+    assert f"`STATE_BYTES_CAP` = {STATE_BYTES_CAP // 2**20} MiB" in text
     assert f"(default {ChaseConfig().replay_speed_max:g} m/s)" in text
     from uav_chase_env.core.scenarios import MIN_TRACK_LEN
 

@@ -69,14 +69,14 @@ _EPS = 1e-9
 #: Most steps one episode may have (``episode_seconds / dt``), checked before anything is
 #: allocated: buffers grow with the horizon, and a typo such as ``dt=1e-7`` would otherwise ask
 #: for gigabytes.
-MAX_EPISODE_STEPS = 100_000
+EPISODE_STEPS_CAP = 100_000
 
 #: Most bytes the state of one sub-env may hold (see :meth:`ChaseConfig.state_bytes`): the
 #: prey track ring grows with ``(delay + delay_jitter) / dt`` and ``episode_seconds / dt``,
 #: the measurement ring and observation with ``history_len``. The step caps alone keep the
 #: track well below it (tests/test_config.py); what it stops is a huge ``history_len``, alone or
 #: on top of a long delay and horizon.
-MAX_STATE_BYTES = 16 * 2**20
+STATE_BYTES_CAP = 16 * 2**20
 
 
 def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, Any]:
@@ -91,12 +91,12 @@ class ChaseConfig:
         airframe: ``"hover"`` (eq. (2) per axis) or ``"fixed_wing"`` (loitering autopilot).
         dt: sampling time T [s]. The paper leaves it open; 0.1 s.
         delay: sensing delay n T [s]; must be a whole multiple of ``dt``, at most
-            ``MAX_EPISODE_STEPS`` steps. The paper leaves it open.
+            ``EPISODE_STEPS_CAP`` steps. The paper leaves it open.
         delay_jitter: extra random delay, uniform on {0, dt, ..., delay_jitter} [s] per measurement
-            (a whole multiple of ``dt``, at most ``MAX_EPISODE_STEPS`` steps).
+            (a whole multiple of ``dt``, at most ``EPISODE_STEPS_CAP`` steps).
         episode_seconds: chase length [s] (the paper's chase is about 40 s); at most
-            ``MAX_EPISODE_STEPS`` steps of ``dt``, and the whole state of a sub-env at most
-            ``MAX_STATE_BYTES`` (:meth:`state_bytes`), both checked before anything is allocated.
+            ``EPISODE_STEPS_CAP`` steps of ``dt``, and the whole state of a sub-env at most
+            ``STATE_BYTES_CAP`` (:meth:`state_bytes`), both checked before anything is allocated.
         pos_noise_var: variance of the position measurement noise nu_1 [m^2] (paper: 5).
         vel_noise_var: variance of the velocity measurement noise nu_2 [m^2/s^2] (paper: 5).
         dropout_prob: per-step probability that a measurement dropout burst starts.
@@ -267,17 +267,17 @@ class ChaseConfig:
         if self.dt <= 0:
             raise bad("dt", "must be > 0")
         # Caps before any integer step count is formed: a float ratio may overflow to inf.
-        if self.episode_seconds / self.dt > MAX_EPISODE_STEPS + 0.5:
+        if self.episode_seconds / self.dt > EPISODE_STEPS_CAP + 0.5:
             raise bad("dt", f"episode_seconds / dt = {self.episode_seconds / self.dt:.4g} steps per "
-                            f"episode; at most {MAX_EPISODE_STEPS} (raise dt or lower "
+                            f"episode; at most {EPISODE_STEPS_CAP} (raise dt or lower "
                             f"episode_seconds={self.episode_seconds})")
         for name in ("delay", "delay_jitter"):
             v = getattr(self, name)
             if v < 0:
                 raise bad(name, "must be >= 0")
             steps = v / self.dt
-            if steps > MAX_EPISODE_STEPS + 0.5:
-                raise bad(name, f"{name} / dt = {steps:.4g} steps; at most {MAX_EPISODE_STEPS}")
+            if steps > EPISODE_STEPS_CAP + 0.5:
+                raise bad(name, f"{name} / dt = {steps:.4g} steps; at most {EPISODE_STEPS_CAP}")
             if abs(steps - round(steps)) > 1e-6:
                 raise bad(name, f"must be a whole multiple of dt={self.dt}")
         if self.episode_seconds < self.dt:
@@ -321,12 +321,12 @@ class ChaseConfig:
         for name in ("obs_pos_bound", "obs_vel_bound", "replay_speed_max"):
             if getattr(self, name) <= 0:
                 raise bad(name, "must be > 0")
-        if self.state_bytes() > MAX_STATE_BYTES:
+        if self.state_bytes() > STATE_BYTES_CAP:
             raise ValueError(
                 f"invalid delay={self.delay!r}, delay_jitter={self.delay_jitter!r}, "
                 f"history_len={self.history_len!r}, episode_seconds={self.episode_seconds!r}, "
                 f"dt={self.dt!r}: a sub-env's state would take {self.state_bytes() / 2**20:.1f} MiB, "
-                f"more than the cap of {MAX_STATE_BYTES / 2**20:.0f} MiB"
+                f"more than the cap of {STATE_BYTES_CAP / 2**20:.0f} MiB"
             )
 
         if not isinstance(self.scenario_options, Mapping):
@@ -364,7 +364,7 @@ class ChaseConfig:
 
     # ------------------------------------------------------------------ derived constants
     def state_bytes(self) -> int:
-        """Upper bound of the bytes one sub-env's state holds [B] (capped by ``MAX_STATE_BYTES``).
+        """Upper bound of the bytes one sub-env's state holds [B] (capped by ``STATE_BYTES_CAP``).
 
         Computed from float step counts, so that it is defined before the integer ones are. The
         single env keeps the whole prey track (positions, velocities, FOV flags: 33 B a sample)

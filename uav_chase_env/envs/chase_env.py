@@ -102,9 +102,9 @@ class UAVChaseEnv(gym.Env):
     ``config`` of the other airframe is refused (``ValueError``), never converted; build it with
     ``ChaseConfig.from_kwargs("fixed_wing", ...)`` for ``FixedWingChase-v0``. Limits that
     protect memory, checked before anything is allocated: at most
-    ``uav_chase_env.config.MAX_EPISODE_STEPS`` steps per episode (``episode_seconds / dt``), as
+    ``uav_chase_env.config.EPISODE_STEPS_CAP`` steps per episode (``episode_seconds / dt``), as
     many steps of ``delay`` and of ``delay_jitter``, and a per-sub-env state of at most
-    ``MAX_STATE_BYTES`` (``ChaseConfig.state_bytes``); see docs/limits.md.
+    ``STATE_BYTES_CAP`` (``ChaseConfig.state_bytes``); see docs/limits.md.
 
     ``reset(options=...)`` takes a dict (or ``None``; anything else, and unknown keys, raise
     ``ValueError``) with ``prey_trajectory`` (a ``(K, 2)`` array or CSV path), which stays in
