@@ -68,6 +68,18 @@ _AIRFRAME_DEFAULTS: dict[str, dict[str, float]] = {
 
 _EPS = 1e-9
 
+#: Most steps one episode may have (``episode_seconds / dt``), checked before anything is
+#: allocated: buffers grow with the horizon, and a typo such as ``dt=1e-7`` would otherwise ask
+#: for gigabytes.
+EPISODE_STEPS_CAP = 100_000
+
+#: Most bytes the state of one sub-env may hold (see :meth:`ChaseConfig.state_bytes`): the
+#: prey track ring grows with ``(delay + delay_jitter) / dt`` and ``episode_seconds / dt``,
+#: the measurement ring and observation with ``history_len``. The step caps alone keep the
+#: track well below it (tests/test_config.py); what it stops is a huge ``history_len``, alone or
+#: on top of a long delay and horizon.
+STATE_BYTES_CAP = 16 * 2**20
+
 
 def _frozen_mapping(value: Mapping[str, Any] | None) -> Mapping[str, Any]:
     return FrozenMap(value)
@@ -80,9 +92,13 @@ class ChaseConfig:
     Attributes:
         airframe: ``"hover"`` (eq. (2) per axis) or ``"fixed_wing"`` (loitering autopilot).
         dt: sampling time T [s]. The paper leaves it open; 0.1 s.
-        delay: sensing delay n T [s]; must be a whole multiple of ``dt``. The paper leaves it open.
-        delay_jitter: extra random delay, uniform on {0, dt, ..., delay_jitter} [s] per measurement.
-        episode_seconds: chase length [s] (the paper's chase is about 40 s).
+        delay: sensing delay n T [s]; must be a whole multiple of ``dt``, at most
+            ``EPISODE_STEPS_CAP`` steps. The paper leaves it open.
+        delay_jitter: extra random delay, uniform on {0, dt, ..., delay_jitter} [s] per measurement
+            (a whole multiple of ``dt``, at most ``EPISODE_STEPS_CAP`` steps).
+        episode_seconds: chase length [s] (the paper's chase is about 40 s); at most
+            ``EPISODE_STEPS_CAP`` steps of ``dt``, and the whole state of a sub-env at most
+            ``STATE_BYTES_CAP`` (:meth:`state_bytes`), both checked before anything is allocated.
         pos_noise_var: variance of the position measurement noise nu_1 [m^2] (paper: 5).
         vel_noise_var: variance of the velocity measurement noise nu_2 [m^2/s^2] (paper: 5).
         dropout_prob: per-step probability that a measurement dropout burst starts.
@@ -103,7 +119,10 @@ class ChaseConfig:
         history_len: number H of past measurement slots in the observation (>= 6 for the FIR).
         scenario: prey motion: ``paper``, ``random``, ``stop_and_go``, ``evasive``, ``replay``.
         scenario_options: options of the scenario (see ``uav_chase_env.core.scenarios``).
-        prey_trajectory: recorded ``(K, 2)`` track or CSV path for ``scenario="replay"``.
+        prey_trajectory: recorded ``(K, 2)`` track or CSV path; only with ``scenario="replay"``
+            (any other scenario refuses it, so a config never silently replays a track).
+        replay_speed_max: fastest plausible prey [m/s]: a replayed track whose consecutive
+            samples imply a higher speed (a jump, a unit error) is refused, naming the sample.
         init_offset: chaser start offset from the prey, uniform in a disc of this radius [m].
         init_heading_range: chaser start heading offset from the prey's, uniform +- [deg].
         init_speed_range: chaser start speed offset from the prey's, uniform +- [m/s].
@@ -153,6 +172,7 @@ class ChaseConfig:
     scenario: str = "paper"
     scenario_options: Mapping[str, Any] = field(default_factory=dict)
     prey_trajectory: Any = None
+    replay_speed_max: float = 60.0
     init_offset: float = 0.0
     init_heading_range: float = 0.0
     init_speed_range: float = 0.0
@@ -248,11 +268,18 @@ class ChaseConfig:
                                      "(backend='auto' or 'numba')")
         if self.dt <= 0:
             raise bad("dt", "must be > 0")
+        # Caps before any integer step count is formed: a float ratio may overflow to inf.
+        if self.episode_seconds / self.dt > EPISODE_STEPS_CAP + 0.5:
+            raise bad("dt", f"episode_seconds / dt = {self.episode_seconds / self.dt:.4g} steps per "
+                            f"episode; at most {EPISODE_STEPS_CAP} (raise dt or lower "
+                            f"episode_seconds={self.episode_seconds})")
         for name in ("delay", "delay_jitter"):
             v = getattr(self, name)
             if v < 0:
                 raise bad(name, "must be >= 0")
             steps = v / self.dt
+            if steps > EPISODE_STEPS_CAP + 0.5:
+                raise bad(name, f"{name} / dt = {steps:.4g} steps; at most {EPISODE_STEPS_CAP}")
             if abs(steps - round(steps)) > 1e-6:
                 raise bad(name, f"must be a whole multiple of dt={self.dt}")
         if self.episode_seconds < self.dt:
@@ -293,9 +320,16 @@ class ChaseConfig:
                 raise bad(name, "must be >= 0")
         if self.lost_time <= 0:
             raise bad("lost_time", "must be > 0 (use inf to never terminate)")
-        for name in ("obs_pos_bound", "obs_vel_bound"):
+        for name in ("obs_pos_bound", "obs_vel_bound", "replay_speed_max"):
             if getattr(self, name) <= 0:
                 raise bad(name, "must be > 0")
+        if self.state_bytes() > STATE_BYTES_CAP:
+            raise ValueError(
+                f"invalid delay={self.delay!r}, delay_jitter={self.delay_jitter!r}, "
+                f"history_len={self.history_len!r}, episode_seconds={self.episode_seconds!r}, "
+                f"dt={self.dt!r}: a sub-env's state would take {self.state_bytes() / 2**20:.1f} MiB, "
+                f"more than the cap of {STATE_BYTES_CAP / 2**20:.0f} MiB"
+            )
 
         if not isinstance(self.scenario_options, Mapping):
             raise bad("scenario_options", "must be a mapping of option names to values")
@@ -320,11 +354,15 @@ class ChaseConfig:
         opts = scenarios.validate_options(self.scenario, self.scenario_options)
         object.__setattr__(self, "scenario_options", FrozenMap(opts))
         if self.prey_trajectory is not None:
-            track = scenarios.load_track(self.prey_trajectory, self.dt, field="prey_trajectory")
+            if self.scenario != "replay":
+                raise ValueError(
+                    f"invalid prey_trajectory with scenario={self.scenario!r}: a recorded track "
+                    "is replayed only with scenario='replay' (pass it, or drop prey_trajectory)"
+                )
+            track = scenarios.load_track(self.prey_trajectory, self.dt, field="prey_trajectory",
+                                         speed_max=self.replay_speed_max)
             object.__setattr__(self, "prey_trajectory", track)
-        elif self.scenario == "replay":
-            # A replay without a track is allowed only if every reset brings one.
-            pass
+        # scenario='replay' without a track is allowed if every reset brings one.
         # Last, when every field is valid: which path runs it (raises for an explicit
         # backend="numba" that cannot).
         backend = backends.resolve_backend(self.backend, backends.compiled_unsupported(self))
@@ -343,6 +381,20 @@ class ChaseConfig:
         if self.resolved_backend != "numba":
             return 1
         return self.threads if self.threads is not None else backends.default_threads()
+
+    def state_bytes(self) -> int:
+        """Upper bound of the bytes one sub-env's state holds [B] (capped by ``STATE_BYTES_CAP``).
+
+        Computed from float step counts, so that it is defined before the integer ones are. The
+        single env keeps the whole prey track (positions, velocities, FOV flags: 33 B a sample)
+        of ``n_preroll + n_steps + 3`` samples; wind adds 16 B a step; the measurement ring,
+        its copy and the observation scratch grow with ``history_len`` (at most 200 B a slot);
+        4 KiB covers the fixed-size rest (sensing block, scalars).
+        """
+        steps = self.episode_seconds / self.dt
+        samples = self.history_len + (self.delay + self.delay_jitter) / self.dt + steps + 3
+        wind = 16 * (steps + 1) if (self.wind_speed > 0 or self.gust_std > 0) else 0
+        return int(math.ceil(33 * samples + wind + 200 * self.history_len + 4096))
 
     @cached_property
     def n_delay(self) -> int:
