@@ -126,9 +126,11 @@ def test_state_bytes_bounds_the_state_it_caps():
 
     for kw in ({}, {"delay": 2.0, "delay_jitter": 0.5, "history_len": 40, "wind_speed": 3.0},
                {"dt": 0.01, "scenario": "evasive"}):
-        cfg = ChaseConfig.from_kwargs("hover", **kw)
+        cfg = ChaseConfig.from_kwargs("hover", backend="numpy", **kw)  # the larger layout
         used = sim.ChaseState(sim.Model(cfg), 1).nbytes()
         assert used <= cfg.state_bytes() < 3 * used
+        compiled = ChaseConfig.from_kwargs("hover", backend="numba", **kw)
+        assert sim.ChaseState(sim.Model(compiled), 1).nbytes() <= compiled.state_bytes()
     # The step caps alone stay well inside the byte cap: it only stops a huge history.
     longest = ChaseConfig.from_kwargs("hover", dt=0.01, episode_seconds=EPISODE_STEPS_CAP * 0.01,
                                       delay=EPISODE_STEPS_CAP * 0.01, wind_speed=1.0)
