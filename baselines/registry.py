@@ -5,13 +5,22 @@ A spec is one of
 * a controller name, ``paper``, ``naive``, ``kalman`` or ``orbit``, optionally with keyword
   arguments, ``NAME:key=value[,key=value...]`` (values parsed with ``yaml.safe_load``), e.g.
   ``paper:gamma=5`` or ``kalman:accel_noise=2``;
-* the path of a Stable-Baselines3 run directory (anything with a path separator, or an existing
-  path), loaded with ``train.agent.load_run(run_dir, env)`` and named ``learned:<directory>``.
+* the path of a run directory (anything with a path separator, or an existing path), loaded by
+  the first registered run loader that accepts it and named ``learned:<directory>``.
+
+Run loaders. This package does not know how learned runs are stored: packages that write runs
+register a loader with :func:`register_loader`. The project's ``train`` package registers
+``train.agent.load_run`` for Stable-Baselines3 run folders when it is imported, and declares
+the same registration as an entry point of the group :data:`LOADER_GROUP` (``pyproject.toml``),
+which this module loads the first time it meets a run directory. So ``baselines`` never imports
+``train``: ``train`` depends on ``baselines``, not the other way round.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from importlib import metadata
 from typing import Any
 
 import yaml
@@ -24,6 +33,78 @@ POLICIES: dict[str, type] = {
     "kalman": KalmanController,
     "orbit": OrbitController,
 }
+
+
+#: Entry-point group of run-loader plugins: each entry point is a callable, called without
+#: arguments, that registers its loaders with :func:`register_loader`.
+LOADER_GROUP = "uav_chase_env.run_loaders"
+
+#: ``(predicate, loader)`` pairs in registration order.
+_LOADERS: list[tuple[Callable[[str], bool], Callable[[str, Any], Any]]] = []
+#: Entry points of :data:`LOADER_GROUP` that failed to load, as ``"value (error)"`` strings.
+_PLUGIN_ERRORS: list[str] = []
+_plugins_loaded = False
+
+
+def register_loader(predicate: Callable[[str], bool], loader: Callable[[str, Any], Any]) -> None:
+    """Register ``loader`` for the run directories ``predicate`` accepts.
+
+    Registering the same pair again does nothing, so a plugin may register on import and again
+    when its entry point is called.
+
+    Args:
+        predicate: ``predicate(run_dir) -> bool``: whether ``loader`` reads this directory.
+        loader: ``loader(run_dir, env) -> policy`` with SB3's ``predict``; raises
+            ``ValueError`` for a missing or corrupt run.
+
+    Raises:
+        ValueError: if ``predicate`` or ``loader`` is not callable.
+    """
+    for name, fn in (("predicate", predicate), ("loader", loader)):
+        if not callable(fn):
+            raise ValueError(f"invalid {name}={fn!r}: must be callable")
+    if (predicate, loader) not in _LOADERS:
+        _LOADERS.append((predicate, loader))
+
+
+def _load_plugins() -> None:
+    """Call the entry points of :data:`LOADER_GROUP` once (they register their loaders)."""
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    for ep in metadata.entry_points(group=LOADER_GROUP):
+        try:
+            hook = ep.load()
+        except ImportError as exc:  # the plugin's package or one of its dependencies is missing
+            _PLUGIN_ERRORS.append(f"{ep.value} ({exc})")
+            continue
+        hook()
+
+
+def _load_run(spec: str, env: Any) -> Any:
+    """The policy of the run directory ``spec``, from the first registered loader accepting it."""
+    _load_plugins()
+    if not _LOADERS:
+        why = f"; entry points that failed: {', '.join(_PLUGIN_ERRORS)}" if _PLUGIN_ERRORS else ""
+        raise ValueError(
+            f"policy {spec!r}: no loader for learned runs is registered{why}. Learned runs need "
+            "the project's `train` package and its extra (pip install -e '.[train]'; it "
+            f"registers through the entry-point group {LOADER_GROUP!r})"
+        )
+    for predicate, loader in _LOADERS:
+        if predicate(spec):
+            try:
+                return loader(spec, env)
+            except ImportError as exc:
+                raise ValueError(
+                    f"policy {spec!r}: cannot load learned runs ({exc}); install the train extra "
+                    "(pip install -e '.[train]')"
+                ) from None
+    raise ValueError(
+        f"policy {spec!r}: no registered run loader reads this directory (a run folder of "
+        "train.train holds config.yml and model.zip)"
+    )
 
 
 def is_run_path(spec: str) -> bool:
@@ -82,11 +163,7 @@ def make_policy(spec: str, env: Any) -> Any:
     if is_run_path(spec):
         if not os.path.isdir(spec):
             raise ValueError(f"policy {spec!r}: no such run directory")
-        try:
-            from train import agent
-        except ImportError as exc:
-            raise ValueError(f"policy {spec!r}: cannot load learned runs ({exc})") from None
-        return agent.load_run(spec, env)
+        return _load_run(spec, env)
     name, _, args = spec.partition(":")
     cls = POLICIES.get(name)
     if cls is None:

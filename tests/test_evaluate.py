@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import types
 
 import gymnasium as gym
 import numpy as np
@@ -78,7 +77,9 @@ def test_json_structure_and_byte_identical_reruns(tmp_path, capsys):
     assert "steps_per_second" not in out1.read_text()
 
 
-def test_a_learned_run_is_loaded_through_train_agent_and_named_by_its_folder(tmp_path, monkeypatch):
+def test_a_learned_run_is_loaded_by_the_registered_loader_and_named_by_its_folder(tmp_path, monkeypatch):
+    from baselines import registry
+
     run = tmp_path / "HoverChase-v0"
     run.mkdir()
     calls = []
@@ -87,13 +88,10 @@ def test_a_learned_run_is_loaded_through_train_agent_and_named_by_its_folder(tmp
         calls.append(str(run_dir))
         return PaperController(env)  # stands in for the learned policy: same predict()
 
-    fake = types.SimpleNamespace(load_run=load_run)
-    monkeypatch.setitem(sys.modules, "train.agent", fake)
-    # `from train import agent` reads the package attribute once train.agent has been imported
-    # (by another test), so replace that too.
-    import train
-
-    monkeypatch.setattr(train, "agent", fake, raising=False)
+    # Only this loader, and no entry points: the registry must use what is registered.
+    monkeypatch.setattr(registry, "_LOADERS", [])
+    monkeypatch.setattr(registry, "_plugins_loaded", True)
+    registry.register_loader(lambda d: d == str(run), load_run)
     res = evaluate_policies("HoverChase-v0", ["paper", str(run)], 2, 0, SHORT, progress=False)
     assert calls == [str(run)]
     assert list(res["policies"]) == ["paper", "learned:HoverChase-v0"]

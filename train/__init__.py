@@ -2,8 +2,10 @@
 
 * ``python -m train.train``: train PPO / SAC / TD3 (hyperparameters in ``train/hyperparams``);
 * ``python -m train.enjoy``: watch or record a trained agent;
-* :func:`train.agent.load_run`: a run folder as an SB3-style policy (used by
-  ``baselines.evaluate``).
+* :func:`train.agent.load_run`: a run folder as an SB3-style policy. Importing ``train``
+  registers it with :func:`baselines.registry.register_loader`, and the entry point
+  ``uav_chase_env.run_loaders: sb3`` (``pyproject.toml``) makes ``baselines.evaluate`` do the same
+  without importing ``train`` itself.
 
 Importing this package is cheap: Stable-Baselines3 and torch are imported by the submodules
 that need them.
@@ -13,13 +15,25 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["load_run", "LearnedPolicy"]
+__all__ = ["load_run", "LearnedPolicy", "register_run_loader"]
+
+
+def register_run_loader() -> None:
+    """Register :func:`train.agent.load_run` for run folders with ``baselines.registry``
+    (idempotent; also the ``uav_chase_env.run_loaders`` entry point)."""
+    from baselines import registry
+    from train import agent, rundir
+
+    registry.register_loader(rundir.is_run_dir, agent.load_run)
 
 
 def __getattr__(name: str) -> Any:
     # Lazy: ``import train`` must not pull in torch.
-    if name in __all__:
+    if name in ("load_run", "LearnedPolicy"):
         from train import agent
 
         return getattr(agent, name)
     raise AttributeError(f"module 'train' has no attribute {name!r}")
+
+
+register_run_loader()
