@@ -36,7 +36,7 @@ import numpy as np
 import uav_chase_env  # noqa: F401  (registers the ids)
 from baselines.cli import ArgumentParser, positive_int
 from baselines.policies import PaperController
-from baselines.policies.estimation import FIR_WEIGHTS, paper_estimate
+from baselines.policies.estimation import fir_noise_gain, paper_estimate
 
 CHASERS = {
     "hover": ("uav_chase_env/HoverChase-v0", "fig2_hover_chase.png", "fig3_hover_altitude.png"),
@@ -108,9 +108,7 @@ def fir_noise(dt: float, vel_noise_var: float, seed: int, history_len: int = 8) 
     route and the measured velocities do not depend on the chaser, so the difference is the
     filtered noise alone).
     """
-    c = FIR_WEIGHTS
-    coef = np.r_[c[0], c[1:] - c[:-1], -c[-1]]
-    theory = math.sqrt(vel_noise_var) / dt * float(np.sqrt(np.sum(coef**2)))
+    theory = math.sqrt(vel_noise_var * fir_noise_gain()) / dt
     kw = {"dt": dt, "pos_noise_var": 0.0, "history_len": history_len}
     noisy = run_chase("uav_chase_env/HoverChase-v0", seed, {**kw, "vel_noise_var": vel_noise_var})
     clean = run_chase("uav_chase_env/HoverChase-v0", seed, {**kw, "vel_noise_var": 0.0})

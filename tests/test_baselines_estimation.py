@@ -41,6 +41,21 @@ def test_fir_is_equation_9_on_regular_samples():
     np.testing.assert_allclose(got[0], want, rtol=1e-12)
 
 
+def test_fir_noise_gain_is_the_variance_amplification_of_equation_9():
+    # The taps reproduce eq. (9) on any samples, and white velocity noise of variance s^2 comes
+    # out with variance G s^2 / T^2 (Monte Carlo, 200k draws: relative error ~0.3 %).
+    h = estimation.fir_taps()
+    np.testing.assert_allclose(h * 32, [17, -9, -4, -2, -1, -1])
+    assert estimation.fir_noise_gain() == pytest.approx(392 / 1024, rel=1e-15)
+    rng = np.random.default_rng(3)
+    s2, n = 5.0, 200_000
+    v = rng.normal(scale=np.sqrt(s2), size=(n, 6, 2))
+    age = np.broadcast_to(0.5 + T * np.arange(6), (n, 6))
+    got, _ = estimation.fir_acceleration(v, age, np.ones((n, 6), dtype=bool))
+    np.testing.assert_allclose(got, np.einsum("k,nkd->nd", h, v) / T, rtol=1e-9, atol=1e-9)
+    assert got.var(axis=0).mean() == pytest.approx(estimation.fir_noise_gain() * s2 / T**2, rel=0.02)
+
+
 def test_fir_renormalises_over_missing_measurements_and_reports_none():
     age = (0.5 + T * np.arange(6))[None].repeat(2, 0)
     a = np.array([1.5, -2.0])

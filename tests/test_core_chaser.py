@@ -31,7 +31,7 @@ def test_hover_step_is_eq2_inside_envelope():
             assert vel[0, axis] == pytest.approx(v, abs=1e-9)
 
 
-def test_eq2_eigenvalue_modulus_matches_design():
+def test_eq2_eigenvalue_modulus_matches_docs_model():
     T, tx, tv = 0.1, 0.25, 0.5
     A = np.array([[1.0, T], [-T / (tx * tv), 1.0 - T / tv]])
     rho = max(abs(np.linalg.eigvals(A)))

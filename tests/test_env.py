@@ -205,7 +205,8 @@ def test_waypoint_action_helpers(env_id):
 
 def test_zero_delay_noise_free_tracking_converges_at_eigenvalue_rate():
     """Law (7) with the true state (zero delay, no noise): the planar error obeys the linear
-    error system of DESIGN.md exactly and decays at |lambda| = 0.938 per step."""
+    error system of docs/model.md ("Closed-loop error and its eigenvalues") exactly and decays
+    at |lambda| = 0.938 per step."""
     T, tx, tv = 0.1, 0.25, 0.5
     t = np.arange(500) * T
     track = np.stack([12.0 * t, 4.0 * t], 1)  # constant velocity (12, 4) m/s

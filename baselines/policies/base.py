@@ -103,8 +103,9 @@ def tracking_waypoint(
     ``(T/(tau_x tau_v)) x_ref = (T/(tau_x tau_v)) x_p + (T/tau_v) v_p + T a_p``, i.e. iff
     ``x_ref = x_p + tau_x v_p + tau_x tau_v a_p``. Substituting it into (6) leaves
     ``dx(k+1) = dx + T dv``, ``dv(k+1) = -(T/(tau_x tau_v)) dx + (1 - T/tau_v) dv``: exponential
-    tracking (see ``shared/DESIGN.md``). The printed (7) in the extracted paper text carries the
-    factors of (6) and does not cancel them; this is the derived law.
+    tracking (``docs/model.md``, "Tracking law (7), derived" and "Closed-loop error and its
+    eigenvalues"). The printed (7) keeps the coefficients of (6) on ``x_p`` and ``v_p`` and does
+    not cancel them; this is the derived law.
     """
     return pos + tau_x * vel + (tau_x * tau_v) * acc
 

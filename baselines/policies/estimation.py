@@ -38,6 +38,26 @@ from uav_chase_env.core import observation
 FIR_WEIGHTS = np.array([17.0, 8.0, 4.0, 2.0, 1.0]) / 32.0
 
 
+def fir_taps(weights: np.ndarray = FIR_WEIGHTS) -> np.ndarray:
+    """Eq. (9) as a filter of the velocity samples: ``T a_hat = sum_k h_k v_meas(j - k)``.
+
+    Each sample enters two neighbouring differences with opposite signs, so
+    ``h = (c_1, c_2 - c_1, ..., c_m - c_{m-1}, -c_m)`` (``m + 1`` taps, summing to 0: a constant
+    velocity gives no acceleration).
+    """
+    c = np.asarray(weights, dtype=np.float64)
+    return np.r_[c[0], c[1:] - c[:-1], -c[-1]]
+
+
+def fir_noise_gain(weights: np.ndarray = FIR_WEIGHTS) -> float:
+    """Variance amplification ``G = sum_k h_k^2`` of eq. (9) (dimensionless).
+
+    With independent velocity noise of variance ``s^2`` per axis and sample, the estimate's
+    noise has variance ``G s^2 / T^2`` per axis: its standard deviation grows as ``1 / T``.
+    """
+    return float(np.sum(fir_taps(weights) ** 2))
+
+
 def measurement_slots(obs: np.ndarray, history_len: int) -> dict[str, np.ndarray]:
     """Split observations ``(N, D)`` into the measurement slot arrays (newest delivery first).
 

@@ -22,8 +22,8 @@ class PaperController(ChasePolicy):
        constant (:func:`~baselines.policies.estimation.predict_over_delay`), the estimate of the
        prey's current position and velocity;
     3. the corrected law (7), ``x_ref = x_p + tau_x v_p + tau_x tau_v a_p``
-       (:func:`~baselines.policies.base.tracking_waypoint`; derivation in ``shared/DESIGN.md``:
-       the printed (7) is garbled), on the estimates;
+       (:func:`~baselines.policies.base.tracking_waypoint`; derivation in ``docs/model.md``,
+       "Tracking law (7), derived": the printed (7) is garbled), on the estimates;
     4. the altitude law (12) on the ESTIMATED planar error with gain ``gamma``
        (:class:`~baselines.policies.base.AltitudeLaw`).
 

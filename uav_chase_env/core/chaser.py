@@ -14,8 +14,8 @@ rearranged. Then the envelope of Section V: |u| <= a_max (3-D), horizontal speed
 |v_z| <= climb_rate_max and the altitude band. Inside the envelope the response is exactly (2).
 
 Fixed-wing chaser. Model (2) with a minimum-speed clamp is not an aircraft (it can stall the
-velocity loop and diverge into huge loops; DESIGN.md, "Known traps"), so the fixed wing is a
-coordinated-turn autopilot that can really loiter:
+velocity loop and diverge into huge loops; ``docs/model.md``, "Fixed-wing chaser: the
+autopilot"), so the fixed wing is a coordinated-turn autopilot that can really loiter:
 
 * airspeed V held in [speed_min, speed_max]; its set point is the position loop of (2) along
   the flight path (thrust acts along it), ``V_cmd = (x_ref - x) . (cos psi, sin psi) / tau_x``,
