@@ -5,7 +5,7 @@ Seed ranges (kept disjoint so held-out results are never seen in training or mod
 * training: sub-env ``i`` of a run with ``--seed S`` is seeded ``S + i`` (a resumed run takes the
   next block, ``S + k * n_envs + i``); all training seeds must lie in ``[0, TRAIN_SEED_END)``;
 * model selection (EvalCallback, ``eval.json``): seeds ``EVAL_SEED_START + j``, j < episodes;
-* held-out comparison (README tables): ``baselines.evaluate --seed HELDOUT_SEED_START``, i.e.
+* held-out comparison (docs/results.md): ``baselines.evaluate --seed HELDOUT_SEED_START``, i.e.
   seeds in ``[HELDOUT_SEED_START, EVAL_SEED_START)``.
 """
 
