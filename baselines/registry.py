@@ -76,7 +76,7 @@ def _load_plugins() -> None:
     for ep in metadata.entry_points(group=LOADER_GROUP):
         try:
             hook = ep.load()
-        except ImportError as exc:  # the plugin's package or one of its dependencies is missing
+        except (ImportError, AttributeError) as exc:  # its package, a dependency or the hook is missing
             _PLUGIN_ERRORS.append(f"{ep.value} ({exc})")
             continue
         hook()

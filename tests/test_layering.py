@@ -86,10 +86,11 @@ def test_without_train_the_error_names_the_missing_package(monkeypatch, tmp_path
         registry.make_policy(str(tmp_path), None)
 
 
-def test_a_plugin_that_fails_to_import_is_named(monkeypatch, tmp_path):
-    broken = metadata.EntryPoint("sb3", "no_such_plugin_pkg:register", registry.LOADER_GROUP)
+@pytest.mark.parametrize("value", ["no_such_plugin_pkg:register", "baselines:no_such_hook"])
+def test_a_plugin_that_fails_to_load_is_named(monkeypatch, tmp_path, value):
+    broken = metadata.EntryPoint("sb3", value, registry.LOADER_GROUP)
     _no_plugins(monkeypatch, [broken])
-    with pytest.raises(ValueError, match="no_such_plugin_pkg:register"):
+    with pytest.raises(ValueError, match=value):
         registry.make_policy(str(tmp_path), None)
 
 
