@@ -161,8 +161,8 @@ def make_policy(spec: str, env: Any) -> Any:
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"invalid policy spec {spec!r}: expected a name or a run directory")
     if is_run_path(spec):
-        if not os.path.isdir(spec):
-            raise ValueError(f"policy {spec!r}: no such run directory")
+        if not os.path.exists(spec):
+            raise ValueError(f"policy {spec!r}: no such run directory or model file")
         return _load_run(spec, env)
     name, _, args = spec.partition(":")
     cls = POLICIES.get(name)

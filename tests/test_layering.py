@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import ast
+import os
 import subprocess
 import sys
 import tomllib
@@ -61,9 +62,9 @@ def test_the_entry_point_declared_in_pyproject_registers_train_s_loader(monkeypa
     hook()
     hook()  # idempotent
 
-    from train import agent, rundir
+    from train import agent
 
-    assert registry._LOADERS == [(rundir.is_run_dir, agent.load_run)]
+    assert registry._LOADERS == [(os.path.exists, agent.load_run)]
 
 
 def test_register_loader_rejects_what_it_cannot_call():

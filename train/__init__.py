@@ -13,18 +13,23 @@ that need them.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 __all__ = ["load_run", "LearnedPolicy", "register_run_loader"]
 
 
 def register_run_loader() -> None:
-    """Register :func:`train.agent.load_run` for run folders with ``baselines.registry``
-    (idempotent; also the ``uav_chase_env.run_loaders`` entry point)."""
-    from baselines import registry
-    from train import agent, rundir
+    """Register :func:`train.agent.load_run` for learned agents with ``baselines.registry``
+    (idempotent; also the ``uav_chase_env.run_loaders`` entry point).
 
-    registry.register_loader(rundir.is_run_dir, agent.load_run)
+    It takes any existing path: it is the project's loader of learned agents, and its errors
+    name what a folder lacks (``config.yml``, ``model.zip``, ...).
+    """
+    from baselines import registry
+    from train import agent
+
+    registry.register_loader(os.path.exists, agent.load_run)
 
 
 def __getattr__(name: str) -> Any:

@@ -39,13 +39,6 @@ CHECKPOINTS = "checkpoints"
 TENSORBOARD = "tb"
 
 
-def is_run_dir(path: str | Path) -> bool:
-    """Whether ``path`` looks like a run folder: a directory holding ``config.yml`` or
-    ``model.zip`` (:func:`train.agent.load_run` names whatever else is missing)."""
-    p = Path(path)
-    return (p / CONFIG).is_file() or (p / MODEL).is_file()
-
-
 def default_run_dir(algo: str, env_short: str, seed: int, root: str | Path = "runs") -> Path:
     """``runs/<algo>_<env>_<seed>_<timestamp>``."""
     stamp = time.strftime("%Y%m%d-%H%M%S")

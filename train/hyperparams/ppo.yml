@@ -19,7 +19,7 @@ HoverChase-v0:
   ent_coef: 0.0
   clip_range: 0.2
   max_grad_norm: 0.5
-  # Small initial action noise (std 0.135 of the 50 m offset range): the reward asks for precise tracking.
+  # Small initial action noise (std 0.135 of the 50 m offset range): precise tracking is the task.
   policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.0}
 
 FixedWingChase-v0:
