@@ -11,7 +11,7 @@ Every grid point (the product of the ``--grid`` value lists, each value parsed a
 :func:`baselines.evaluate.evaluate_policies` in each ``--settings`` entry (``default``, or env
 kwargs ``key=value[,key=value...]``). The table is sorted by the mean over the settings of the
 in-view fraction. The seeds ``S .. S + N - 1`` must be training seeds (below
-``train.common.TRAIN_SEED_END``): the held-out seeds stay unseen until the final comparison.
+``baselines.seeds.TRAIN_SEED_END``): the held-out seeds stay unseen until the final comparison.
 
 Bad input exits with status 2 and one ``error: ...`` line on stderr.
 """
@@ -29,7 +29,7 @@ import numpy as np
 from baselines.cli import ArgumentParser, positive_int
 from baselines.evaluate import evaluate_policies
 from baselines.registry import parse_assignments
-from train.common import TRAIN_SEED_END
+from baselines.seeds import TRAIN_SEED_END
 
 DEFAULT_SETTING = "default"
 

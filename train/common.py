@@ -16,13 +16,12 @@ from typing import Any
 
 import yaml
 
+# The seed ranges live with the evaluation code (re-exported here for train's modules).
+from baselines.seeds import EVAL_SEED_START, HELDOUT_SEED_START, TRAIN_SEED_END  # noqa: F401
+
 ALGOS = ("ppo", "sac", "td3")
 OFF_POLICY = ("sac", "td3")
 NAMESPACE = "uav_chase_env/"
-
-TRAIN_SEED_END = 1000
-HELDOUT_SEED_START = 1000
-EVAL_SEED_START = 10_000
 
 
 def algo_class(algo: str):
