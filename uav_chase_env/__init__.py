@@ -6,16 +6,19 @@ Importing the package registers (idempotently) the Gymnasium ids
   Fregene (ACC 2008);
 * ``uav_chase_env/FixedWingChase-v0``: fixed-wing chaser with a minimum airspeed (a loitering
   coordinated-turn autopilot).
+
+A process that never imports the package (a spawned worker, Ray) can name an env as
+``"uav_chase_env:uav_chase_env/HoverChase-v0"``: Gymnasium imports the module before the id.
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
-from uav_chase_env.config import ChaseConfig
+from uav_chase_env.config import ChaseConfig, ConfigError
 from uav_chase_env.envs import UAVChaseEnv, UAVChaseVectorEnv
 
-__all__ = ["ChaseConfig", "UAVChaseEnv", "UAVChaseVectorEnv", "ENV_IDS", "register_envs"]
+__all__ = ["ChaseConfig", "ConfigError", "UAVChaseEnv", "UAVChaseVectorEnv", "ENV_IDS", "register_envs"]
 __version__ = "0.1.0"
 
 #: Steps in the paper's 40 s chase at the default dt = 0.1 s.

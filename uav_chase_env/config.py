@@ -3,7 +3,10 @@
 Every keyword argument of ``gymnasium.make("uav_chase_env/HoverChase-v0", **kwargs)`` is a field of
 :class:`ChaseConfig`. Defaults are the paper's Section V values (Ariyur & Fregene, ACC 2008) where
 the paper gives one, and documented choices where it does not (``dt``, ``delay``, the road map,
-initial states, the reward). Unknown keys and invalid values raise ``ValueError`` naming the field.
+initial states, the reward). Unknown keys and invalid values raise :class:`ConfigError` naming the
+field: a ``ValueError`` that is also a ``TypeError``, so wrappers that probe optional constructor
+keywords and catch Python's ``TypeError`` for an unexpected keyword (torchrl's ``GymEnv`` tries
+``frameskip=``) fall back cleanly.
 """
 
 from __future__ import annotations
@@ -27,6 +30,10 @@ REWARD_TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 #: centre of the footprint so it keeps margin against the delay; ``altitude`` prefers low flight
 #: (image resolution falls with altitude, and the paper keeps z near its start); ``smoothness``
 #: penalises jumps of the waypoint command that a real autopilot would not enjoy.
+class ConfigError(ValueError, TypeError):
+    """A bad configuration field: unknown (as Python's ``TypeError`` for a keyword) or invalid."""
+
+
 class FrozenMap(Mapping):
     """A read-only, picklable mapping (``types.MappingProxyType`` cannot be pickled)."""
 
@@ -172,12 +179,15 @@ class ChaseConfig:
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(kwargs) - names)
         if unknown:
-            raise ValueError(
+            # The parenthesis is Python's own wording for an unknown keyword, which callers that
+            # probe optional keywords (torchrl) match on.
+            raise ConfigError(
                 f"unknown configuration field(s) {', '.join(map(repr, unknown))}; "
-                f"valid fields are: {', '.join(sorted(names))}"
+                f"valid fields are: {', '.join(sorted(names))} "
+                f"(got an unexpected keyword argument {unknown[0]!r})"
             )
         if airframe not in AIRFRAMES:
-            raise ValueError(f"airframe must be one of {AIRFRAMES}, got {airframe!r}")
+            raise ConfigError(f"airframe must be one of {AIRFRAMES}, got {airframe!r}")
         values: dict[str, Any] = dict(_AIRFRAME_DEFAULTS[airframe])
         values.update(kwargs)
         return cls(airframe=airframe, **values)
@@ -187,7 +197,8 @@ class ChaseConfig:
         names = {f.name for f in dataclasses.fields(self)}
         unknown = sorted(set(changes) - names)
         if unknown:
-            raise ValueError(f"unknown configuration field(s) {', '.join(map(repr, unknown))}")
+            raise ConfigError(f"unknown configuration field(s) {', '.join(map(repr, unknown))} "
+                              f"(got an unexpected keyword argument {unknown[0]!r})")
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
@@ -204,8 +215,8 @@ class ChaseConfig:
 
     # ------------------------------------------------------------------ validation
     def __post_init__(self) -> None:
-        def bad(name: str, why: str) -> ValueError:
-            return ValueError(f"invalid {name}={getattr(self, name)!r}: {why}")
+        def bad(name: str, why: str) -> ConfigError:
+            return ConfigError(f"invalid {name}={getattr(self, name)!r}: {why}")
 
         floats = [
             f.name for f in dataclasses.fields(self) if f.type in ("float", float)
