@@ -5,8 +5,10 @@ A spec is one of
 * a controller name, ``paper``, ``naive``, ``kalman`` or ``orbit``, optionally with keyword
   arguments, ``NAME:key=value[,key=value...]`` (values parsed with ``yaml.safe_load``), e.g.
   ``paper:gamma=5`` or ``kalman:accel_noise=2``;
-* the path of a Stable-Baselines3 run directory (anything with a path separator, or an existing
-  path), loaded with ``train.agent.load_run(run_dir, env)`` and named ``learned:<directory>``.
+* the path of a trained agent (anything with a path separator, or an existing path): a
+  ``train.train`` run directory, an rl-baselines3-zoo run folder ``logs/<algo>/<env>_<N>/`` (or a
+  model zip in it), or a bare SB3 ``model.zip`` (raw observations: a warning says so), loaded
+  with ``train.agent.load_agent(path, env)`` and named ``learned:<name>``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import Any
 import yaml
 
 from baselines.policies import KalmanController, NaiveController, OrbitController, PaperController
+from uav_chase_env import ENV_IDS
 
 POLICIES: dict[str, type] = {
     "paper": PaperController,
@@ -80,13 +83,15 @@ def make_policy(spec: str, env: Any) -> Any:
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"invalid policy spec {spec!r}: expected a name or a run directory")
     if is_run_path(spec):
-        if not os.path.isdir(spec):
-            raise ValueError(f"policy {spec!r}: no such run directory")
+        if not os.path.exists(spec):
+            raise ValueError(f"policy {spec!r}: no such run directory or model file")
         try:
             from train import agent
         except ImportError as exc:
             raise ValueError(f"policy {spec!r}: cannot load learned runs ({exc})") from None
-        return agent.load_run(spec, env)
+        spec_env = getattr(getattr(env, "unwrapped", env), "spec", None) or getattr(env, "spec", None)
+        env_id = getattr(spec_env, "id", None)
+        return agent.load_agent(spec, env, env_id=env_id if env_id in ENV_IDS else None)
     name, _, args = spec.partition(":")
     cls = POLICIES.get(name)
     if cls is None:

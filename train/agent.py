@@ -1,12 +1,15 @@
-"""A trained run as an SB3-style policy on raw observations: :func:`load_run`.
+"""A trained agent as an SB3-style policy on raw observations: :func:`load_run`, :func:`load_agent`.
 
-``baselines.evaluate`` passes run folders (``RUN_DIR`` or ``train/pretrained/<id>``) here, so
-learned agents are evaluated with exactly the seeds and metrics of the classical controllers.
+``baselines.evaluate`` and ``train.enjoy`` pass run folders (``RUN_DIR``, ``train/pretrained/<id>``,
+an rl-baselines3-zoo ``logs/<algo>/<env>_<N>/``) or a bare ``model.zip`` here, so learned agents are
+evaluated with exactly the seeds and metrics of the classical controllers. Recurrent policies
+(``recurrent_ppo``) carry their LSTM state through ``predict(obs, state, episode_start)``.
 """
 
 from __future__ import annotations
 
 import pickle
+import sys
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -14,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from train import rundir
-from train.common import algo_class, resolve_env_id
+from train.common import RECURRENT, algo_class, resolve_env_id
 
 
 class LearnedPolicy:
@@ -25,9 +28,11 @@ class LearnedPolicy:
     returns the model's action ``(3,)`` / ``(N, 3)`` in ``[-1, 1]``.
 
     Attributes:
-        model: the SB3 algorithm (``PPO`` / ``SAC`` / ``TD3``).
-        config: the run's ``config.yml``.
-        run_dir: the folder it was loaded from.
+        model: the SB3 / sb3-contrib algorithm (one of ``train.common.ALGOS``).
+        config: the run's ``config.yml`` (for other sources, its ``algo``, ``env``, ``env_kwargs``,
+            ``normalize`` and ``source``).
+        run_dir: the folder (or model zip) it was loaded from.
+        recurrent: whether ``predict`` carries a state (pass it back, with ``episode_start``).
         name: ``"<algo>:<folder name>"``, for tables.
     """
 
@@ -38,6 +43,7 @@ class LearnedPolicy:
         self.run_dir = Path(run_dir)
         self.name = f"{config['algo']}:{self.run_dir.name}"
         self.obs_dim = int(np.prod(model.observation_space.shape))
+        self.recurrent = config["algo"] in RECURRENT
         if obs_rms is not None:
             self._mean = np.asarray(obs_rms.mean, dtype=np.float64)
             self._scale = 1.0 / np.sqrt(np.asarray(obs_rms.var, dtype=np.float64) + epsilon)
@@ -120,12 +126,53 @@ def load_run(run_dir: str | Path, env=None) -> LearnedPolicy:
     model_path = d / rundir.MODEL
     if not model_path.is_file():
         raise ValueError(f"{model_path} does not exist (the run saved no model)")
-    vn = None
-    vn_path = d / rundir.VECNORM
+    vn_path = None
     if cfg.get("normalize", True) is not False:
+        vn_path = d / rundir.VECNORM
         if not vn_path.is_file():
             raise ValueError(f"{vn_path} does not exist (the run was trained with VecNormalize)")
-        vn = _load_vecnormalize(vn_path)
+    return _policy(model_path, vn_path, cfg, d, env)
+
+
+def load_agent(path: str | Path, env=None, env_id: str | None = None) -> LearnedPolicy:
+    """Load any trained agent as a policy: a project run folder, an rl-baselines3-zoo run folder
+    (``logs/<algo>/<env>_<N>/``, or a model zip inside one; :mod:`train.zoo_run`), or a bare
+    SB3 ``model.zip``.
+
+    A bare model has no normalisation statistics: it sees raw observations, and a ``warning:``
+    line on stderr says so.
+
+    Args:
+        path: the folder or zip.
+        env: optional env the policy will act in (observation size checked).
+        env_id: the env of a bare model (it records none); ignored for folders, which record theirs.
+
+    Raises:
+        ValueError: missing or corrupt files (named), or a model that does not fit ``env``.
+    """
+    from train import zoo_run
+
+    p = Path(path)
+    if not p.exists():
+        raise ValueError(f"{p} does not exist (expected a run folder or a model zip)")
+    if p.is_dir() and (p / rundir.CONFIG).is_file() and not zoo_run.is_zoo_run(p):
+        return load_run(p, env)
+    if zoo_run.is_zoo_run(p):
+        run = zoo_run.find_zoo_run(p)
+        return _policy(run.model, run.vecnormalize, run.config, p, env)
+    if p.is_dir():
+        raise ValueError(f"{p} is neither a train.train run ({rundir.CONFIG}) nor an rl-baselines3-zoo run")
+    algo = zoo_run.detect_algo(p)
+    print(f"warning: {p} is a bare model file: no VecNormalize statistics, so the model sees raw "
+          "observations (right only if it was trained without normalisation)", file=sys.stderr)
+    cfg = {"algo": algo, "env": resolve_env_id(env_id)[0] if env_id else None, "env_kwargs": {},
+           "normalize": False, "source": "model.zip"}
+    return _policy(p, None, cfg, p, env)
+
+
+def _policy(model_path: Path, vn_path: Path | None, cfg: dict[str, Any], where: Path, env) -> LearnedPolicy:
+    """A :class:`LearnedPolicy` from a model zip and optional statistics, checked against ``env``."""
+    vn = None if vn_path is None else _load_vecnormalize(vn_path)
     model = _load_model(model_path, cfg["algo"])
     dim = int(np.prod(model.observation_space.shape))
     if vn is not None and np.shape(vn.obs_rms.mean) != (dim,):
@@ -133,17 +180,18 @@ def load_run(run_dir: str | Path, env=None) -> LearnedPolicy:
                          f"{np.shape(vn.obs_rms.mean)}, model observations ({dim},)")
     env_dim = _space_dim(env)
     if env_dim is not None and env_dim != dim:
-        raise ValueError(f"{d}: the model expects {dim}-dim observations but the env gives {env_dim} "
+        raise ValueError(f"{where}: the model expects {dim}-dim observations but the env gives {env_dim} "
                          f"(trained with env_kwargs {cfg.get('env_kwargs')})")
-    if env is not None:
+    if env is not None and cfg.get("env"):
         spec = getattr(getattr(env, "unwrapped", env), "spec", None) or getattr(env, "spec", None)
         if spec is not None and getattr(spec, "id", None):
             try:
                 if resolve_env_id(spec.id)[0] != resolve_env_id(cfg["env"])[0]:
                     import warnings
 
-                    warnings.warn(f"{d} was trained on {cfg['env']} but is run on {spec.id}", stacklevel=2)
+                    warnings.warn(f"{where} was trained on {cfg['env']} but is run on {spec.id}",
+                                  stacklevel=3)
             except ValueError:
                 pass
-    return LearnedPolicy(model, cfg, d, None if vn is None else vn.obs_rms,
+    return LearnedPolicy(model, cfg, where, None if vn is None else vn.obs_rms,
                          getattr(vn, "clip_obs", 10.0), getattr(vn, "epsilon", 1e-8))

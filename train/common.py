@@ -16,8 +16,12 @@ from typing import Any
 
 import yaml
 
-ALGOS = ("ppo", "sac", "td3")
-OFF_POLICY = ("sac", "td3")
+ALGOS = ("ppo", "sac", "td3", "a2c", "tqc", "crossq", "recurrent_ppo")
+OFF_POLICY = ("sac", "td3", "tqc", "crossq")
+#: Algorithms whose policy carries a recurrent state (``predict(obs, state, episode_start)``).
+RECURRENT = ("recurrent_ppo",)
+#: rl-baselines3-zoo's names where they differ from ours (``--algo ppo_lstm``).
+ZOO_NAMES = {"recurrent_ppo": "ppo_lstm"}
 NAMESPACE = "uav_chase_env/"
 
 TRAIN_SEED_END = 1000
@@ -26,12 +30,25 @@ EVAL_SEED_START = 10_000
 
 
 def algo_class(algo: str):
-    """The Stable-Baselines3 class of ``algo`` (``ppo``, ``sac`` or ``td3``)."""
+    """The Stable-Baselines3 (or sb3-contrib) class of ``algo``, one of :data:`ALGOS`."""
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
     import stable_baselines3 as sb3
 
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    if algo in ("tqc", "crossq", "recurrent_ppo"):
+        import sb3_contrib
+
+        return {"tqc": sb3_contrib.TQC, "crossq": sb3_contrib.CrossQ,
+                "recurrent_ppo": sb3_contrib.RecurrentPPO}[algo]
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "a2c": sb3.A2C}[algo]
+
+
+def from_zoo_algo(name: str) -> str:
+    """Our name of rl-baselines3-zoo's algorithm ``name`` (``ppo_lstm`` -> ``recurrent_ppo``)."""
+    ours = {v: k for k, v in ZOO_NAMES.items()}.get(name, name)
+    if ours not in ALGOS:
+        raise ValueError(f"unsupported algorithm {name!r}; choose one of {', '.join(ALGOS)}")
+    return ours
 
 
 def resolve_env_id(env: str) -> tuple[str, str]:

@@ -2,8 +2,12 @@
 
 Usage::
 
-    python -m train.enjoy RUN_DIR [--episodes N] [--record out.mp4|out.gif] [--seed S]
-        [--env-kwargs key=value ...] [--frame-skip K]
+    python -m train.enjoy RUN_DIR|ZOO_RUN|MODEL.zip [--env ID] [--episodes N] [--record out.mp4|out.gif]
+        [--seed S] [--env-kwargs key=value ...] [--frame-skip K]
+
+``RUN_DIR`` is a ``train.train`` run, an rl-baselines3-zoo run folder (``logs/<algo>/<env>_<N>/``)
+or a bare SB3 model zip (no normalisation statistics; ``--env`` names its env). Recurrent
+policies get their LSTM state back each step and a fresh one each episode.
 
 Without ``--record`` it opens a window (``render_mode="human"``) when a display is available and
 otherwise just runs headless and prints the episode statistics. With ``--record`` it renders
@@ -29,7 +33,9 @@ RECORD_SUFFIXES = (".mp4", ".gif")
 
 def build_parser() -> argparse.ArgumentParser:
     p = ArgumentParser(prog="python -m train.enjoy", description="Watch or record a trained agent.")
-    p.add_argument("run_dir", help="run folder (model.zip, vecnormalize.pkl, config.yml)")
+    p.add_argument("run_dir", help="run folder (model.zip, vecnormalize.pkl, config.yml), "
+                                   "rl-baselines3-zoo run folder, or a model zip")
+    p.add_argument("--env", help="env id (needed for a bare model zip; must match a run's own)")
     p.add_argument("--episodes", type=int, default=1, help="episodes to run (default 1)")
     p.add_argument("--seed", type=int, default=HELDOUT_SEED_START, help="seed of the first episode")
     p.add_argument("--record", metavar="OUT", help="write the frames to OUT (.mp4 or .gif)")
@@ -75,22 +81,32 @@ def run(args: argparse.Namespace) -> list[dict[str, float]]:
     """Run the episodes; returns their statistics."""
     import gymnasium as gym
 
-    from train.agent import load_run
-    from train.common import check_env_kwargs
+    from train.agent import load_agent
+    from train.common import check_env_kwargs, resolve_env_id
 
     if args.episodes < 1:
         raise ValueError(f"invalid --episodes={args.episodes}: must be >= 1")
     record = Path(args.record) if args.record else None
     if record is not None and record.suffix.lower() not in RECORD_SUFFIXES:
         raise ValueError(f"--record {record}: the file must end in .mp4 or .gif")
-    policy = load_run(args.run_dir)
+    if args.env is not None:
+        resolve_env_id(args.env)  # a clear error before loading anything
+    policy = load_agent(args.run_dir, env_id=args.env)
+    env_id = policy.config.get("env")
+    if env_id is None:
+        raise ValueError(f"{args.run_dir} records no env: pass --env HoverChase-v0 or FixedWingChase-v0")
+    if args.env is not None and resolve_env_id(args.env)[0] != resolve_env_id(env_id)[0]:
+        raise ValueError(f"--env {args.env} does not match the run's env {env_id}")
     env_kwargs = dict(policy.config.get("env_kwargs") or {})
     env_kwargs.update(parse_env_kwargs(args.env_kwargs))
-    check_env_kwargs(policy.config["env"], env_kwargs)
+    check_env_kwargs(env_id, env_kwargs)
     has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
     render_mode = "rgb_array" if record is not None else ("human" if has_display else None)
-    env = gym.make(policy.config["env"], render_mode=render_mode, **env_kwargs)
-    load_run(args.run_dir, env)  # checks the observation size against the env
+    env = gym.make(resolve_env_id(env_id)[0], render_mode=render_mode, **env_kwargs)
+    if int(np.prod(env.observation_space.shape)) != policy.obs_dim:
+        env.close()
+        raise ValueError(f"{args.run_dir}: the model expects {policy.obs_dim}-dim observations but the env "
+                         f"gives {int(np.prod(env.observation_space.shape))} (env kwargs {env_kwargs})")
     skip = args.frame_skip or (2 if record is not None and record.suffix.lower() == ".gif" else 1)
     if skip < 1:
         raise ValueError(f"invalid --frame-skip={skip}: must be >= 1")

@@ -6,11 +6,12 @@ Usage::
         [--timesteps N] [--n-envs K] [--seed S] [--out RUN_DIR] [--resume RUN_DIR]
         [--vec-env {native,dummy,subproc}] [--params key=value ...]
 
-Hyperparameters come from ``train/hyperparams/<algo>.yml`` (``--params`` and the
-``--timesteps`` / ``--n-envs`` flags override them). The run folder layout is in
-:mod:`train.rundir`. Ctrl-C saves the model, the normalisation statistics (and the replay
-buffer) and exits with status 130 (so do ``kill -INT`` and ``kill -TERM``, also of a background
-job); ``--resume RUN_DIR`` continues to the target timesteps.
+Hyperparameters come from ``train/hyperparams/<algo>.yml``, in rl-baselines3-zoo's format
+(:mod:`train.hyperparams`; ``--params`` and the ``--timesteps`` / ``--n-envs`` flags override
+them). The run folder layout is in :mod:`train.rundir`. Ctrl-C saves the model, the
+normalisation statistics (and the replay buffer) and exits with status 130 (so do ``kill -INT``
+and ``kill -TERM``, also of a background job); ``--resume RUN_DIR`` continues to the target
+timesteps. Algorithms: :data:`train.common.ALGOS` (SB3's and sb3-contrib's).
 """
 
 from __future__ import annotations
@@ -39,7 +40,14 @@ from train.common import (
     resolve_env_id,
     training_seeds,
 )
-from train.hyperparams import build_algo_kwargs, json_safe, load_hyperparams, normalize_kwargs
+from train.hyperparams import (
+    build_algo_kwargs,
+    build_callbacks,
+    json_safe,
+    load_hyperparams,
+    normalize_kwargs,
+    yaml_env_kwargs,
+)
 from train.vec_adapter import mix_groups
 
 EXIT_INTERRUPTED = 130
@@ -107,10 +115,11 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     if args.algo is None or args.env is None:
         raise ValueError("--algo and --env are required (or --resume RUN_DIR)")
     full, short = resolve_env_id(args.env)
-    env_kwargs = parse_env_kwargs(args.env_kwargs)
-    check_env_kwargs(full, env_kwargs)
-    hp = load_hyperparams(args.algo, short, args.hyperparams)
+    cli_env_kwargs = parse_env_kwargs(args.env_kwargs)
+    hp = load_hyperparams(args.algo, full, args.hyperparams)
     hp.update(parse_env_kwargs(args.params))
+    env_kwargs = {**yaml_env_kwargs(hp), **cli_env_kwargs}  # the command line wins over the file
+    check_env_kwargs(full, env_kwargs)
     if args.n_envs is not None:
         hp["n_envs"] = args.n_envs
     if args.timesteps is not None:
@@ -126,6 +135,7 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(f"invalid --eval-episodes={freqs['eval_episodes']}: must be >= 1")
     build_algo_kwargs(hp)  # validate early, before a folder is created
     normalize_kwargs(hp)
+    build_callbacks(hp)
     groups = mix_groups(env_kwargs, hp.get("env_mix"))
     for g in groups:
         check_env_kwargs(full, g)
@@ -281,6 +291,7 @@ def run_training(args: argparse.Namespace, argv: Sequence[str],
             reference=reference, history=_load_history(run_dir),
             best_mean_reward=float(prev.get("best_mean_reward", -np.inf) or -np.inf),
         ))
+    cbs.extend(build_callbacks(hp))  # the file's `callback` entries (zoo format)
     cbs.extend(callbacks)
 
     interrupted = False

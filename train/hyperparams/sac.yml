@@ -1,9 +1,10 @@
-# SAC hyperparameters per env (rl-baselines3-zoo style). CLI --timesteps / --n-envs override.
-HoverChase-v0:
+# SAC hyperparameters per env (rl-baselines3-zoo's format; docs/interop.md). CLI --timesteps /
+# --n-envs override.
+uav_chase_env/HoverChase-v0: &sac
   n_envs: 4
   n_timesteps: 300000
   policy: MlpPolicy
-  normalize: {norm_obs: true, norm_reward: false}
+  normalize: "dict(norm_obs=True, norm_reward=False)"
   learning_rate: 3.0e-4
   buffer_size: 300000
   batch_size: 256
@@ -13,20 +14,6 @@ HoverChase-v0:
   train_freq: 4
   gradient_steps: 2
   ent_coef: auto
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0}
+  policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-2.0)"
 
-FixedWingChase-v0:
-  n_envs: 4
-  n_timesteps: 300000
-  policy: MlpPolicy
-  normalize: {norm_obs: true, norm_reward: false}
-  learning_rate: 3.0e-4
-  buffer_size: 300000
-  batch_size: 256
-  learning_starts: 5000
-  gamma: 0.98
-  tau: 0.01
-  train_freq: 4
-  gradient_steps: 2
-  ent_coef: auto
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0}
+uav_chase_env/FixedWingChase-v0: *sac

@@ -1,0 +1,20 @@
+# TQC (sb3-contrib) hyperparameters per env (rl-baselines3-zoo's format; docs/interop.md).
+# Defaults that train: SAC's settings plus TQC's quantile critics.
+uav_chase_env/HoverChase-v0: &tqc
+  n_envs: 4
+  n_timesteps: 300000
+  policy: MlpPolicy
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: 3.0e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.98
+  tau: 0.01
+  train_freq: 4
+  gradient_steps: 2
+  ent_coef: auto
+  top_quantiles_to_drop_per_net: 2
+  policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-2.0, n_critics=2)"
+
+uav_chase_env/FixedWingChase-v0: *tqc
