@@ -23,7 +23,8 @@ from train.train import main as train_main
 TINY = {
     "a2c": ["n_steps=16", "policy_kwargs={net_arch: [16]}"],
     "tqc": ["learning_starts=64", "batch_size=32", "buffer_size=2000", "gradient_steps=1",
-            "policy_kwargs={net_arch: [16], n_critics: 2, n_quantiles: 5}", "top_quantiles_to_drop_per_net=1"],
+            "policy_kwargs={net_arch: [16], n_critics: 2, n_quantiles: 5}",
+            "top_quantiles_to_drop_per_net=1"],
     "crossq": ["learning_starts=64", "batch_size=32", "buffer_size=2000",
                "policy_kwargs={net_arch: [16]}"],
     "recurrent_ppo": ["n_steps=32", "batch_size=32", "n_epochs=1",
@@ -33,9 +34,10 @@ ENV_KW = ["--env-kwargs", "episode_seconds=3.0"]
 
 
 def _train(algo, out, timesteps):
-    return train_main(["--algo", algo, "--env", "HoverChase-v0", "--timesteps", str(timesteps), "--n-envs", "2",
-                       "--out", str(out), "--params", *TINY[algo], *ENV_KW, "--eval-freq", "128",
-                       "--eval-episodes", "2", "--checkpoint-freq", "0", "--no-progress-bar"])
+    return train_main(["--algo", algo, "--env", "HoverChase-v0", "--timesteps", str(timesteps),
+                       "--n-envs", "2", "--out", str(out), "--params", *TINY[algo], *ENV_KW,
+                       "--eval-freq", "128", "--eval-episodes", "2", "--checkpoint-freq", "0",
+                       "--no-progress-bar"])
 
 
 def test_the_new_algorithms_are_offered():

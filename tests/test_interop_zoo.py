@@ -1,0 +1,115 @@
+"""rl-baselines3-zoo: our hyperparameter files in the zoo, and zoo runs in our tools.
+
+The in-process tests drive the zoo's own ``ExperimentManager`` (its YAML lookup, preprocessing
+and model construction); the round trip runs ``python -m rl_zoo3.train`` / ``rl_zoo3.enjoy`` as a
+user would, then evaluates the zoo's run folder with ``baselines.evaluate`` and ``train.enjoy``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch.nn as nn
+import yaml
+
+from baselines.evaluate import main as evaluate_main
+from train.common import ALGOS, ZOO_NAMES
+from train.enjoy import main as enjoy_main
+from train.hyperparams import HYPERPARAMS_DIR, build_algo_kwargs, load_hyperparams
+
+exp_manager = pytest.importorskip("rl_zoo3.exp_manager", reason="rl_zoo3 is in the zoo extra")
+
+ROOT = Path(__file__).resolve().parents[1]
+ENVS = ("uav_chase_env/HoverChase-v0", "uav_chase_env/FixedWingChase-v0")
+
+
+def _zoo_model(algo: str, env_id: str, tmp_path, conf: Path | None = None):
+    """The model the zoo builds from our file (one sub-env), and the hyperparameters it saved."""
+    zoo_algo = ZOO_NAMES.get(algo, algo)
+    exp = exp_manager.ExperimentManager(
+        argparse.Namespace(), zoo_algo, env_id, str(tmp_path), n_timesteps=64, eval_freq=-1,
+        hyperparams={"n_envs": 1}, config=str(conf or HYPERPARAMS_DIR / f"{algo}.yml"), verbose=0,
+        device="cpu")
+    model, saved = exp.setup_experiment()
+    model.env.close()
+    return model, saved
+
+
+@pytest.mark.parametrize("env_id", ENVS, ids=["hover", "fixed_wing"])
+@pytest.mark.parametrize("algo", ALGOS)
+def test_every_shipped_file_loads_unchanged_in_the_zoo(tmp_path, algo, env_id, capsys):
+    model, saved = _zoo_model(algo, env_id, tmp_path)
+    ours = build_algo_kwargs(load_hyperparams(algo, env_id))
+    # The same network in both trainers (the zoo evaluated our policy_kwargs string itself).
+    pk = dict(model.policy_kwargs)
+    for key, value in ours.get("policy_kwargs", {}).items():
+        assert pk[key] == value, key
+    assert model.gamma == ours["gamma"]
+    if "activation_fn" in ours.get("policy_kwargs", {}):
+        assert pk["activation_fn"] is nn.Tanh
+
+
+def test_project_keys_live_in_a_section_the_zoo_ignores(tmp_path, capsys):
+    table = yaml.safe_load((HYPERPARAMS_DIR / "ppo.yml").read_text())
+    table["extensions"] = {ENVS[0]: {"env_mix": [{}, {"delay": 1.0}]}}
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(yaml.safe_dump(table))
+    _, saved = _zoo_model("ppo", ENVS[0], tmp_path / "logs", conf)
+    assert "env_mix" not in saved
+    assert load_hyperparams("ppo", ENVS[0], conf)["env_mix"] == [{}, {"delay": 1.0}]
+    # In the env's own section the zoo would hand it to PPO(): the reason for the section.
+    table[ENVS[0]]["env_mix"] = [{}]
+    conf.write_text(yaml.safe_dump(table))
+    with pytest.raises(TypeError, match="env_mix"):
+        _zoo_model("ppo", ENVS[0], tmp_path / "logs2", conf)
+
+
+def _run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(ROOT), OMP_NUM_THREADS="1", NUMBA_NUM_THREADS="1")
+    return subprocess.run([sys.executable, "-m", *args], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_zoo_train_enjoy_round_trip_and_our_tools_read_the_run(tmp_path, capsys):
+    conf = str(ROOT / "train" / "hyperparams" / "ppo.yml")
+    common = ["--algo", "ppo", "--env", ENVS[0], "--gym-packages", "uav_chase_env", "-f", "logs",
+              "--env-kwargs", "episode_seconds:3.0"]
+    tiny = ["n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:1", "policy_kwargs:'dict(net_arch=[16])'"]
+    r = _run(["rl_zoo3.train", *common, "-n", "2048", "--conf-file", conf, "--eval-freq", "512",
+              "--eval-episodes", "2", "--hyperparams", *tiny], tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    run = tmp_path / "logs" / "ppo" / "uav_chase_env-HoverChase-v0_1"
+    params = run / "uav_chase_env-HoverChase-v0"
+    for f in (run / "uav_chase_env-HoverChase-v0.zip", run / "best_model.zip", params / "vecnormalize.pkl",
+              params / "config.yml", params / "args.yml"):
+        assert f.is_file(), f
+
+    r = _run(["rl_zoo3.enjoy", *common, "-n", "60", "--no-render"], tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "Mean reward" in r.stdout
+
+    # Our tools, in-process (their CLIs are tested elsewhere; subprocesses cost seconds each).
+    capsys.readouterr()
+    assert evaluate_main(["--env", "HoverChase-v0", "--policy", str(run), str(run / "best_model.zip"),
+                          "paper", "--episodes", "2", "--env-kwargs", "episode_seconds=3.0",
+                          "--no-progress"]) == 0
+    out, err = capsys.readouterr()
+    assert "learned:uav_chase_env-HoverChase-v0_1" in out and "learned:best_model.zip" in out
+    assert "warning" not in err  # the zoo folder's statistics were found
+
+    assert enjoy_main([str(run), "--episodes", "1"]) == 0  # the env kwargs come from args.yml
+    assert "30 steps" in capsys.readouterr().out
+
+    bare = tmp_path / "model.zip"
+    bare.write_bytes((run / "uav_chase_env-HoverChase-v0.zip").read_bytes())
+    assert enjoy_main([str(bare), "--env-kwargs", "episode_seconds=3.0"]) == 2
+    err = capsys.readouterr().err
+    assert err.strip().splitlines()[-1].startswith("error: ") and "--env" in err
+    assert enjoy_main([str(bare), "--env", "HoverChase-v0", "--env-kwargs", "episode_seconds=3.0"]) == 0
+    err = capsys.readouterr().err
+    assert "warning:" in err and "no VecNormalize statistics" in err
