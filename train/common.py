@@ -63,6 +63,13 @@ def resolve_env_id(env: str) -> tuple[str, str]:
     return full, short
 
 
+def importable_id(env_id: str) -> str:
+    """``uav_chase_env:uav_chase_env/HoverChase-v0``: the id in Gymnasium's ``module:id`` form, which
+    imports the package (registering the ids) in processes that never did: spawned or forkserver
+    workers, Ray workers, ``record_video`` subprocesses."""
+    return f"{NAMESPACE[:-1]}:{resolve_env_id(env_id)[0]}"
+
+
 def airframe_of(env_id: str) -> str:
     """The airframe (``hover`` / ``fixed_wing``) an env id stands for."""
     import uav_chase_env

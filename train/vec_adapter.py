@@ -15,6 +15,7 @@ evaluation env asks for ``in_fov`` and the normalised distance).
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -25,7 +26,7 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 import uav_chase_env  # noqa: F401  (registers the ids)
-from train.common import resolve_env_id
+from train.common import importable_id, resolve_env_id
 from uav_chase_env import MAX_EPISODE_STEPS
 
 VEC_KINDS = ("native", "dummy", "subproc")
@@ -200,11 +201,16 @@ def split_counts(n: int, groups: int) -> list[int]:
     return [n // groups + (1 if g < n % groups else 0) for g in range(groups)]
 
 
-def _single_env_fn(full_id: str, env_kwargs: dict[str, Any], render_mode: str | None):
-    def make() -> gym.Env:
-        return gym.make(full_id, render_mode=render_mode, **env_kwargs)
+def _make_single(full_id: str, env_kwargs: dict[str, Any], render_mode: str | None) -> gym.Env:
+    # "module:id": Gymnasium imports the package first, so a spawned worker (which never imported
+    # it) finds the id registered.
+    return gym.make(importable_id(full_id), render_mode=render_mode, **env_kwargs)
 
-    return make
+
+def _single_env_fn(full_id: str, env_kwargs: dict[str, Any], render_mode: str | None):
+    # A partial of a module-level function pickles by reference, so spawn/forkserver workers
+    # can rebuild it; a closure would be pickled by value without its imports.
+    return functools.partial(_make_single, full_id, dict(env_kwargs), render_mode)
 
 
 def make_vec_env(
