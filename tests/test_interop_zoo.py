@@ -21,6 +21,7 @@ from baselines.evaluate import main as evaluate_main
 from train.common import ALGOS, ZOO_NAMES
 from train.enjoy import main as enjoy_main
 from train.hyperparams import HYPERPARAMS_DIR, build_algo_kwargs, load_hyperparams
+from train.zoo_cli import main as zoo_main
 
 exp_manager = pytest.importorskip("rl_zoo3.exp_manager", reason="rl_zoo3 is in the zoo extra")
 
@@ -75,7 +76,7 @@ def _run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
                           timeout=300)
 
 
-def test_zoo_train_enjoy_round_trip_and_our_tools_read_the_run(tmp_path, capsys):
+def test_zoo_train_enjoy_round_trip_and_our_tools_read_the_run(tmp_path, capsys, monkeypatch):
     conf = str(ROOT / "train" / "hyperparams" / "ppo.yml")
     common = ["--algo", "ppo", "--env", ENVS[0], "--gym-packages", "uav_chase_env", "-f", "logs",
               "--env-kwargs", "episode_seconds:3.0"]
@@ -113,3 +114,14 @@ def test_zoo_train_enjoy_round_trip_and_our_tools_read_the_run(tmp_path, capsys)
     assert enjoy_main([str(bare), "--env", "HoverChase-v0", "--env-kwargs", "episode_seconds=3.0"]) == 0
     err = capsys.readouterr().err
     assert "warning:" in err and "no VecNormalize statistics" in err
+
+    # record_video has no --gym-packages: train.zoo_cli registers the ids, then runs it.
+    monkeypatch.chdir(tmp_path)
+    assert zoo_main(["record_video", "--algo", "ppo", "--env", ENVS[0], "-f", "logs", "-n", "8",
+                     "-o", "videos"]) == 0
+    assert list((tmp_path / "videos").glob("*.mp4"))
+
+
+def test_zoo_cli_refuses_an_unknown_command(capsys):
+    assert zoo_main(["fly"]) == 2
+    assert capsys.readouterr().err.startswith("error: expected a zoo command")
