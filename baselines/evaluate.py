@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m baselines.evaluate --env HoverChase-v0 --policy paper naive kalman [RUN_DIR ...] \\
+    python -m baselines.evaluate --env HoverChase-v0 --policy paper naive kalman [RUN_DIR|MODEL.zip ...] \\
         --episodes N --seed S [--env-kwargs key=value ...] [--json out.json]
 
 Episodes. Every policy runs the same ``N`` episodes: episode ``i`` is the registered env (the
@@ -292,7 +292,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="HoverChase-v0 or FixedWingChase-v0 (the uav_chase_env/ prefix is optional)")
     p.add_argument("--policy", nargs="+", required=True, metavar="SPEC",
                    help=f"controllers ({', '.join(POLICIES)}; NAME:key=value,... for options) "
-                        "and/or SB3 run directories")
+                        "and/or trained agents: train.train run directories, rl-baselines3-zoo run "
+                        "folders, model zips")
     p.add_argument("--episodes", type=positive_int, default=20, help="episodes per policy (default 20)")
     p.add_argument("--seed", type=int, default=0, help="base seed S: episode i uses seed S+i (default 0)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",

@@ -83,11 +83,11 @@ def test_a_learned_run_is_loaded_through_train_agent_and_named_by_its_folder(tmp
     run.mkdir()
     calls = []
 
-    def load_run(run_dir, env):
+    def load_agent(run_dir, env, env_id=None):
         calls.append(str(run_dir))
         return PaperController(env)  # stands in for the learned policy: same predict()
 
-    fake = types.SimpleNamespace(load_run=load_run)
+    fake = types.SimpleNamespace(load_agent=load_agent)
     monkeypatch.setitem(sys.modules, "train.agent", fake)
     # `from train import agent` reads the package attribute once train.agent has been imported
     # (by another test), so replace that too.

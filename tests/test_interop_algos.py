@@ -89,6 +89,8 @@ def test_recurrent_state_follows_the_episodes(tmp_path):
     assert _train("recurrent_ppo", run, 128) == 0
     pol = load_agent(run)
     assert pol.recurrent
+    own = load_agent(run / "model.zip")  # a run's own model.zip keeps the run's statistics
+    np.testing.assert_array_equal(own.normalize(np.ones(pol.obs_dim)), pol.normalize(np.ones(pol.obs_dim)))
     kw = {"episode_seconds": 3.0}
     batched = evaluate_on_seeds(pol, "HoverChase-v0", kw, [1000, 1001, 1002])
     single = [evaluate_on_seeds(pol, "HoverChase-v0", kw, [s])["episodes"][0] for s in (1000, 1001, 1002)]

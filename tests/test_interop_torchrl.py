@@ -32,6 +32,8 @@ def test_config_error_is_a_value_error_and_a_type_error():
         ChaseConfig().replace(nope=1)
     with pytest.raises(ConfigError, match=r"airframe"):
         ChaseConfig.from_kwargs(airframe="blimp")
+    with pytest.raises(ConfigError, match="argument 'a'; got an unexpected keyword argument 'b'"):
+        ChaseConfig.from_kwargs(b=1, a=2)
     # gym.make hands the error through unchanged.
     with pytest.raises(TypeError, match="unexpected keyword argument 'frameskip'"):
         gym.make(HOVER, frameskip=2)
@@ -48,6 +50,14 @@ def test_gym_env_builds_and_rolls_out():
         assert np.isfinite(td["next", "reward"].numpy()).all()
     finally:
         env.close()
+
+
+def test_gym_env_still_reports_a_real_bad_field():
+    # torchrl drops its own frameskip= probe and retries; the user's mistake surfaces alone.
+    with pytest.raises(ConfigError, match=r"unknown configuration field\(s\) 'bogus';"):
+        torchrl_envs.GymEnv(HOVER, bogus=1)
+    with pytest.raises(ConfigError, match="invalid delay"):
+        torchrl_envs.GymEnv(HOVER, delay=-1.0)
 
 
 def test_gym_wrapper_of_a_single_env_is_seeded_and_in_space():

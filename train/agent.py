@@ -157,6 +157,8 @@ def load_agent(path: str | Path, env=None, env_id: str | None = None) -> Learned
         raise ValueError(f"{p} does not exist (expected a run folder or a model zip)")
     if p.is_dir() and (p / rundir.CONFIG).is_file() and not zoo_run.is_zoo_run(p):
         return load_run(p, env)
+    if p.name == rundir.MODEL and (p.parent / rundir.CONFIG).is_file() and not zoo_run.is_zoo_run(p):
+        return load_run(p.parent, env)  # a run's own model.zip: its statistics are beside it
     if zoo_run.is_zoo_run(p):
         run = zoo_run.find_zoo_run(p)
         return _policy(run.model, run.vecnormalize, run.config, p, env)

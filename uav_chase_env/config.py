@@ -34,6 +34,11 @@ class ConfigError(ValueError, TypeError):
     """A bad configuration field: unknown (as Python's ``TypeError`` for a keyword) or invalid."""
 
 
+def _unexpected(keys: list[str]) -> str:
+    """Python's wording for unknown keywords, once per key (probing callers match on it)."""
+    return "; ".join(f"got an unexpected keyword argument {k!r}" for k in keys)
+
+
 class FrozenMap(Mapping):
     """A read-only, picklable mapping (``types.MappingProxyType`` cannot be pickled)."""
 
@@ -180,11 +185,11 @@ class ChaseConfig:
         unknown = sorted(set(kwargs) - names)
         if unknown:
             # The parenthesis is Python's own wording for an unknown keyword, which callers that
-            # probe optional keywords (torchrl) match on.
+            # probe optional keywords (torchrl's frameskip=) match on to drop just that one.
             raise ConfigError(
                 f"unknown configuration field(s) {', '.join(map(repr, unknown))}; "
                 f"valid fields are: {', '.join(sorted(names))} "
-                f"(got an unexpected keyword argument {unknown[0]!r})"
+                f"({_unexpected(unknown)})"
             )
         if airframe not in AIRFRAMES:
             raise ConfigError(f"airframe must be one of {AIRFRAMES}, got {airframe!r}")
@@ -198,7 +203,7 @@ class ChaseConfig:
         unknown = sorted(set(changes) - names)
         if unknown:
             raise ConfigError(f"unknown configuration field(s) {', '.join(map(repr, unknown))} "
-                              f"(got an unexpected keyword argument {unknown[0]!r})")
+                              f"({_unexpected(unknown)})")
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
