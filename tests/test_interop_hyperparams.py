@@ -74,6 +74,10 @@ def test_zoo_value_formats():
     assert normalize_kwargs({"normalize": "{'norm_obs': True, 'norm_reward': False}"}) == {
         "norm_obs": True, "norm_reward": False}
     assert yaml_env_kwargs({"env_kwargs": "dict(delay=1.0)"}) == {"delay": 1.0}
+    rb = build_algo_kwargs({"replay_buffer_kwargs": "dict(handle_timeout_termination=True)",
+                            "replay_buffer_class": "stable_baselines3.common.buffers.ReplayBuffer"})
+    assert rb["replay_buffer_kwargs"] == {"handle_timeout_termination": True}
+    assert rb["replay_buffer_class"].__name__ == "ReplayBuffer"
 
 
 @pytest.mark.parametrize("hp,words", [

@@ -15,7 +15,8 @@ the bare ``HoverChase-v0`` of older files) to a dict in the zoo's value formats:
   off-policy algorithms (``action_noise: normal_<sigma>`` of older files is still read);
 * ``env_kwargs``: env config fields (``--env-kwargs`` overrides them);
 * ``callback``: an import path, a list of them, or ``{path: kwargs}`` entries (extra SB3 callbacks);
-* ``train_freq``: a number or a ``[n, unit]`` list;
+* ``train_freq``: a number or a ``[n, unit]`` list; ``replay_buffer_kwargs``: a mapping or a zoo
+  ``"dict(...)"`` string; ``replay_buffer_class``: an import path;
 * ``frame_stack``, ``env_wrapper``, ``vec_env_wrapper``, ``monitor_kwargs``: understood by the zoo
   only; ``train.train`` refuses them (:func:`check_supported`), because the native batched vector
   env has no per-env wrappers and the observation already carries the measurement history.
@@ -237,6 +238,10 @@ def build_algo_kwargs(hp: dict[str, Any], n_actions: int = 3) -> dict[str, Any]:
         if "activation_fn" in pk:
             pk["activation_fn"] = _activation(pk["activation_fn"])
         kw["policy_kwargs"] = pk
+    if isinstance(kw.get("replay_buffer_kwargs"), str):
+        kw["replay_buffer_kwargs"] = _parse_zoo_dict(kw["replay_buffer_kwargs"], "replay_buffer_kwargs")
+    if isinstance(kw.get("replay_buffer_class"), str):
+        kw["replay_buffer_class"] = _import(kw["replay_buffer_class"], "replay_buffer_class")
     if isinstance(kw.get("train_freq"), list):
         kw["train_freq"] = tuple(kw["train_freq"])
     _action_noise(kw, n_actions)
