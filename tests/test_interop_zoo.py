@@ -125,3 +125,46 @@ def test_zoo_train_enjoy_round_trip_and_our_tools_read_the_run(tmp_path, capsys,
 def test_zoo_cli_refuses_an_unknown_command(capsys):
     assert zoo_main(["fly"]) == 2
     assert capsys.readouterr().err.startswith("error: expected a zoo command")
+
+
+def _fake_zoo_run(root: Path, config: dict, args: dict | None = None) -> Path:
+    """A zoo run folder with the zoo's own YAML dumps (OrderedDict tags) and a placeholder model."""
+    from collections import OrderedDict
+
+    run = root / "ppo" / "uav_chase_env-HoverChase-v0_1"
+    params = run / "uav_chase_env-HoverChase-v0"
+    params.mkdir(parents=True)
+    args = args or {"algo": "ppo", "env": ENVS[0], "env_kwargs": {"delay": 1.0}}
+    (params / "args.yml").write_text(yaml.dump(OrderedDict(args)))
+    (params / "config.yml").write_text(yaml.dump(OrderedDict(config)))
+    (run / "uav_chase_env-HoverChase-v0.zip").write_bytes(b"not a zip")
+    return run
+
+
+def test_zoo_run_folders_are_read_safely_and_refused_clearly(tmp_path):
+    from train.agent import load_agent
+    from train.zoo_run import detect_algo, find_zoo_run
+
+    run = _fake_zoo_run(tmp_path / "a", {"policy": "MlpPolicy"})
+    found = find_zoo_run(run)
+    assert found.config["algo"] == "ppo" and found.config["env_kwargs"] == {"delay": 1.0}
+    assert found.vecnormalize is None and found.model.name == "uav_chase_env-HoverChase-v0.zip"
+    with pytest.raises(ValueError, match="corrupt: not a zip archive"):
+        load_agent(run)
+    with pytest.raises(ValueError, match="not an SB3 model zip"):
+        detect_algo(run / "uav_chase_env-HoverChase-v0.zip")
+
+    stacked = _fake_zoo_run(tmp_path / "b", {"frame_stack": 4})
+    with pytest.raises(ValueError, match="frame_stack=4"):
+        find_zoo_run(stacked)
+    lstm = _fake_zoo_run(tmp_path / "c", {}, {"algo": "ppo_lstm", "env": ENVS[0]})
+    assert find_zoo_run(lstm).config["algo"] == "recurrent_ppo"
+    odd = _fake_zoo_run(tmp_path / "d", {}, {"algo": "dqn", "env": ENVS[0]})
+    with pytest.raises(ValueError, match="unsupported algorithm 'dqn'"):
+        find_zoo_run(odd)
+    # Only the OrderedDict tag is understood: anything else executable is refused.
+    evil = _fake_zoo_run(tmp_path / "e", {})
+    evil_args = evil / "uav_chase_env-HoverChase-v0" / "args.yml"
+    evil_args.write_text("!!python/object/apply:os.system ['true']\n")
+    with pytest.raises(ValueError, match="corrupt"):
+        find_zoo_run(evil)
