@@ -106,8 +106,9 @@ def test_autoreset_modes_that_torchrl_refuses():
     # NEXT_STEP: torchrl accepts only SAME_STEP or DISABLED.
     with pytest.raises(RuntimeError, match="auto-reset mode must be one of SAME_STEP or DISABLED"):
         torchrl_envs.GymWrapper(_native(AutoresetMode.NEXT_STEP))
-    # SAME_STEP: torchrl checks its final-observation reader with zero-filled observations, and
-    # the altitude entry's bound [alt_min, alt_max] excludes 0 (docs/interop.md). When a torchrl
-    # release lifts this, this test fails and the docs can list SAME_STEP as supported.
+    # SAME_STEP: torchrl cannot infer specs for the nested reward_terms info, and it checks its
+    # final-observation reader with zero-filled observations, which the altitude entry's bound
+    # [alt_min, alt_max] excludes (docs/interop.md). When a torchrl release lifts both, this test
+    # fails and the docs can list SAME_STEP as supported.
     with pytest.raises((AssertionError, RuntimeError)):
         torchrl_envs.GymWrapper(_native(AutoresetMode.SAME_STEP))
