@@ -5,15 +5,17 @@ A spec is one of
 * a controller name, ``paper``, ``naive``, ``kalman``, ``orbit`` or ``standoff``, optionally with keyword
   arguments, ``NAME:key=value[,key=value...]`` (values parsed with ``yaml.safe_load``), e.g.
   ``paper:gamma=5`` or ``kalman:accel_noise=2``;
-* the path of a run directory (anything with a path separator, or an existing path), loaded by
-  the first registered run loader that accepts it and named ``learned:<directory>``.
+* the path of a trained agent (anything with a path separator, or an existing path): a
+  ``train.train`` run directory, an rl-baselines3-zoo run folder ``logs/<algo>/<env>_<N>/`` (or a
+  model zip in it), or a bare SB3 ``model.zip`` (raw observations: a warning says so), loaded
+  by the first registered run loader that accepts it and named ``learned:<name>``.
 
 Run loaders. This package does not know how learned runs are stored: packages that write runs
 register a loader with :func:`register_loader`. The project's ``train`` package registers
-``train.agent.load_run`` for Stable-Baselines3 run folders when it is imported, and declares
-the same registration as an entry point of the group :data:`LOADER_GROUP` (``pyproject.toml``),
-which this module loads the first time it meets a run directory. So ``baselines`` never imports
-``train``: ``train`` depends on ``baselines``, not the other way round.
+``train.agent.load_agent`` when it is imported, and declares the same registration as an entry
+point of the group :data:`LOADER_GROUP` (``pyproject.toml``), which this module loads the first
+time it meets a run directory. So ``baselines`` never imports ``train``: ``train`` depends on
+``baselines``, not the other way round.
 """
 
 from __future__ import annotations

@@ -84,14 +84,14 @@ def test_a_learned_run_is_loaded_by_the_registered_loader_and_named_by_its_folde
     run.mkdir()
     calls = []
 
-    def load_run(run_dir, env):
+    def load_agent(run_dir, env, env_id=None):
         calls.append(str(run_dir))
         return PaperController(env)  # stands in for the learned policy: same predict()
 
     # Only this loader, and no entry points: the registry must use what is registered.
     monkeypatch.setattr(registry, "_LOADERS", [])
     monkeypatch.setattr(registry, "_plugins_loaded", True)
-    registry.register_loader(lambda d: d == str(run), load_run)
+    registry.register_loader(lambda d: d == str(run), load_agent)
     res = evaluate_policies("HoverChase-v0", ["paper", str(run)], 2, 0, SHORT, progress=False)
     assert calls == [str(run)]
     assert list(res["policies"]) == ["paper", "learned:HoverChase-v0"]

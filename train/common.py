@@ -19,18 +19,35 @@ import yaml
 # The seed ranges live with the evaluation code (re-exported here for train's modules).
 from baselines.seeds import EVAL_SEED_START, HELDOUT_SEED_START, TRAIN_SEED_END  # noqa: F401
 
-ALGOS = ("ppo", "sac", "td3")
-OFF_POLICY = ("sac", "td3")
+ALGOS = ("ppo", "sac", "td3", "a2c", "tqc", "crossq", "recurrent_ppo")
+OFF_POLICY = ("sac", "td3", "tqc", "crossq")
+#: Algorithms whose policy carries a recurrent state (``predict(obs, state, episode_start)``).
+RECURRENT = ("recurrent_ppo",)
+#: rl-baselines3-zoo's names where they differ from ours (``--algo ppo_lstm``).
+ZOO_NAMES = {"recurrent_ppo": "ppo_lstm"}
 NAMESPACE = "uav_chase_env/"
 
 
 def algo_class(algo: str):
-    """The Stable-Baselines3 class of ``algo`` (``ppo``, ``sac`` or ``td3``)."""
+    """The Stable-Baselines3 (or sb3-contrib) class of ``algo``, one of :data:`ALGOS`."""
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
     import stable_baselines3 as sb3
 
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    if algo in ("tqc", "crossq", "recurrent_ppo"):
+        import sb3_contrib
+
+        return {"tqc": sb3_contrib.TQC, "crossq": sb3_contrib.CrossQ,
+                "recurrent_ppo": sb3_contrib.RecurrentPPO}[algo]
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "a2c": sb3.A2C}[algo]
+
+
+def from_zoo_algo(name: str) -> str:
+    """Our name of rl-baselines3-zoo's algorithm ``name`` (``ppo_lstm`` -> ``recurrent_ppo``)."""
+    ours = {v: k for k, v in ZOO_NAMES.items()}.get(name, name)
+    if ours not in ALGOS:
+        raise ValueError(f"unsupported algorithm {name!r}; choose one of {', '.join(ALGOS)}")
+    return ours
 
 
 def resolve_env_id(env: str) -> tuple[str, str]:
@@ -43,6 +60,13 @@ def resolve_env_id(env: str) -> tuple[str, str]:
         known = ", ".join(k[len(NAMESPACE):] for k in uav_chase_env.ENV_IDS)
         raise ValueError(f"unknown env {env!r}; choose one of {known}")
     return full, short
+
+
+def importable_id(env_id: str) -> str:
+    """``uav_chase_env:uav_chase_env/HoverChase-v0``: the id in Gymnasium's ``module:id`` form, which
+    imports the package (registering the ids) in processes that never did: spawned or forkserver
+    workers, Ray workers, ``record_video`` subprocesses."""
+    return f"{NAMESPACE[:-1]}:{resolve_env_id(env_id)[0]}"
 
 
 def airframe_of(env_id: str) -> str:

@@ -6,10 +6,11 @@ Usage::
         [--timesteps N] [--n-envs K] [--seed S] [--out RUN_DIR] [--resume RUN_DIR]
         [--vec-env {native,dummy,subproc}] [--params key=value ...]
 
-Hyperparameters come from ``train/hyperparams/<algo>.yml`` (``--params`` and the
-``--timesteps`` / ``--n-envs`` flags override them) and are checked against the algorithm
-(:mod:`train.hp_check`) before anything is created. The run folder layout is in
-:mod:`train.rundir`. Ctrl-C saves the model, the normalisation statistics (and the replay
+Hyperparameters come from ``train/hyperparams/<algo>.yml``, in rl-baselines3-zoo's format
+(:mod:`train.hyperparams`; ``--params`` and the ``--timesteps`` / ``--n-envs`` flags override
+them), and are checked against the algorithm (:mod:`train.hp_check`) before anything is
+created. Algorithms: :data:`train.common.ALGOS` (SB3's and sb3-contrib's). The run folder layout
+is in :mod:`train.rundir`. Ctrl-C saves the model, the normalisation statistics (and the replay
 buffer) and exits with status 130 (so do ``kill -INT`` and ``kill -TERM``, also of a background
 job); ``--resume RUN_DIR`` continues to the target timesteps. Interrupted during set-up (before
 the first timestep), a new run's folder is removed and a resumed one is left resumable.
@@ -48,7 +49,14 @@ from train.common import (
     training_seeds,
 )
 from train.hp_check import check_hyperparams
-from train.hyperparams import build_algo_kwargs, json_safe, load_hyperparams, normalize_kwargs
+from train.hyperparams import (
+    build_algo_kwargs,
+    build_callbacks,
+    json_safe,
+    load_hyperparams,
+    normalize_kwargs,
+    yaml_env_kwargs,
+)
 from train.vec_adapter import mix_groups
 
 EXIT_INTERRUPTED = 130
@@ -136,10 +144,11 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
             raise ValueError("--algo and --env are required (or --resume RUN_DIR, or --init-from DIR)")
         algo = args.algo
         full, short = resolve_env_id(args.env)
-        env_kwargs = parse_env_kwargs(args.env_kwargs)
-        check_env_kwargs(full, env_kwargs)
-        hp = load_hyperparams(algo, short, args.hyperparams)
+        cli_env_kwargs = parse_env_kwargs(args.env_kwargs)
+        hp = load_hyperparams(algo, full, args.hyperparams)
         hp.update(parse_env_kwargs(args.params))
+        env_kwargs = {**yaml_env_kwargs(hp), **cli_env_kwargs}  # the command line wins over the file
+        check_env_kwargs(full, env_kwargs)
     short = resolve_env_id(full)[1]
     if args.n_envs is not None:
         hp["n_envs"] = args.n_envs
@@ -157,6 +166,7 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     check_hyperparams(algo, hp)  # validate early, before a folder is created
     build_algo_kwargs(hp)
     normalize_kwargs(hp)
+    build_callbacks(hp)
     groups = mix_groups(env_kwargs, hp.get("env_mix"))
     for g in groups:
         check_env_kwargs(full, g)
@@ -407,6 +417,7 @@ def _set_up(s: dict[str, Any], args: argparse.Namespace, argv: Sequence[str], ca
             reference=reference, history=_load_history(run_dir),
             best_mean_reward=float(prev.get("best_mean_reward", -np.inf) or -np.inf),
         ))
+    cbs.extend(build_callbacks(hp))  # the file's `callback` entries (zoo format)
     cbs.extend(callbacks)
     # The last step of set-up: from here on the folder is a resumable run (until proven done).
     rundir.write_yaml(run_dir / rundir.CONFIG, saver.config(interrupted=True))
