@@ -81,7 +81,7 @@ def test_zoo_value_formats():
 
 
 @pytest.mark.parametrize("hp,words", [
-    ({"clip_range": "cos_0.2"}, "clip_range 'cos_0.2'"),
+    ({"clip_range": "cos_0.2"}, "invalid clip_range='cos_0.2'"),
     ({"noise_type": "pink", "noise_std": 0.1}, "noise_type 'pink'"),
     ({"noise_type": "normal"}, "noise_std None"),
     ({"frame_stack": 4}, "frame_stack=4 is not supported by train.train"),

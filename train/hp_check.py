@@ -19,7 +19,7 @@ import math
 from typing import Any
 
 from train.common import algo_class
-from train.hyperparams import META_KEYS, SCHEDULE_KEYS, build_algo_kwargs, linear_schedule
+from train.hyperparams import META_KEYS, SCHEDULE_KEYS, build_algo_kwargs, check_supported, linear_schedule
 
 #: Constructor arguments ``train.train`` passes itself (a ``--params`` copy would collide).
 RESERVED = {"policy": "the YAML's policy key", "env": "--env", "seed": "--seed", "device": "cpu",
@@ -119,6 +119,7 @@ def check_hyperparams(algo: str, hp: dict[str, Any]) -> None:
     Raises:
         ValueError: naming the first offending key and what is wrong with it.
     """
+    check_supported(hp)  # zoo-only keys first: their own reason beats "unknown"
     cls = algo_class(algo)
     args = constructor_args(cls)
     for key in hp:
