@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import chaser, observation
+from uav_chase_env.core import chaser, observation, params
 
 
 def config_of(env: Any) -> ChaseConfig:
@@ -136,7 +136,7 @@ class ChasePolicy:
         self.dt = cfg.dt
         self.history_len = cfg.history_len
         self.obs_dim = observation.obs_size(cfg.history_len)
-        self.cp = chaser.ChaserParams(cfg)
+        self.cp = params.from_config(cfg)
         self.last_prediction: np.ndarray | None = None
         self.last_estimate: dict[str, np.ndarray] | None = None
         self.n_envs: int | None = None

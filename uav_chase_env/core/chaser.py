@@ -35,65 +35,48 @@ import math
 
 import numpy as np
 
-from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core.ops import NUMPY
-
-
-class ChaserParams:
-    """Numeric constants of the chaser derived once from a config (hot-path friendly)."""
-
-    __slots__ = (
-        "dt", "k_pos", "inv_tau_v", "inv_tau_x", "inv_tau_psi", "a_max", "v_min", "v_max",
-        "climb_max", "z_lo", "z_hi", "max_offset", "half_band", "mid_band",
-    )
-
-    def __init__(self, cfg: ChaseConfig) -> None:
-        self.dt = cfg.dt
-        self.k_pos = 1.0 / (cfg.tau_x * cfg.tau_v)  # [1/s^2]
-        self.inv_tau_v = 1.0 / cfg.tau_v
-        self.inv_tau_x = 1.0 / cfg.tau_x
-        self.inv_tau_psi = 1.0 / cfg.tau_psi
-        self.a_max = cfg.accel_max
-        self.v_min = cfg.speed_min
-        self.v_max = cfg.speed_max
-        self.climb_max = cfg.climb_rate_max
-        self.z_lo = cfg.alt_min
-        self.z_hi = cfg.alt_max
-        self.max_offset = cfg.max_offset
-        self.half_band = 0.5 * (cfg.alt_max - cfg.alt_min)
-        self.mid_band = 0.5 * (cfg.alt_max + cfg.alt_min)
+from uav_chase_env.core.params import Params
 
 
 # --------------------------------------------------------------------------- waypoints
-def action_to_waypoint(action: np.ndarray, chaser_xy: np.ndarray, p: ChaserParams) -> np.ndarray:
-    """``[-1, 1]^3`` action -> world waypoint ``(N, 3)``.
+def action_to_waypoint_cols(p: Params, a0, a1, a2, cx, cy):
+    """``[-1, 1]^3`` action -> world waypoint ``(x, y, z)`` in column form.
 
-    Planar: ``chaser_xy + max_offset * action[:, :2]``; altitude: the band mapped linearly,
+    Planar: the chaser's position plus ``max_offset * a``; altitude: the band mapped linearly,
     -1 -> alt_min, +1 -> alt_max.
     """
-    wp = np.empty_like(action, dtype=np.float64)
-    wp[:, :2] = chaser_xy + p.max_offset * action[:, :2]
-    wp[:, 2] = p.mid_band + p.half_band * action[:, 2]
-    return wp
+    return cx + p.max_offset * a0, cy + p.max_offset * a1, p.mid_band + p.half_band * a2
 
 
-def waypoint_to_action(waypoint: np.ndarray, origin_xy: np.ndarray, p: ChaserParams) -> np.ndarray:
-    """Inverse of :func:`action_to_waypoint`, clipped to ``[-1, 1]^3``."""
-    a = np.empty(waypoint.shape, dtype=np.float64)
-    a[:, :2] = (waypoint[:, :2] - origin_xy) / p.max_offset
-    a[:, 2] = (waypoint[:, 2] - p.mid_band) / p.half_band
-    return np.minimum(np.maximum(a, -1.0), 1.0)
+def waypoint_to_action_cols(xp, p: Params, wx, wy, wz, ox, oy):
+    """Inverse of :func:`action_to_waypoint_cols` (origin ``(ox, oy)``), clipped to [-1, 1]."""
+    return (xp.clip((wx - ox) / p.max_offset, -1.0, 1.0), xp.clip((wy - oy) / p.max_offset, -1.0, 1.0),
+            xp.clip((wz - p.mid_band) / p.half_band, -1.0, 1.0))
+
+
+def action_to_waypoint(action: np.ndarray, chaser_xy: np.ndarray, p: Params) -> np.ndarray:
+    """:func:`action_to_waypoint_cols` on arrays: actions ``(N, 3)`` -> waypoints ``(N, 3)``."""
+    action = np.asarray(action, dtype=np.float64)
+    return np.stack(action_to_waypoint_cols(p, *action.T, *np.asarray(chaser_xy).T), -1)
+
+
+def waypoint_to_action(waypoint: np.ndarray, origin_xy: np.ndarray, p: Params) -> np.ndarray:
+    """:func:`waypoint_to_action_cols` on arrays: waypoints ``(N, 3)`` -> actions ``(N, 3)``."""
+    waypoint = np.asarray(waypoint, dtype=np.float64)
+    origin_xy = np.broadcast_to(np.asarray(origin_xy, dtype=np.float64), (waypoint.shape[0], 2))
+    return np.stack(waypoint_to_action_cols(NUMPY, p, *waypoint.T, *origin_xy.T), -1)
 
 
 # --------------------------------------------------------------------------- vertical channel
-def _band(xp, z, vz, p: ChaserParams):
+def _band(xp, z, vz, p: Params):
     """Altitude band: clamp z, and stop the vertical motion where it was clamped."""
     zc = xp.clip(z, p.z_lo, p.z_hi)
     return zc, xp.where(zc != z, 0.0, vz)
 
 
 # --------------------------------------------------------------------------- hover
-def hover_cols(xp, p: ChaserParams, px, py, pz, vx, vy, vz, wx, wy, wz, windx=None, windy=None):
+def hover_cols(xp, p: Params, px, py, pz, vx, vy, vz, wx, wy, wz, windx=None, windy=None):
     """One step of eq. (2) per axis within the envelope, in column form (see ``core.ops``).
 
     Returns the new ``(px, py, pz, vx, vy, vz)``.
@@ -125,7 +108,7 @@ def hover_cols(xp, p: ChaserParams, px, py, pz, vx, vy, vz, wx, wy, wz, windx=No
 
 
 def hover_step(
-    pos: np.ndarray, vel: np.ndarray, waypoint: np.ndarray, wind: np.ndarray | None, p: ChaserParams
+    pos: np.ndarray, vel: np.ndarray, waypoint: np.ndarray, wind: np.ndarray | None, p: Params
 ) -> tuple[np.ndarray, np.ndarray]:
     """One step of eq. (2) per axis within the envelope. Shapes ``(N, 3)``; wind ``(N, 2)``."""
     w = (None, None) if wind is None else (wind[:, 0], wind[:, 1])
@@ -134,7 +117,7 @@ def hover_step(
 
 
 # --------------------------------------------------------------------------- fixed wing
-def fixed_wing_cols(xp, p: ChaserParams, px, py, pz, speed, heading, vz, wx, wy, wz, windx=None, windy=None,
+def fixed_wing_cols(xp, p: Params, px, py, pz, speed, heading, vz, wx, wy, wz, windx=None, windy=None,
                     cos_h=None, sin_h=None):
     """One step of the loitering autopilot in column form (see ``core.ops``).
 
@@ -178,7 +161,7 @@ def fixed_wing_step(
     vz: np.ndarray,
     waypoint: np.ndarray,
     wind: np.ndarray | None,
-    p: ChaserParams,
+    p: Params,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One step of the loitering autopilot. ``pos``/``waypoint`` ``(N, 3)``; others ``(N,)``.
 

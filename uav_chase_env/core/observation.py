@@ -63,3 +63,91 @@ def obs_bounds(cfg) -> tuple[np.ndarray, np.ndarray]:
 def slot_view(obs: np.ndarray, history_len: int) -> np.ndarray:
     """``(..., H, 6)`` view of the measurement slots of observations ``(..., D)``."""
     return obs[..., N_OWN:].reshape(*obs.shape[:-1], history_len, SLOT)
+
+
+# --------------------------------------------------------------------------- layout
+#: Entries of the own block, by name: offsets into the observation.
+VEL, ALT, LAST_ACTION, TIME_SINCE_VALID = 0, 3, 4, 7
+#: Entries of a measurement slot, by name: offsets into a slot (and into the ring's slots,
+#: which hold the measured x, y, vx, vy, the validity flag and the age at delivery).
+REL_X, REL_Y, MEAS_VX, MEAS_VY, MEAS_VALID, MEAS_AGE = range(SLOT)
+
+
+def own_cols(xp, p, vx, vy, vz, z, a0, a1, a2, t, last_valid_c, lo, hi) -> tuple:
+    """The own block (entries ``0 .. N_OWN - 1``) in column form, clipped to ``lo``/``hi``
+    (the observation bounds, float64): chaser velocity, altitude, previous action and the age
+    of the newest valid measurement (``last_valid_c`` is its capture sample)."""
+    age = (p.P + t - last_valid_c) * p.dt
+    return (xp.clip(vx, lo[VEL], hi[VEL]), xp.clip(vy, lo[VEL + 1], hi[VEL + 1]),
+            xp.clip(vz, lo[VEL + 2], hi[VEL + 2]), xp.clip(z, lo[ALT], hi[ALT]),
+            xp.clip(a0, lo[LAST_ACTION], hi[LAST_ACTION]),
+            xp.clip(a1, lo[LAST_ACTION + 1], hi[LAST_ACTION + 1]),
+            xp.clip(a2, lo[LAST_ACTION + 2], hi[LAST_ACTION + 2]),
+            xp.clip(age, lo[TIME_SINCE_VALID], hi[TIME_SINCE_VALID]))
+
+
+def slot_cols(xp, p, mx, my, mvx, mvy, valid, age, cx, cy, i, lo, hi) -> tuple:
+    """Slot ``i`` (delivered ``i`` steps ago) in column form, clipped: the measured position
+    relative to the chaser ``(cx, cy)`` and velocity, both zero where ``valid`` is 0, the flag
+    itself, and the age now. Every slot has the bounds of slot 0 (:func:`obs_bounds`)."""
+    e = N_OWN
+    return (xp.clip((mx - cx) * valid, lo[e + REL_X], hi[e + REL_X]),
+            xp.clip((my - cy) * valid, lo[e + REL_Y], hi[e + REL_Y]),
+            xp.clip(mvx * valid, lo[e + MEAS_VX], hi[e + MEAS_VX]),
+            xp.clip(mvy * valid, lo[e + MEAS_VY], hi[e + MEAS_VY]),
+            valid,
+            xp.clip(age + i * p.dt, lo[e + MEAS_AGE], hi[e + MEAS_AGE]))
+
+
+# --------------------------------------------------------------------------- info
+#: The float info entries, ``(key, width)``: width 0 is a scalar; ``reward_terms`` is a dict
+#: of the terms in ``reward.TERMS`` order, ``reward`` is not a key of the info dict.
+INFO_FLOAT = (("chaser_pos", 3), ("chaser_vel", 3), ("prey_pos", 2), ("prey_vel", 2), ("waypoint", 3),
+              ("fov_radius", 0), ("distance", 0), ("time", 0), ("reward_terms", 4), ("reward", 0))
+#: The bool info entries (``terminated`` and ``truncated`` are returned, not info keys).
+INFO_BOOL = ("in_fov", "measurement_valid", "terminated", "truncated")
+
+
+def _offsets() -> dict[str, int]:
+    out, k = {}, 0
+    for name, width in INFO_FLOAT:
+        out[name] = k
+        k += max(width, 1)
+    return out
+
+
+#: Column of each float entry in an info block ``(N, N_INFO_FLOAT)``.
+F = _offsets()
+N_INFO_FLOAT = sum(max(w, 1) for _, w in INFO_FLOAT)
+#: Column of each bool entry in an info block ``(N, N_INFO_BOOL)``.
+B = {name: q for q, name in enumerate(INFO_BOOL)}
+N_INFO_BOOL = len(INFO_BOOL)
+
+
+def info_dict(fout, bout, terms: tuple[str, ...]) -> dict:
+    """The info dict of a step's (or reset's) blocks, as views of their columns."""
+    info: dict = {}
+    for name, width in INFO_FLOAT:
+        k = F[name]
+        if name == "reward_terms":
+            info[name] = {term: fout[:, k + q] for q, term in enumerate(terms)}
+        elif name != "reward":
+            info[name] = fout[:, k] if width == 0 else fout[:, k:k + width]
+    for name in INFO_BOOL[:2]:
+        info[name] = bout[:, B[name]]
+    return info
+
+
+def info_single(f: list, b: list, terms: tuple[str, ...]) -> dict:
+    """The single env's info dict of one row of the blocks (``f``, ``b`` as lists): Python
+    scalars, and small arrays for the vectors."""
+    info: dict = {}
+    for name, width in INFO_FLOAT:
+        k = F[name]
+        if name == "reward_terms":
+            info[name] = dict(zip(terms, f[k:k + width], strict=True))
+        elif name != "reward":
+            info[name] = f[k] if width == 0 else np.array(f[k:k + width])
+    for name in INFO_BOOL[:2]:
+        info[name] = b[B[name]]
+    return info

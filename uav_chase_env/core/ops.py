@@ -40,7 +40,12 @@ class _NumpyOps:
     @staticmethod
     def to_float(flag):
         """A boolean column as 0.0 / 1.0."""
-        return flag.astype(np.float64)
+        return np.asarray(flag).astype(np.float64)
+
+    @staticmethod
+    def sincos(x):
+        """``(sin x, cos x)``."""
+        return np.sin(x), np.cos(x)
 
 
 def _minimum(a, b):
@@ -58,6 +63,10 @@ def _where(cond, a, b):
 def _clip(x, lo, hi):
     y = lo if x < lo else x  # np.minimum(np.maximum(x, lo), hi), NaN and lo > hi included
     return hi if y > hi else y
+
+
+def _sincos(x):
+    return math.sin(x), math.cos(x)
 
 
 def _hypot(a, b):
@@ -82,6 +91,7 @@ class _ScalarOps:
     sin = staticmethod(math.sin)
     mod = staticmethod(lambda a, b: a % b)
     to_float = staticmethod(float)
+    sincos = staticmethod(_sincos)
 
 
 NUMPY = _NumpyOps()

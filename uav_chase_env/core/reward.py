@@ -65,15 +65,16 @@ def reward_terms(d, r, in_fov, z, action, last_action, alt_min, alt_band) -> dic
     return terms_cols(NUMPY, d, r, in_fov, z, action.T, last_action.T, alt_min, alt_band)
 
 
-def combine(terms: dict, weights):
-    """Weighted sum of the terms (arrays or Python floats alike)."""
-    total = 0.0
-    used = False
-    for name in TERMS:
-        w = weights[name]
-        if w != 0.0:
-            total = total + w * terms[name]
-            used = True
-    if not used:
-        total = 0.0 * terms["in_view"]
+def combine_values(values: tuple, weights: tuple):
+    """Weighted sum of the terms in ``TERMS`` order (columns or scalars, compiled alike); terms
+    of weight 0 are skipped, so a NaN there cannot leak into the reward."""
+    total = 0.0 * values[0]
+    for q in range(len(TERMS)):
+        if weights[q] != 0.0:
+            total = total + weights[q] * values[q]
     return total
+
+
+def combine(terms: dict, weights) -> object:
+    """:func:`combine_values` of a ``{name: term}`` dict with a ``{name: weight}`` mapping."""
+    return combine_values(tuple(terms[k] for k in TERMS), tuple(weights[k] for k in TERMS))

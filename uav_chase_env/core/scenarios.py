@@ -300,13 +300,20 @@ def replay_positions(track: np.ndarray, n_preroll: int, n_samples: int, dt: floa
 
 
 # --------------------------------------------------------------------------- evasive
+def evasive_start_cols(xp, u0, u1, u2, heading_random, cruise_speed):
+    """The evasive prey's start velocity ``(vx, vy)`` and weave ``(frequency [rad/s], phase)``
+    from its three ``Stream.ROUTE`` uniforms, in column form."""
+    h = xp.where(heading_random, 2 * math.pi * u0, 0.0)
+    return (cruise_speed * xp.cos(h), cruise_speed * xp.sin(h), 2 * math.pi * (0.05 + 0.15 * u1),
+            2 * math.pi * u2)
+
+
 def evasive_init(keys: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """Initial velocity ``(M, 2)`` and weave parameters ``(M, 2)`` (rad/s, phase)."""
     u = rng.uniform(keys, Stream.ROUTE, (3,))
-    h = 2 * math.pi * u[:, 0] if opt["heading_random"] else np.zeros(keys.shape[0])
-    vel = opt["cruise_speed"] * np.stack([np.cos(h), np.sin(h)], -1)
-    weave = np.stack([2 * math.pi * (0.05 + 0.15 * u[:, 1]), 2 * math.pi * u[:, 2]], -1)
-    return vel, weave
+    vx, vy, freq, phase = evasive_start_cols(NUMPY, u[:, 0], u[:, 1], u[:, 2], bool(opt["heading_random"]),
+                                             opt["cruise_speed"])
+    return np.stack([vx, vy], -1), np.stack([freq, phase], -1)
 
 
 #: The evasive prey's numeric options, in the order of :func:`evasive_params`.

@@ -1,18 +1,13 @@
-"""The chase as batch-first state and functions: ``reset`` a subset of sub-envs, ``step`` all.
+"""The chase's state and its NumPy driver: ``reset`` a subset of sub-envs, ``step`` all.
 
-Both :class:`uav_chase_env.envs.UAVChaseEnv` (N = 1) and
-:class:`uav_chase_env.envs.UAVChaseVectorEnv` (any N) go through :func:`_advance`, which holds
-the step's physics, reward and termination, written once over columns (``core.ops``): the
-vector env (:func:`step`) passes ``(N,)`` arrays, the single env (:func:`step_single`) Python
-floats, which spares it NumPy's per-call overhead. Both give bit-identical results.
-
-Timeline of one sub-env. ``t`` counts steps since reset. The prey track is stored from
-``n_preroll`` samples before t = 0 (index ``P + t`` is time t), so the first observation already
-holds H delayed measurements. The measurement delivered at step ``s`` was captured at step
-``s - n - jitter``. Within ``step``: the action becomes a waypoint, the prey moves (the evasive
-prey reacts to the chaser's current position), the chaser moves, ``t`` advances, the FOV is
-evaluated on the new true state, the measurement of step ``t`` is delivered, and the reward and
-episode end are computed.
+The model is not here: the step, the start state and the measurement delivery are the column
+functions of ``core.step``, the observation those of ``core.observation``, the prey routes
+``core.scenarios`` and the sensing rows ``core.sensing``. This module holds the state arrays
+and runs those functions over them: the vector env (:func:`step`) over ``(N,)`` arrays, the
+single env (:func:`step_single`) over Python floats, which spares it NumPy's per-call overhead
+(both bit-identical). With ``backend="numba"`` (what ``"auto"`` resolves to where Numba
+imports) each entry point hands over to the compiled driver, ``core.numba_kernels.sim``, which
+runs the same functions compiled. The timeline of a step is in ``core.step``.
 
 Memory. Per sub-env the state holds a ring of ``W`` prey samples (position and velocity) and
 their FOV flags, the route's parameters, the last ``H`` delivered measurements (a ring), one
@@ -29,14 +24,15 @@ from typing import Any
 import numpy as np
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import chaser, observation, reward, rng, scenarios, sensing
+from uav_chase_env.core import observation, params, reward, rng, scenarios, sensing
+from uav_chase_env.core import step as model_step
+from uav_chase_env.core.chaser import waypoint_to_action_cols
+from uav_chase_env.core.observation import N_INFO_BOOL, N_INFO_FLOAT, B, F
 from uav_chase_env.core.ops import NUMPY, SCALAR
 from uav_chase_env.core.rng import Stream
 
 _NEVER = -(10**9)
 
-#: Ring slot columns: measured (x, y, vx, vy), validity 0/1, age at delivery [s].
-_SLOT_VALID, _SLOT_AGE = 4, 5
 
 
 #: Sensing rows drawn per refill: amortises the refill's NumPy calls over this many steps (the
@@ -56,7 +52,7 @@ class Model:
 
     def __init__(self, cfg: ChaseConfig) -> None:
         self.cfg = cfg
-        self.cp = chaser.ChaserParams(cfg)
+        self.params = params.from_config(cfg)  # what the model functions read
         self.dt = cfg.dt
         self.H = cfg.history_len
         self.K = cfg.n_steps
@@ -75,13 +71,11 @@ class Model:
         self.n_lost = cfg.n_lost
         self.obs_low, self.obs_high = observation.obs_bounds(cfg)
         self.obs_dim = self.obs_low.shape[0]
-        self.slot_age_step = (np.arange(self.H) * cfg.dt)[None, :]  # ages grow by dt per slot
-        self.obs_low64 = self.obs_low.astype(np.float64)[:, None]  # (D, 1) for `observe`
-        self.obs_high64 = self.obs_high.astype(np.float64)[:, None]
-        # Scratch of the N = 1 observation (see `_observe_one`): offsets C and multipliers V.
-        self.one_c = np.zeros(self.H * 6)
-        self.one_c[5::6] = -np.arange(self.H) * cfg.dt
-        self.one_v = np.ones(self.H * 6)
+        self.obs_low64 = self.obs_low.astype(np.float64)  # the bounds `observe` clips to
+        self.obs_high64 = self.obs_high.astype(np.float64)
+        self.obs_lo_list = self.obs_low64.tolist()  # ... as Python floats (N = 1)
+        self.obs_hi_list = self.obs_high64.tolist()
+        self.slot_index = np.arange(self.H)[:, None]  # slot i of the (H, N) observation columns
         self.wind_on = cfg.wind_speed > 0 or cfg.gust_std > 0
         self.plan = sensing.SensingPlan(cfg)
         # Exogenous prey tracks are evaluated lazily (see ChaseState.W); the evasive prey is
@@ -105,6 +99,7 @@ class ChaseState:
         self.chaser_vel = np.zeros((n, 3))
         self.fw_speed = np.zeros(n)
         self.fw_heading = np.zeros(n)
+        self.fw_trig = np.zeros((n, 2))  # cos, sin of fw_heading (computed once per step)
         # Prey position (x, y) and velocity (vx, vy) of sample i at prey[:, i % W]; samples
         # below prey_end are evaluated. Exogenous tracks are evaluated PREY_BLOCK samples at a
         # time into a ring of W samples: the newest block and the samples measurements still
@@ -136,8 +131,6 @@ class ChaseState:
         # history is always the contiguous window ring[head : head + H].
         self.ring = np.zeros((2 * m.H, 6, n))
         self.head = 0
-        self.obs_work = np.zeros((m.obs_dim, n))  # float64 scratch of `observe` (transposed)
-        self.rel = np.zeros((4, n))  # (chaser x, chaser y, 0, 0) scratch of `observe`
         self.block = COMPILED_BLOCK if m.numba else SENSING_BLOCK_ROWS
         self.sense = np.zeros((sensing.BLOCK_COLS, n, self.block))  # column-major block
         self.sense_start = np.zeros(n, dtype=np.int64)  # row of sense[:, 0]
@@ -152,7 +145,6 @@ class ChaseState:
         # The compiled backend writes observations as it steps (core.numba_kernels.sim).
         self.obs_buf = np.zeros((n, m.obs_dim), dtype=np.float32) if m.numba else None
         self.obs_given = False  # whether obs_buf was handed to a caller (never written again)
-        self.fw_trig = np.zeros((n, 2)) if m.numba else None  # cos, sin of fw_heading
         if m.numba:  # ... and sub-env by sub-env, so one sub-env's ring and block are contiguous
             self.ring = np.zeros((n, m.H, 6))  # a plain ring: slot (head + i) % H is i steps old
             self.sense = np.zeros((n, self.block, sensing.BLOCK_COLS))
@@ -243,25 +235,20 @@ def reset(
         v_p = prey[:, m.P, 2:]
 
     # Chaser: above the prey at alt_start, matching its velocity, optionally perturbed.
+    p = m.params
     u = rng.uniform(keys, Stream.INIT, (4,))
-    rad = cfg.init_offset * np.sqrt(u[:, 0])
-    ang = 2 * math.pi * u[:, 1]
-    cpos = np.empty((k, 3))
-    cpos[:, 0] = p0[:, 0] + rad * np.cos(ang)
-    cpos[:, 1] = p0[:, 1] + rad * np.sin(ang)
-    cpos[:, 2] = cfg.alt_start
-    sp = np.hypot(v_p[:, 0], v_p[:, 1])
-    head = np.arctan2(v_p[:, 1], v_p[:, 0]) + math.radians(cfg.init_heading_range) * (2 * u[:, 2] - 1)
-    speed = sp + cfg.init_speed_range * (2 * u[:, 3] - 1)
-    speed = np.clip(speed, cfg.speed_min, cfg.speed_max)
+    cx, cy, speed, head, ch, sh, vx, vy = model_step.start_chaser(
+        NUMPY, p, u[:, 0], u[:, 1], u[:, 2], u[:, 3], p0[:, 0], p0[:, 1], v_p[:, 0], v_p[:, 1])
+    cpos = np.stack([cx, cy, np.full(k, p.alt_start)], -1)
     state.chaser_pos[idx] = cpos
     state.fw_speed[idx] = speed
     state.fw_heading[idx] = head
-    state.chaser_vel[idx] = chaser.fixed_wing_velocity(speed, head, np.zeros(k))
+    state.fw_trig[idx] = np.stack([ch, sh], -1)
+    state.chaser_vel[idx] = np.stack([vx, vy, np.zeros(k)], -1)
 
     # FOV history: the pre-roll counts as in view (the track is handed over established).
     state.in_fov_hist[idx] = True
-    d, r, inside = reward.fov_geometry(cpos, p0, m.tan)
+    d, r, inside = reward.fov_cols(NUMPY, cx, cy, cpos[:, 2], p0[:, 0], p0[:, 1], p.tan)
     state.in_fov_hist[idx, m.P % state.W] = inside
     state.oov[idx] = np.where(inside, 0, 1)
 
@@ -272,24 +259,21 @@ def reset(
     state.sense_start[idx] = m.H - state.block
     rows = np.arange(m.H)
     jit = pre[sensing.JIT].astype(np.int64)  # (k, H)
-    c = m.P + rows - (m.H - 1) - m.n - jit  # capture index into the track
+    c = model_step.capture_index(p, rows - (m.H - 1), jit)  # row r is delivered at step r - (H - 1)
     sub = idx[:, None]
-    slots = np.empty((k, m.H, 6))
-    slots[..., :4] = np.moveaxis(pre[sensing.NOISE], 0, -1) + state.prey[sub, c % state.W]
-    valid = pre[sensing.DROP] == 0.0
-    if m.gated:
-        valid &= state.in_fov_hist[sub, c % state.W]
-    slots[..., _SLOT_VALID] = valid
-    slots[..., _SLOT_AGE] = (m.n + jit) * m.dt
+    prey_c = np.moveaxis(state.prey[sub, c % state.W], -1, 0)
+    slot, valid = model_step.measurement(NUMPY, p, pre[sensing.NOISE], pre[sensing.DROP], jit, prey_c,
+                                         state.in_fov_hist[sub, c % state.W])
+    slots = np.stack(slot, -1)  # (k, H, 6)
     ring_pos = (state.head + (m.H - 1 - rows)) % m.H  # row H-1 is the newest slot
     for pos in (ring_pos, ring_pos + m.H):  # the two copies
         state.ring[pos[:, None], :, idx[None, :]] = slots.transpose(1, 0, 2)
     state.last_valid_c[idx] = np.maximum(_NEVER, np.where(valid, c, _NEVER).max(axis=1))
 
     # Hold-position action as the "previous" action (smoothness term at the first step).
-    hold = np.concatenate([cpos[:, :2], np.full((k, 1), cfg.alt_start)], 1)
-    state.waypoint[idx] = hold
-    state.last_action[idx] = chaser.waypoint_to_action(hold, cpos[:, :2], m.cp)
+    state.waypoint[idx] = cpos
+    hold = waypoint_to_action_cols(NUMPY, p, cx, cy, cpos[:, 2], cx, cy)
+    state.last_action[idx] = np.stack(hold, -1)
 
     if m.wind_on:
         state.wind[idx] = _draw_wind(keys, model)
@@ -417,63 +401,43 @@ def _refill(state: ChaseState, model: Model, idx: np.ndarray, first_row: np.ndar
 
 # --------------------------------------------------------------------------- observation
 def observe(state: ChaseState, model: Model, out: np.ndarray | None = None) -> np.ndarray:
-    """Observations ``(N, D)`` float32 of the current state (see ``observation``)."""
+    """Observations ``(N, D)`` float32 of the current state (``observation.own_cols`` and
+    ``observation.slot_cols``, computed in float64, clipped, then rounded once)."""
     if model.numba:
         return _compiled().observe(state, model, out)
-    m = model
+    m, p = model, model.params
     n = state.n
     if n == 1 and out is None:
         return _observe_one(state, m)
     if out is None:
         out = np.empty((n, m.obs_dim), dtype=np.float32)
     win = state.ring[state.head : state.head + m.H]  # (H, 6, N) newest first, a view
-    # Built transposed (entry, sub-env) in float64, clipped, then cast and transposed once:
-    # clipping before or after the (monotone) float32 rounding gives the same result, as the
-    # bounds are float32 values.
-    work = state.obs_work
-    slots = work[observation.N_OWN:].reshape(m.H, observation.SLOT, n)
-    rel = state.rel
-    rel[:2] = state.chaser_pos[:, :2].T
-    # (measured - chaser) * valid for positions, (measured - 0) * valid for velocities.
-    np.subtract(win[:, :4], rel, out=slots[:, :4])
-    slots[:, :4] *= win[:, _SLOT_VALID : _SLOT_VALID + 1]
-    slots[:, 4] = win[:, _SLOT_VALID]
-    np.add(win[:, _SLOT_AGE], m.slot_age_step.T, out=slots[:, 5])
-    work[0:3] = state.chaser_vel.T
-    work[3] = state.chaser_pos[:, 2]
-    work[4:7] = state.last_action.T
-    work[7] = (m.P + state.t - state.last_valid_c) * m.dt
-    np.minimum(work, m.obs_high64, out=work)
-    np.maximum(work, m.obs_low64, out=work)
-    out[...] = work.T
+    lo, hi = m.obs_low64, m.obs_high64
+    vel, pos, last = state.chaser_vel.T, state.chaser_pos.T, state.last_action.T
+    own = observation.own_cols(NUMPY, p, vel[0], vel[1], vel[2], pos[2], last[0], last[1], last[2],
+                               state.t, state.last_valid_c, lo, hi)
+    for e, col in enumerate(own):
+        out[:, e] = col
+    slots = observation.slot_cols(NUMPY, p, win[:, 0], win[:, 1], win[:, 2], win[:, 3], win[:, 4],
+                                  win[:, 5], pos[0], pos[1], m.slot_index, lo, hi)  # each (H, N)
+    view = observation.slot_view(out, m.H)  # (N, H, 6)
+    for q, col in enumerate(slots):
+        view[..., q] = col.T
     return out
 
 
 def _observe_one(state: ChaseState, m: Model) -> np.ndarray:
-    """``observe`` for N = 1 with basic slicing (the same arithmetic, fewer NumPy calls).
-
-    With one sub-env the ring window is a contiguous run of H * 6 values in observation
-    order, so the slot block is ``(window - C) * V`` with ``C = (x, y, 0, 0, 0, -i dt)`` and
-    ``V = (valid, valid, valid, valid, 1, 1)`` per slot: ``(m - x) valid``, ``(v - 0) valid``,
-    ``valid`` and ``age + i dt`` exactly as in the general path.
-    """
-    h6 = state.head * 6
-    win = state.ring.reshape(-1)[h6 : h6 + 6 * m.H]
-    c, v = m.one_c, m.one_v
-    x, y, z = state.chaser_pos[0].tolist()
-    c[0::6] = x
-    c[1::6] = y
-    v.reshape(m.H, 6)[:, :4] = win[_SLOT_VALID::6, None]
-    work = state.obs_work.reshape(-1)
-    np.subtract(win, c, out=work[observation.N_OWN :])
-    work[observation.N_OWN :] *= v
+    """:func:`observe` for N = 1 on Python floats (the same functions, fewer NumPy calls)."""
+    p, lo, hi = m.params, m.obs_lo_list, m.obs_hi_list
     vx, vy, vz = state.chaser_vel[0].tolist()
+    cx, cy, cz = state.chaser_pos[0].tolist()
     a0, a1, a2 = state.last_action[0].tolist()
-    work[: observation.N_OWN] = (vx, vy, vz, z, a0, a1, a2,
-                                 (m.P + int(state.t[0]) - int(state.last_valid_c[0])) * m.dt)
-    np.minimum(work, m.obs_high64[:, 0], out=work)
-    np.maximum(work, m.obs_low64[:, 0], out=work)
-    return work.astype(np.float32)[None]
+    vals = list(observation.own_cols(SCALAR, p, vx, vy, vz, cz, a0, a1, a2, int(state.t[0]),
+                                     int(state.last_valid_c[0]), lo, hi))
+    window = state.ring[state.head : state.head + m.H, :, 0].tolist()  # newest first
+    for i, (mx, my, mvx, mvy, valid, age) in enumerate(window):
+        vals += observation.slot_cols(SCALAR, p, mx, my, mvx, mvy, valid, age, cx, cy, i, lo, hi)
+    return np.array(vals, dtype=np.float32)[None]
 
 
 # --------------------------------------------------------------------------- step
@@ -513,54 +477,6 @@ def check_action_single(action: Any) -> list[float]:
     return [-1.0 if v < -1.0 else (1.0 if v > 1.0 else v) for v in vals]
 
 
-def _advance(xp, m: Model, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, weave, wind, oov):
-    """The step's physics, reward and termination, written once over columns.
-
-    ``xp`` is ``ops.NUMPY`` (columns are ``(N,)`` arrays) or ``ops.SCALAR`` (Python floats).
-
-    Args:
-        t: steps since reset, before this step; ``ep_len``: the episode's horizon.
-        a, last_a: this and the previous (clipped) action, 3-tuples.
-        cpos, cvel: chaser position and velocity, 3-tuples.
-        fw: ``(airspeed, heading)`` of the fixed wing, or ``None`` for the hover chaser.
-        prey_now: ``(x, y, vx, vy)`` of the prey now (used by the evasive prey only).
-        prey_next: ``(x, y, vx, vy)`` of an exogenous prey after the step (the track), or
-            ``None`` for the evasive prey, which is integrated here.
-        weave: ``(frequency, phase)`` of the evasive prey; ``wind``: ``(wx, wy)`` or ``None``.
-        oov: consecutive out-of-view steps so far.
-
-    Returns:
-        A dict of the new columns (see the keys at the end).
-    """
-    p, cfg = m.cp, m.cfg
-    cx, cy, cz = cpos
-    wp = (cx + p.max_offset * a[0], cy + p.max_offset * a[1], p.mid_band + p.half_band * a[2])
-    if prey_next is None:  # the evasive prey reacts to where the chaser is now
-        prey_next = scenarios.evasive_prey_cols(xp, *prey_now, cx, cy, t * m.dt, *weave, m.dt,
-                                                m.evasive_prm)
-    w = (None, None) if wind is None else wind
-    if fw is not None:
-        npx, npy, npz, spd, head, nvz = chaser.fixed_wing_cols(
-            xp, p, cx, cy, cz, fw[0], fw[1], cvel[2], *wp, *w
-        )
-        vel = chaser.fixed_wing_velocity_cols(xp, spd, head, nvz)
-        fw = (spd, head)
-        pos = (npx, npy, npz)
-    else:
-        out = chaser.hover_cols(xp, p, cx, cy, cz, *cvel, *wp, *w)
-        pos, vel = out[:3], out[3:]
-    t = t + 1
-    d, r, inside = reward.fov_cols(xp, pos[0], pos[1], pos[2], prey_next[0], prey_next[1], m.tan)
-    terms = reward.terms_cols(xp, d, r, inside, pos[2], a, last_a, cfg.alt_min, m.alt_band)
-    rew = reward.combine(terms, m.weights)
-    oov = xp.where(inside, 0, oov + 1)
-    return {
-        "t": t, "wp": wp, "pos": pos, "vel": vel, "fw": fw, "prey": prey_next, "d": d, "r": r,
-        "inside": inside, "terms": terms, "reward": rew, "oov": oov,
-        "terminated": oov >= m.n_lost, "truncated": t >= ep_len,
-    }
-
-
 def step(
     state: ChaseState, model: Model, action: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
@@ -571,51 +487,54 @@ def step(
     """
     if model.numba:
         return _compiled().step(state, model, action)
-    m = model
+    m, p = model, model.params
     ar, t = state.ar, state.t
     i_now = m.P + t
-    prey_now = prey_next = None
-    if m.evasive:
-        prey_now = state.prey[ar, i_now].T
+    if m.evasive:  # the whole track is stored
+        prey_now = prey_next = state.prey[ar, i_now].T
     else:
         need = i_now + 1 >= state.prey_end
         if need.any():
             idx = np.flatnonzero(need)
             _fill_prey(state, m, idx, state.prey_end[idx], state.prey_block)
-        prey_next = state.prey[ar, (i_now + 1) % state.W].T
-    fw = (state.fw_speed, state.fw_heading) if m.fixed_wing else None
+        prey_now = prey_next = state.prey[ar, (i_now + 1) % state.W].T
+    fw = (state.fw_speed, state.fw_heading, state.fw_trig[:, 0], state.fw_trig[:, 1])
     wind = state.wind[ar, t].T if m.wind_on else None
-    o = _advance(NUMPY, m, t, state.ep_len, action.T, state.last_action.T, state.chaser_pos.T,
-                 state.chaser_vel.T, fw, prey_now, prey_next, state.weave.T, wind, state.oov)
-    wp = np.stack(o["wp"], -1)
-    state.waypoint = wp
-    state.chaser_pos = np.stack(o["pos"], -1)
-    state.chaser_vel = np.stack(o["vel"], -1)
+    o = model_step.advance(NUMPY, p, t, state.ep_len, action.T, state.last_action.T, state.chaser_pos.T,
+                           state.chaser_vel.T, fw, prey_now, prey_next, state.weave.T, wind, state.oov)
+    state.waypoint = np.stack(o.wp, -1)
+    state.chaser_pos = np.stack(o.pos, -1)
+    state.chaser_vel = np.stack(o.vel, -1)
     if m.fixed_wing:
-        state.fw_speed, state.fw_heading = o["fw"]
+        state.fw_speed, state.fw_heading = o.fw[0], o.fw[1]
+        state.fw_trig = np.stack(o.fw[2:], -1)
     i_new = i_now + 1
     if m.evasive:
-        state.prey[ar, i_new] = np.stack(o["prey"], -1)
+        state.prey[ar, i_new] = np.stack(o.prey, -1)
     t += 1
-    inside = o["inside"]
-    state.in_fov_hist[ar, i_new % state.W] = inside
+    state.in_fov_hist[ar, i_new % state.W] = o.inside
     state.last_action = action
-    state.oov = o["oov"]
+    state.oov = o.oov
     valid = _deliver(state, m, t)
-    info = {
-        "chaser_pos": state.chaser_pos,
-        "chaser_vel": state.chaser_vel,
-        "prey_pos": np.stack(o["prey"][:2], -1),
-        "prey_vel": np.stack(o["prey"][2:], -1),
-        "in_fov": inside,
-        "fov_radius": o["r"],
-        "distance": o["d"],
-        "measurement_valid": valid,
-        "waypoint": wp,
-        "time": t * m.dt,
-        "reward_terms": o["terms"],
-    }
-    return o["reward"], o["terminated"], o["truncated"], info
+    fout = np.empty((state.n, N_INFO_FLOAT))
+    bout = np.empty((state.n, N_INFO_BOOL), dtype=bool)
+    _info_columns(fout, bout, o.pos, o.vel, o.prey, o.wp, o.r, o.d, t * m.dt, o.terms, o.reward, o.inside,
+                  valid, o.terminated, o.truncated)
+    return (fout[:, F["reward"]], bout[:, B["terminated"]], bout[:, B["truncated"]],
+            observation.info_dict(fout, bout, reward.TERMS))
+
+
+def _info_columns(fout, bout, pos, vel, prey, wp, r, d, time, terms, rew, inside, valid, term, trunc) -> None:
+    """Write a step's (or reset's) columns into the info blocks (``observation.INFO_FLOAT``)."""
+    for name, cols in (("chaser_pos", pos), ("chaser_vel", vel), ("prey_pos", prey[:2]),
+                       ("prey_vel", prey[2:]), ("waypoint", wp), ("reward_terms", terms)):
+        for q, col in enumerate(cols):
+            fout[:, F[name] + q] = col
+    for name, col in (("fov_radius", r), ("distance", d), ("time", time), ("reward", rew)):
+        fout[:, F[name]] = col
+    for name, col in (("in_fov", inside), ("measurement_valid", valid), ("terminated", term),
+                      ("truncated", trunc)):
+        bout[:, B[name]] = col
 
 
 def _deliver(state: ChaseState, m: Model, t: np.ndarray) -> np.ndarray:
@@ -629,22 +548,20 @@ def _deliver(state: ChaseState, m: Model, t: np.ndarray) -> np.ndarray:
         j[idx] = 0
     row = state.sense[:, ar, j]  # (6, N)
     jit = row[sensing.JIT].astype(np.int64)
-    c = m.P + t - m.n - jit
-    valid = row[sensing.DROP] == 0.0
-    if m.gated:
-        valid &= state.in_fov_hist[ar, c % state.W]
+    c = model_step.capture_index(m.params, t, jit)
+    cs = c % state.W
+    slot, valid = model_step.measurement(NUMPY, m.params, row[sensing.NOISE], row[sensing.DROP], jit,
+                                         state.prey[ar, cs].T, state.in_fov_hist[ar, cs])
     state.head = h = (state.head - 1) % m.H
-    slot = state.ring[h]  # (6, N)
-    np.add(row[sensing.NOISE], state.prey[ar, c % state.W].T, out=slot[:4])
-    slot[_SLOT_VALID] = valid
-    slot[_SLOT_AGE] = (m.n + jit) * m.dt
-    state.ring[h + m.H] = slot
+    for q, col in enumerate(slot):
+        state.ring[h, q] = col
+    state.ring[h + m.H] = state.ring[h]
     np.maximum(state.last_valid_c, np.where(valid, c, _NEVER), out=state.last_valid_c)
     return valid
 
 
 def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[float, bool, bool, dict]:
-    """:func:`step` for one sub-env (N = 1) on Python floats: the same :func:`_advance`.
+    """:func:`step` for one sub-env (N = 1) on Python floats: the same ``core.step`` functions.
 
     ``action`` is the output of :func:`check_action_single`.
 
@@ -653,68 +570,57 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
     """
     if model.numba:
         return _compiled().step_single(state, model, action)
-    m = model
+    m, p = model, model.params
     t = int(state.t[0])
     i_now = m.P + t
-    prey_now = prey_next = None
     if m.evasive:
-        prey_now = state.prey[0, i_now].tolist()
+        prey_now = prey_next = state.prey[0, i_now].tolist()
     else:
         if i_now + 1 >= state.prey_end[0]:
             _fill_prey(state, m, state.ar, state.prey_end.copy(), state.prey_block)
-        prey_next = state.prey[0, (i_now + 1) % state.W].tolist()
-    fw = (float(state.fw_speed[0]), float(state.fw_heading[0])) if m.fixed_wing else None
+        prey_now = prey_next = state.prey[0, (i_now + 1) % state.W].tolist()
+    fw = (float(state.fw_speed[0]), float(state.fw_heading[0]), *state.fw_trig[0].tolist())
     wind = state.wind[0, t].tolist() if m.wind_on else None
-    a = action
-    o = _advance(SCALAR, m, t, int(state.ep_len[0]), a, state.last_action[0].tolist(),
-                 state.chaser_pos[0].tolist(), state.chaser_vel[0].tolist(), fw, prey_now, prey_next,
-                 state.weave[0].tolist(), wind, int(state.oov[0]))
-    state.waypoint[0] = wp = o["wp"]
-    state.chaser_pos[0] = pos = o["pos"]
-    state.chaser_vel[0] = vel = o["vel"]
+    o = model_step.advance(SCALAR, p, t, int(state.ep_len[0]), action, state.last_action[0].tolist(),
+                           state.chaser_pos[0].tolist(), state.chaser_vel[0].tolist(), fw, prey_now,
+                           prey_next, state.weave[0].tolist(), wind, int(state.oov[0]))
+    state.waypoint[0] = o.wp
+    state.chaser_pos[0] = o.pos
+    state.chaser_vel[0] = o.vel
     if m.fixed_wing:
-        state.fw_speed[0], state.fw_heading[0] = o["fw"]
+        state.fw_speed[0], state.fw_heading[0], state.fw_trig[0, 0], state.fw_trig[0, 1] = o.fw
     t += 1
     i_new = i_now + 1
-    prey = o["prey"]
     if m.evasive:
-        state.prey[0, i_new] = prey
+        state.prey[0, i_new] = o.prey
     state.t[0] = t
-    inside = o["inside"]
-    state.in_fov_hist[0, i_new % state.W] = inside
-    state.last_action[0] = a
-    state.oov[0] = o["oov"]
+    state.in_fov_hist[0, i_new % state.W] = o.inside
+    state.last_action[0] = action
+    state.oov[0] = o.oov
     valid = _deliver_single(state, m, t)
-    info = {
-        "chaser_pos": np.array(pos),
-        "chaser_vel": np.array(vel),
-        "prey_pos": np.array(prey[:2]),
-        "prey_vel": np.array(prey[2:]),
-        "in_fov": inside,
-        "fov_radius": o["r"],
-        "distance": o["d"],
-        "measurement_valid": valid,
-        "waypoint": np.array(wp),
-        "time": t * m.dt,
-        "reward_terms": o["terms"],
-    }
-    return o["reward"], o["terminated"], o["truncated"], info
+    f = [0.0] * N_INFO_FLOAT
+    for name, cols in (("chaser_pos", o.pos), ("chaser_vel", o.vel), ("prey_pos", o.prey),
+                       ("waypoint", o.wp), ("reward_terms", o.terms)):
+        f[F[name] : F[name] + len(cols)] = cols  # prey_pos and prey_vel are adjacent
+    f[F["fov_radius"]], f[F["distance"]], f[F["time"]] = o.r, o.d, t * m.dt
+    b = [o.inside, valid]
+    return o.reward, o.terminated, o.truncated, observation.info_single(f, b, reward.TERMS)
 
 
 def _deliver_single(state: ChaseState, m: Model, t: int) -> bool:
-    """:func:`_deliver` for N = 1 with Python scalars (same arithmetic: one addition)."""
+    """:func:`_deliver` for N = 1 with Python scalars (the same functions)."""
     j = t + (m.H - 1) - int(state.sense_start[0])
     if j >= state.block:
         _refill(state, m, state.ar, state.sense_start + j)
         j = 0
     nx, ny, nvx, nvy, drop, jit = state.sense[:, 0, j].tolist()
     jit = int(jit)
-    c = m.P + t - m.n - jit
-    valid = drop == 0.0 and (not m.gated or bool(state.in_fov_hist[0, c % state.W]))
-    px, py, vx, vy = state.prey[0, c % state.W].tolist()
+    c = model_step.capture_index(m.params, t, jit)
+    cs = c % state.W
+    slot, valid = model_step.measurement(SCALAR, m.params, (nx, ny, nvx, nvy), drop, jit,
+                                         state.prey[0, cs].tolist(), bool(state.in_fov_hist[0, cs]))
     state.head = h = (state.head - 1) % m.H
-    state.ring[h, :, 0] = state.ring[h + m.H, :, 0] = (nx + px, ny + py, nvx + vx, nvy + vy,
-                                                       float(valid), (m.n + jit) * m.dt)
+    state.ring[h, :, 0] = state.ring[h + m.H, :, 0] = slot
     if valid and c > state.last_valid_c[0]:
         state.last_valid_c[0] = c
     return valid
@@ -726,21 +632,13 @@ def reset_info(state: ChaseState, model: Model, idx: np.ndarray | None = None) -
         return _compiled().reset_info(state, model, idx)
     m = model
     ar = state.ar if idx is None else idx
-    i_now = m.P + state.t[ar]
-    prey = state.prey[ar, i_now % state.W]
-    cpos = state.chaser_pos[ar]
-    d, r, inside = reward.fov_geometry(cpos, prey, m.tan)
-    zeros = np.zeros(len(ar))
-    return {
-        "chaser_pos": cpos,
-        "chaser_vel": state.chaser_vel[ar],
-        "prey_pos": prey[:, :2],
-        "prey_vel": prey[:, 2:],
-        "in_fov": inside,
-        "fov_radius": r,
-        "distance": d,
-        "measurement_valid": state.ring[state.head, _SLOT_VALID, ar] > 0,
-        "waypoint": state.waypoint[ar],
-        "time": state.t[ar] * m.dt,
-        "reward_terms": {name: zeros.copy() for name in reward.TERMS},
-    }
+    prey = state.prey[ar, (m.P + state.t[ar]) % state.W].T
+    cpos = state.chaser_pos[ar].T
+    d, r, inside = reward.fov_cols(NUMPY, cpos[0], cpos[1], cpos[2], prey[0], prey[1], m.params.tan)
+    fout = np.empty((len(ar), N_INFO_FLOAT))
+    bout = np.empty((len(ar), N_INFO_BOOL), dtype=bool)
+    zeros = (0.0,) * len(reward.TERMS)
+    valid = state.ring[state.head, observation.MEAS_VALID, ar] > 0
+    _info_columns(fout, bout, cpos, state.chaser_vel[ar].T, prey, state.waypoint[ar].T, r, d,
+                  state.t[ar] * m.dt, zeros, 0.0, inside, valid, False, False)
+    return observation.info_dict(fout, bout, reward.TERMS)

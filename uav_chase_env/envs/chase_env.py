@@ -208,7 +208,7 @@ class UAVChaseEnv(gym.Env):
     def action_to_waypoint(self, action) -> np.ndarray:
         """World waypoint ``(3,)`` [m] that ``action`` commands from the current state."""
         a = sim.check_action(action, 1, batched=False)
-        return chaser.action_to_waypoint(a, self._state.chaser_pos[:, :2], self._model.cp)[0]
+        return chaser.action_to_waypoint(a, self._state.chaser_pos[:, :2], self._model.params)[0]
 
     def waypoint_to_action(self, waypoint_xyz, origin=None) -> np.ndarray:
         """Action ``(3,)`` float32 that commands world waypoint ``waypoint_xyz`` [m].
@@ -223,7 +223,7 @@ class UAVChaseEnv(gym.Env):
         if wp.shape != (3,) or not np.isfinite(wp).all():
             raise ValueError(f"waypoint_xyz must be a finite (3,) array, got shape {wp.shape}")
         o = self._state.chaser_pos[:, :2] if origin is None else np.asarray(origin, np.float64).reshape(1, 2)
-        return chaser.waypoint_to_action(wp[None], o, self._model.cp)[0].astype(np.float32)
+        return chaser.waypoint_to_action(wp[None], o, self._model.params)[0].astype(np.float32)
 
     # ------------------------------------------------------------------ introspection
     @property

@@ -224,7 +224,7 @@ class UAVChaseVectorEnv(VectorEnv):
     def action_to_waypoint(self, actions) -> np.ndarray:
         """World waypoints ``(N, 3)`` that ``actions`` ``(N, 3)`` command now."""
         a = sim.check_action(actions, self.num_envs, batched=True)
-        return chaser.action_to_waypoint(a, self._state.chaser_pos[:, :2], self._model.cp)
+        return chaser.action_to_waypoint(a, self._state.chaser_pos[:, :2], self._model.params)
 
     def waypoint_to_action(self, waypoints, origin=None) -> np.ndarray:
         """Actions ``(N, 3)`` float32 commanding world waypoints ``(N, 3)`` (see the single env)."""
@@ -233,7 +233,7 @@ class UAVChaseVectorEnv(VectorEnv):
             raise ValueError(f"waypoints must be a finite ({self.num_envs}, 3) array, got {wp.shape}")
         o = self._state.chaser_pos[:, :2] if origin is None else np.broadcast_to(
             np.asarray(origin, np.float64), (self.num_envs, 2))
-        return chaser.waypoint_to_action(wp, o, self._model.cp).astype(np.float32)
+        return chaser.waypoint_to_action(wp, o, self._model.params).astype(np.float32)
 
     @property
     def backend(self) -> str:

@@ -26,6 +26,7 @@ import threading
 COMPILE_NOTICE_S = 2.0
 
 _WARM: set = set()
+_NOTICED: list = []  # the notice was printed in this process
 
 #: Vector envs with fewer sub-envs step serially whatever ``threads`` says: waking Numba's
 #: thread pool costs more than it saves.
@@ -35,16 +36,18 @@ PARALLEL_MIN_ENVS = 256
 def first_use(kernel):
     """``kernel``, or on its first use in this process a wrapper that runs it and, if that takes
     more than :data:`COMPILE_NOTICE_S` (compiling rather than loading from Numba's disk cache),
-    prints one line saying so on stderr. Later calls get the kernel itself (no overhead)."""
+    prints one line saying so on stderr, once per process. Later calls get the kernel itself
+    (no overhead)."""
     if kernel in _WARM:
         return kernel
     _WARM.add(kernel)
 
     def announced(*args):
         def notice() -> None:
-            print(f"uav_chase_env: compiling the Numba kernels ({kernel.__name__}); this happens once, "
-                  f"later runs load them from the cache (or use backend='numpy')",
-                  file=sys.stderr, flush=True)
+            if not _NOTICED:
+                _NOTICED.append(True)
+                print("uav_chase_env: compiling the Numba kernels (once; later runs load them from the "
+                      "cache, or pass backend='numpy')", file=sys.stderr, flush=True)
 
         timer = threading.Timer(COMPILE_NOTICE_S, notice)
         timer.daemon = True

@@ -10,7 +10,7 @@ import math
 
 import numba
 
-from uav_chase_env.core.numba_kernels import cache
+from uav_chase_env.core.numba_kernels import cache, trig
 
 cache.ensure_fresh()  # before any kernel is compiled or loaded from the disk cache
 
@@ -82,3 +82,9 @@ def mod(a, b):
 @numba.njit(inline="always", cache=True)
 def to_float(flag):
     return 1.0 if flag else 0.0
+
+
+@numba.njit(inline="always", cache=True)
+def sincos(x):
+    """``(sin x, cos x)`` within 2 ulp of libm, without library calls (``trig.sincos``)."""
+    return trig.sincos(x)

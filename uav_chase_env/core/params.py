@@ -1,0 +1,130 @@
+"""The model's constants as one flat, named record, built once from a config.
+
+Every model function (``core.chaser``, ``core.reward``, ``core.step``, ``core.observation``)
+reads its constants by name from a :class:`Params`: the NumPy path passes the NamedTuple itself
+(attribute reads of Python floats), the compiled path the same fields as a one-element NumPy
+record array (:func:`as_record`; Numba reads a record's fields by name as well, and a record
+crosses into compiled code as cheaply as a plain array). One definition, two carriers.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Params(NamedTuple):
+    """Constants of one configuration (SI units; derived in :func:`from_config`)."""
+
+    # Chaser: eq. (2), the fixed-wing autopilot and the envelope (core.chaser).
+    dt: float  # step T [s]
+    k_pos: float  # 1 / (tau_x tau_v) [1/s^2]
+    inv_tau_v: float  # [1/s]
+    inv_tau_x: float  # [1/s]
+    inv_tau_psi: float  # [1/s]
+    a_max: float  # [m/s^2]
+    v_min: float  # [m/s]
+    v_max: float  # [m/s]
+    climb_max: float  # [m/s]
+    z_lo: float  # altitude band [m]
+    z_hi: float
+    max_offset: float  # planar waypoint offset at |action| = 1 [m]
+    half_band: float  # half the altitude band [m]
+    mid_band: float  # middle of the altitude band [m]
+    # Timeline (core.step): history slots, delay and pre-roll in steps, loss rule.
+    H: int
+    n: int
+    P: int
+    n_lost: float  # out-of-view steps that end an episode (inf: never)
+    # Features.
+    fixed_wing: bool
+    evasive: bool
+    wind_on: bool
+    gated: bool
+    # Camera footprint and reward (core.reward).
+    tan: float  # tan(fov / 2)
+    alt_min: float  # [m]
+    alt_band: float  # alt_max - alt_min [m]
+    w_in_view: float
+    w_fov_cost: float
+    w_altitude: float
+    w_smoothness: float
+    # Start state (core.step.start_chaser).
+    alt_start: float  # [m]
+    init_offset: float  # [m]
+    init_heading: float  # [rad]
+    init_speed: float  # [m/s]
+    # Evasive prey (core.scenarios.evasive_*_cols; zeros for other scenarios).
+    ev_heading_random: bool
+    ev_accel_max: float  # [m/s^2]
+    ev_cruise_speed: float  # [m/s]
+    ev_react_radius: float  # [m]
+    ev_brake_radius: float  # [m]
+    ev_v_max: float  # [m/s]
+
+
+_NUMPY_TYPES = {float: np.float64, int: np.int64, bool: np.bool_}
+
+
+
+def from_config(cfg) -> Params:
+    """The constants of ``cfg`` (a :class:`uav_chase_env.config.ChaseConfig`)."""
+    w = cfg.reward_weights
+    ev = cfg.scenario_options if cfg.scenario == "evasive" else {}
+    return Params(
+        dt=cfg.dt,
+        k_pos=1.0 / (cfg.tau_x * cfg.tau_v),
+        inv_tau_v=1.0 / cfg.tau_v,
+        inv_tau_x=1.0 / cfg.tau_x,
+        inv_tau_psi=1.0 / cfg.tau_psi,
+        a_max=cfg.accel_max,
+        v_min=cfg.speed_min,
+        v_max=cfg.speed_max,
+        climb_max=cfg.climb_rate_max,
+        z_lo=cfg.alt_min,
+        z_hi=cfg.alt_max,
+        max_offset=cfg.max_offset,
+        half_band=0.5 * (cfg.alt_max - cfg.alt_min),
+        mid_band=0.5 * (cfg.alt_max + cfg.alt_min),
+        H=cfg.history_len,
+        n=cfg.n_delay,
+        P=cfg.n_preroll,
+        n_lost=float(cfg.n_lost),
+        fixed_wing=cfg.airframe == "fixed_wing",
+        evasive=cfg.scenario == "evasive",
+        wind_on=cfg.wind_speed > 0 or cfg.gust_std > 0,
+        gated=cfg.fov_gated,
+        tan=cfg.tan_half_fov,
+        alt_min=cfg.alt_min,
+        alt_band=cfg.alt_max - cfg.alt_min,
+        w_in_view=w["in_view"],
+        w_fov_cost=w["fov_cost"],
+        w_altitude=w["altitude"],
+        w_smoothness=w["smoothness"],
+        alt_start=cfg.alt_start,
+        init_offset=cfg.init_offset,
+        init_heading=math.radians(cfg.init_heading_range),
+        init_speed=cfg.init_speed_range,
+        ev_heading_random=bool(ev.get("heading_random", False)),
+        ev_accel_max=float(ev.get("accel_max", 0.0)),
+        ev_cruise_speed=float(ev.get("cruise_speed", 0.0)),
+        ev_react_radius=float(ev.get("react_radius", 0.0)),
+        ev_brake_radius=float(ev.get("brake_radius", 0.0)),
+        ev_v_max=float(ev.get("v_max", 0.0)),
+    )
+
+
+def as_record(values: tuple) -> np.ndarray:
+    """A NamedTuple of numbers (a :class:`Params`) as a one-element record array with the same
+    field names (what compiled code reads)."""
+    rec = np.zeros(1, dtype=record_dtype(type(values)))
+    rec[0] = tuple(values)
+    return rec
+
+
+def record_dtype(cls: type) -> np.dtype:
+    """The record dtype of a NamedTuple class of ``float`` / ``int`` / ``bool`` fields."""
+    return np.dtype([(name, _NUMPY_TYPES[t]) for name, t in typing.get_type_hints(cls).items()])
