@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import chaser
+from uav_chase_env.core import chaser, params
 
 
 def _eq2_closed_form(x0, v0, x_ref, k, T=0.1, tau_x=0.25, tau_v=0.5):
@@ -19,7 +19,7 @@ def _eq2_closed_form(x0, v0, x_ref, k, T=0.1, tau_x=0.25, tau_v=0.5):
 
 def test_hover_step_is_eq2_inside_envelope():
     cfg = ChaseConfig.from_kwargs("hover")
-    p = chaser.ChaserParams(cfg)
+    p = params.from_config(cfg)
     x0 = np.array([[10.0, -5.0, 30.0]])
     wp = x0 + np.array([[0.6, -0.3, 0.5]])  # |u0| = 6.7 m/s^2 < a_max: no limit binds
     pos, vel = x0.copy(), np.zeros((1, 3))
@@ -41,7 +41,7 @@ def test_eq2_eigenvalue_modulus_matches_design():
 
 def test_hover_limits_bind_for_far_waypoints():
     cfg = ChaseConfig.from_kwargs("hover")
-    p = chaser.ChaserParams(cfg)
+    p = params.from_config(cfg)
     pos, vel = np.array([[0.0, 0.0, 30.0]]), np.zeros((1, 3))
     wp = np.array([[500.0, 300.0, 200.0]])  # far away and far above the band
     for _ in range(300):
@@ -57,7 +57,7 @@ def test_hover_limits_bind_for_far_waypoints():
 
 
 def test_action_waypoint_round_trip_and_clip():
-    p = chaser.ChaserParams(ChaseConfig.from_kwargs("hover"))
+    p = params.from_config(ChaseConfig.from_kwargs("hover"))
     a = np.array([[0.2, -0.7, 0.1], [1.0, -1.0, -1.0]])
     xy = np.array([[3.0, 4.0], [-10.0, 2.0]])
     wp = chaser.action_to_waypoint(a, xy, p)
@@ -69,7 +69,7 @@ def test_action_waypoint_round_trip_and_clip():
 
 def _fly_fixed_wing(wp_fn, steps=600, speed=30.0, heading=0.0):
     cfg = ChaseConfig.from_kwargs("fixed_wing")
-    p = chaser.ChaserParams(cfg)
+    p = params.from_config(cfg)
     pos = np.array([[0.0, 0.0, 30.0]])
     spd, head, vz = np.array([speed]), np.array([heading]), np.zeros(1)
     out = []

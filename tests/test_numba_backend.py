@@ -126,26 +126,25 @@ def test_unknown_backend_is_rejected():
         ChaseConfig(backend="cuda")
 
 
-def test_missing_numba_is_a_clear_error(monkeypatch):
-    monkeypatch.setattr(numba_kernels, "available", lambda: False)
-    with pytest.raises(ValueError, match=r"backend='numba'.*pip install"):
-        ChaseConfig(backend="numba")
-
-
 @pytest.mark.parametrize("kwargs", [{}, {"airframe": "fixed_wing", "scenario": "evasive", "fov_gated": True,
                                          "wind_speed": 1.0, "lost_time": float("inf")}])
 def test_constants_cross_into_compiled_code_unchanged(kwargs):
-    from uav_chase_env.core import sim
-    from uav_chase_env.core.numba_kernels import sim as compiled_sim
+    import numba
 
-    cfg = ChaseConfig.from_kwargs(**dict(kwargs, backend="numba"))
-    model = sim.Model(cfg)
-    state = sim.ChaseState(model, 2)
-    cm = compiled_sim.compiled(model, state)
-    p, c, evasive = compiled_sim._unpack(cm.cf, cm.ci)
-    assert tuple(c) == tuple(cm.c)
-    assert tuple(p) == tuple(getattr(model.cp, f) for f in compiled_sim.ChaserTuple._fields)
-    assert evasive == (model.evasive_prm or (0.0,) * 5)
+    from uav_chase_env.core import params, sim
+
+    model = sim.Model(ChaseConfig.from_kwargs(**dict(kwargs, backend="numba")))
+    p = model.params
+    rec = params.as_record(p)
+    assert rec.dtype.names == params.Params._fields
+    assert rec[0].tolist() == tuple(p)
+
+    @numba.njit
+    def read(r):  # compiled code reads the record by field name
+        q = r[0]
+        return q.dt, q.H, q.fixed_wing, q.n_lost, q.ev_cruise_speed, q.w_smoothness
+
+    assert read(rec) == (p.dt, p.H, p.fixed_wing, p.n_lost, p.ev_cruise_speed, p.w_smoothness)
 
 
 @pytest.mark.parametrize("env_id", [HOVER, FIXED])
@@ -174,7 +173,7 @@ def test_threads_do_not_change_results(env_id):
 @pytest.mark.parametrize("kwargs, msg", [
     ({"threads": 0}, "invalid threads=0"),
     ({"threads": 1.5}, "invalid threads=1.5"),
-    ({"threads": 2}, "needs backend='numba'"),
+    ({"threads": 2, "backend": "numpy"}, "needs the compiled path"),
 ])
 def test_bad_threads_are_rejected(kwargs, msg):
     with pytest.raises(ValueError, match=msg):

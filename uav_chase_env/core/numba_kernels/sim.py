@@ -62,6 +62,10 @@ _hold_action = jit_model(waypoint_to_action_cols)
 _evasive_start = jit_model(scenarios.evasive_start_cols)
 
 _NEVER = ref._NEVER
+#: 0 and 1 as int64 values, not literals: a literal argument makes Numba compile the callee
+#: once more, specialised on the constant (a callee called with 0 and with a variable was
+#: compiled twice).
+_I0, _I1 = np.int64(0), np.int64(1)
 _SALT_INIT = stream_salt(Stream.INIT)
 _SALT_ROUTE = stream_salt(Stream.ROUTE)
 _DROP, _JIT = sensing.DROP, sensing.JIT
@@ -313,7 +317,7 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
         S.replay_id[i] = replay_new
         if replay_new < 0:
             routes.params_one(g.code, k, i, R, sopt, g.n_route, dt)
-        _fill_prey_one(i, k, 0, g.first_fill, S, tables, R, sopt, g, dt, prey_scratch)
+        _fill_prey_one(i, k, _I0, g.first_fill, S, tables, R, sopt, g, dt, prey_scratch)
     s0 = P % W
     p0x, p0y, vpx, vpy = _row4(S.prey, i, s0)
     # Chaser.
@@ -331,7 +335,7 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     S.in_fov_hist[i, s0] = inside
     S.oov[i] = 0 if inside else 1
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
-    S.drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, noise_scratch, salts, mul, add, scale,
+    S.drop_run[i] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, salts, mul, add, scale,
                                   c_start, c_len, c_jit, d_prob, log_stay, n_jit)
     S.sense_start[i] = H - g.block
     best = _NEVER
