@@ -124,24 +124,22 @@ def _sensing_blocks(keys, out, salts, mul, add, scale, c_start, c_len, c_jit, d_
 
 
 @numba.njit
-def _observations(obs, ring, head, cpos, cvel, last_a, t, last_valid, low, high, cf, ci):
-    _, c, _ = compiled_sim._unpack(cf, ci)
-    for i in range(obs.shape[0]):
-        compiled_sim._observe_one(i, obs, ring, head, cpos, cvel, last_a, t, last_valid, low, high, c)
+def _observations(head, low, high, rec, *arrays):
+    S = compiled_sim.Arrays(*arrays)
+    p = rec[0]
+    for i in range(S.t.shape[0]):
+        compiled_sim._observe_one(i, S, p, head, low, high)
 
 
 @numba.njit
-def _dynamics(cpos, cvel, a, cf, ci, out):
-    p, c, _ = compiled_sim._unpack(cf, ci)
+def _dynamics(cpos, cvel, a, rec, out):
+    p = rec[0]
     for i in range(cpos.shape[0]):
-        cx, cy, cz = cpos[i, 0], cpos[i, 1], cpos[i, 2]
-        wx, wy = cx + p.max_offset * a[i, 0], cy + p.max_offset * a[i, 1]
-        wz = p.mid_band + p.half_band * a[i, 2]
-        r = compiled_sim._hover_cols(ops, p, cx, cy, cz, cvel[i, 0], cvel[i, 1], cvel[i, 2], wx, wy, wz)
-        d, rad, inside = compiled_sim._fov_cols(ops, r[0], r[1], r[2], cx, cy, c.tan)
-        terms = compiled_sim._term_values_cols(ops, d, rad, inside, r[2], (a[i, 0], a[i, 1], a[i, 2]),
-                                               (0.0, 0.0, 0.0), c.alt_min, c.alt_band)
-        out[i] = r[3] + terms[0] + terms[1] + terms[2] + terms[3]
+        o = compiled_sim._advance(ops, p, 0, 400, (a[i, 0], a[i, 1], a[i, 2]), (0.0, 0.0, 0.0),
+                                  (cpos[i, 0], cpos[i, 1], cpos[i, 2]), (cvel[i, 0], cvel[i, 1], cvel[i, 2]),
+                                  (0.0, 0.0, 1.0, 0.0), (cpos[i, 0], cpos[i, 1], 0.0, 0.0),
+                                  (cpos[i, 0], cpos[i, 1], 0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0)
+        out[i] = o.vel[0] + o.reward
 
 
 def parts(n: int, repeats: int) -> dict[str, float]:
@@ -152,15 +150,14 @@ def parts(n: int, repeats: int) -> dict[str, float]:
     st, m = env.unwrapped.state, env.unwrapped.model
     cm = compiled_sim.compiled(m, st)
     rows = np.zeros((n, st.block, 6))
-    obs = np.zeros((n, m.obs_dim), np.float32)
     a = np.random.default_rng(0).uniform(-1, 1, (n, 3))
     out = np.zeros(n)
     calls = {
         "sensing row (4 normals), in blocks": lambda: _sensing_blocks(st.key, rows, *cm.plan),
-        "observation": lambda: _observations(obs, st.ring, st.head, st.chaser_pos, st.chaser_vel,
-                                             st.last_action, st.t, st.last_valid_c, m.obs_low64[:, 0],
-                                             m.obs_high64[:, 0], cm.cf, cm.ci),
-        "chaser + FOV + reward": lambda: _dynamics(st.chaser_pos, st.chaser_vel, a, cm.cf, cm.ci, out),
+        "observation": lambda: _observations(st.head, m.obs_low64, m.obs_high64, cm.rec,
+                                             *compiled_sim.state_arrays(st)),
+        "chaser + FOV + reward (core.step.advance)": lambda: _dynamics(st.chaser_pos, st.chaser_vel, a,
+                                                                        cm.rec, out),
     }
     for run in calls.values():
         run()

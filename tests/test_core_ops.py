@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import chaser, reward, rng, scenarios, sensing
+from uav_chase_env.core import chaser, params, reward, rng, scenarios, sensing
 from uav_chase_env.core.ops import NUMPY, SCALAR
 
 R = np.random.default_rng(1234)
@@ -45,7 +45,7 @@ def _cols(n, lo, hi):
 @pytest.mark.parametrize("airframe", ["hover", "fixed_wing"])
 def test_dynamics_kernels_scalar_equals_array(airframe):
     cfg = ChaseConfig.from_kwargs(airframe)
-    p = chaser.ChaserParams(cfg)
+    p = params.from_config(cfg)
     n = 400
     pos = [_cols(n, -200, 200), _cols(n, -200, 200), _cols(n, 20, 55)]  # some outside the band
     wp = [pos[0] + _cols(n, -300, 300), pos[1] + _cols(n, -300, 300), _cols(n, 0, 80)]

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import chaser, observation
+from uav_chase_env.core import chaser, observation, params
 
 
 def config_of(env: Any) -> ChaseConfig:
@@ -201,7 +201,7 @@ class ChasePolicy:
         self.dt = cfg.dt
         self.history_len = cfg.history_len
         self.obs_dim = observation.obs_size(cfg.history_len)
-        self.cp = chaser.ChaserParams(cfg)
+        self.cp = params.from_config(cfg)
         self.action_dim = action_size(env, cfg)
         self.last_prediction: np.ndarray | None = None
         self.last_estimate: dict[str, np.ndarray] | None = None
