@@ -12,10 +12,12 @@ Timed, after warm-up, with actions pre-sampled from each env's action space (see
 * the native vector envs (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) at
   N = 1, 64, 1024, 4096, 8192 against ``CartPoleVectorEnv`` at the same N, both with
   Gymnasium's default next-step autoreset;
-* each of our configurations once per backend: ``numpy`` (the reference), ``numba`` (the
-  compiled kernels, serial) and ``numba-threads`` (the same kernels on Numba's thread pool, one
-  thread per core, vector envs of 256 or more sub-envs only), the last two when Numba is
-  installed; compiling happens before the warm-up.
+* each of our configurations once per backend: ``default`` (what users get: ``backend="auto"``
+  and the default threads, i.e. the compiled path on every core where Numba imports), ``numpy``
+  (the NumPy path), and on request ``numba`` (compiled, one thread) and ``numba-threads``
+  (compiled, one thread per core); compiling happens before the warm-up;
+* (full runs, or ``--compile-time``) the first use of the compiled path in a new process with
+  an empty Numba cache, and again with the cache it left.
 
 Each measurement is the best of a few repeats (the machine is shared; the best is the least
 disturbed), and the repeats are interleaved: round after round, every configuration of a table
@@ -203,28 +205,52 @@ def memory_per_subenv(env_id: str, n: int, steps: int, backend: str = "numpy") -
 
 
 # --------------------------------------------------------------------------- the benchmark
-BACKEND_SPECS = ("numpy", "numba", "numba-threads")
+BACKEND_SPECS = ("default", "numpy", "numba", "numba-threads")
 
 
 def default_backends() -> tuple[str, ...]:
-    """``numpy``, and the two Numba variants if Numba is installed."""
-
-    return BACKEND_SPECS if backends.numba_available() else ("numpy",)
+    """What users get (``default``: ``backend="auto"``, default threads), and the NumPy path."""
+    return ("default", "numpy")
 
 
 def backend_kwargs(spec: str) -> dict[str, Any]:
-    """Env keyword arguments of a backend spec (``numba-threads``: one thread per core)."""
+    """Env keyword arguments of a backend spec (``default``: none; ``numba``: one thread;
+    ``numba-threads``: one thread per core)."""
+    if spec == "default":
+        return {}
     if spec == "numba-threads":
         return {"backend": "numba", "threads": os.cpu_count() or 1}
+    if spec == "numba":
+        return {"backend": "numba", "threads": 1}
     return {"backend": spec}
 
 
 def _label(name: str, backend: str) -> str:
+    if backend == "default":
+        cfg = uav_chase_env.ChaseConfig()
+        return f"{name} [default: {cfg.resolved_backend} x{cfg.resolved_threads}]"
     if backend == "numpy":
-        return name
+        return f"{name} [numpy]"
     if backend == "numba-threads":
         return f"{name} [numba x{os.cpu_count()}]"
-    return f"{name} [numba]"
+    return f"{name} [numba x1]"
+
+
+def cold_compile_seconds() -> dict[str, float]:
+    """Wall time [s] of a new process's first single env (make, reset, step) and first 64-sub-env
+    vector env (reset, step) on the default path: with an empty Numba cache (``cold``, the
+    compile a fresh clone pays once), then again with the cache that run left (``cached``)."""
+    import tempfile
+
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for name in ("cold", "cached"):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "uav_chase_env.core.numba_kernels.warmup", "--first-use"],
+                           env=env, check=True, capture_output=True)
+            out[name] = time.perf_counter() - start
+    return out
 
 
 def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int,
@@ -319,7 +345,11 @@ def format_table(result: dict[str, Any]) -> str:
     pools = m.get("threadpools")
     blas = ", ".join(f"{p['internal_api']} {p['version']} ({p['num_threads']} threads)" for p in pools) \
         if pools else "threadpoolctl not installed"
+    cold = result.get("compile")
+    compile_line = (f"first use of the compiled path in a new process: {cold['cold']:.1f} s with an empty "
+                    f"Numba cache, {cold['cached']:.1f} s cached" if cold else "compile time: not measured")
     lines = [
+        compile_line,
         f"machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, NumPy {m['numpy']}, "
         f"Gymnasium {m['gymnasium']}; BLAS: {blas}; OPENBLAS_CORETYPE={m['OPENBLAS_CORETYPE']}",
         f"mode: {'quick' if result['quick'] else 'full'}, best of {result['repeats']} repeats",
@@ -362,7 +392,7 @@ def _parse_backends(text: str) -> tuple[str, ...]:
     if not names or bad:
         raise argparse.ArgumentTypeError(
             f"--backends must be a comma-separated subset of {BACKEND_SPECS}, got {text!r}")
-    if any(b != "numpy" for b in names) and not backends.numba_available():
+    if any(b.startswith("numba") for b in names) and not backends.numba_available():
         raise argparse.ArgumentTypeError("--backends numba: Numba is not installed (pip install numba)")
     return names
 
@@ -375,8 +405,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="comma-separated vector sizes (default 1,64,1024,4096,8192; quick 1,64)")
     parser.add_argument("--repeats", type=int, default=None, help="repeats per measurement (best kept)")
     parser.add_argument("--backends", type=_parse_backends, default=None,
-                        help="comma-separated backends to time (default numpy, plus numba if "
-                             "installed)")
+                        help=f"comma-separated subset of {','.join(BACKEND_SPECS)} (default "
+                             "default,numpy; default is what users get)")
+    parser.add_argument("--compile-time", action=argparse.BooleanOptionalAction, default=None,
+                        help="measure the cold compile in a fresh process (default: on, off with --quick)")
     parser.add_argument("--memory-child", help=argparse.SUPPRESS)  # internal: ID,N,STEPS,BACKEND
     args = parser.parse_args(argv)
     if args.memory_child:
@@ -392,6 +424,8 @@ def main(argv: list[str] | None = None) -> int:
         if not os.path.isdir(parent):
             parser.error(f"--json: directory {parent!r} does not exist")
     result = run_benchmark(args.quick, sizes, repeats, args.backends or default_backends())
+    if args.compile_time if args.compile_time is not None else not args.quick:
+        result["compile"] = cold_compile_seconds()
     print(format_table(result))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:

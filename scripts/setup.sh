@@ -14,3 +14,5 @@ python -m pip install -q --upgrade pip 2>&1 | grep -v "^WARNING: Location" || tr
 python -c "import torch" 2>/dev/null || python -m pip install -q torch==2.13.0 2>&1 | grep -v "^WARNING: Location" || true
 python -m pip install -q -e ".[all]" 2>&1 | grep -v "^WARNING: Location" || true
 python -c "import torch, uav_chase_env, stable_baselines3; print('setup ok: torch', torch.__version__)"
+# Compile the Numba kernels now (cached on disk), so that no timed run pays for it.
+python -m uav_chase_env.core.numba_kernels.warmup

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+import uav_chase_env
+
 SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_env.py"
 
 
@@ -45,12 +47,12 @@ def test_quick_run_prints_table_and_writes_json(quick):
     assert data["machine"]["numpy"] and data["machine"]["cores"] >= 1
     for mem in data["memory"]:
         assert mem["n"] == 256 and mem["state_bytes_per_env"] > 0
-    if importlib.util.find_spec("numba") is not None:  # the compiled backend, serial and threaded
-        assert data["backends"] == ["numpy", "numba", "numba-threads"]
-        assert ("hover gym.make [numba]", 1) in names and ("fixed_wing vector [numba]", 8) in names
-        threaded = {n for name, n in names if name.endswith("x" + str(data["machine"]["cores"]) + "]")}
-        assert threaded == {256}  # only vector envs big enough for the thread pool
-        assert {m["backend"] for m in data["memory"]} == {"numpy", "numba"}
+    assert data["backends"] == ["default", "numpy"]  # what users get, and the NumPy path
+    default = f"[default: numba x{uav_chase_env.ChaseConfig().resolved_threads}]"
+    assert (f"hover gym.make {default}", 1) in names and (f"fixed_wing vector {default}", 8) in names
+    assert ("hover gym.make [numpy]", 1) in names
+    assert {m["backend"] for m in data["memory"]} == {"default", "numpy"}
+    assert "compile" not in data  # --quick skips the cold compile unless asked
 
 
 @pytest.mark.parametrize("args, flag", [(("--sizes", "0,abc"), "--sizes"),

@@ -1,0 +1,53 @@
+"""Compiled kernels are cached on disk: a second process loads them instead of compiling, and a
+first call that compiles for long says so in one line."""
+
+import subprocess
+import sys
+
+CHILD = """
+import gymnasium as gym, uav_chase_env
+from uav_chase_env.core.numba_kernels import sim as ks
+from uav_chase_env.core.numba_kernels import warmup
+warmup.first_use()
+# The entry kernels (a cached kernel brings the model functions it calls along, compiled).
+kernels = [ks._STEP[False], ks._RESET[False], ks._reset_info_kernel]
+print(sum(k.stats.cache_misses.total() for k in kernels), sum(k.stats.cache_hits.total() for k in kernels))
+"""
+
+
+def _run(env=None):
+    out = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True, timeout=600, env=env)
+    assert out.returncode == 0, out.stderr
+    misses, hits = map(int, out.stdout.split())
+    return misses, hits, out.stderr
+
+
+def test_a_second_process_loads_the_kernels_from_the_cache():
+    _run()  # compiles what is not cached yet (scripts/setup.sh normally has)
+    misses, hits, err = _run()
+    assert misses == 0, f"{misses} kernels were compiled again"
+    assert hits >= 3  # each entry kernel was loaded from the cache
+    assert "compiling the Numba kernels" not in err  # loading is quick: no notice
+
+
+def test_a_long_first_call_prints_one_notice(monkeypatch, capsys):
+    import time
+
+    from uav_chase_env.core import numba_kernels
+
+    monkeypatch.setattr(numba_kernels, "COMPILE_NOTICE_S", 0.05)
+    monkeypatch.setattr(numba_kernels, "_NOTICED", [])
+
+    def slow(x):
+        time.sleep(0.3)
+        return x + 1
+
+    def slow2(x):
+        time.sleep(0.3)
+        return x
+
+    assert numba_kernels.first_use(slow)(1) == 2
+    assert numba_kernels.first_use(slow2)(1) == 1
+    assert numba_kernels.first_use(slow) is slow  # later uses: the kernel itself
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "compiling the Numba kernels" in lines[0]
