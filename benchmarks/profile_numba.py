@@ -116,11 +116,10 @@ def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
 # The loops below are not cached: Numba's cache would not see changes to the kernel code they
 # inline (see numba_kernels.cache), and they compile in seconds.
 @numba.njit
-def _sensing_blocks(keys, out, salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit):
+def _sensing_blocks(keys, out, plan):
     noise = np.empty(4 * out.shape[1])
     for i in range(keys.shape[0]):
-        compiled_sensing.draw_rows_one(keys[i], 100, out.shape[1], -1, out, i, noise, salts, mul, add,
-                                       scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit)
+        compiled_sensing.draw_rows_one(keys[i], 100, out.shape[1], -1, out, i, noise, plan)
 
 
 @numba.njit
@@ -156,7 +155,7 @@ def parts(n: int, repeats: int) -> dict[str, float]:
     a = np.random.default_rng(0).uniform(-1, 1, (n, 3))
     out = np.zeros(n)
     calls = {
-        "sensing row (4 normals), in blocks": lambda: _sensing_blocks(st.key, rows, *cm.plan),
+        "sensing row (4 normals), in blocks": lambda: _sensing_blocks(st.key, rows, cm.plan),
         "observation": lambda: _observations(obs, st.ring, st.head, st.chaser_pos, st.chaser_vel,
                                              st.last_action, st.t, st.last_valid_c, m.obs_low64[:, 0],
                                              m.obs_high64[:, 0], cm.cf, cm.ci),

@@ -1,10 +1,13 @@
-"""Sensing: the delay of eq. (8), noise statistics, dropouts, jitter, FOV gating."""
+"""Sensing: the delay of eq. (8), noise statistics, dropouts, jitter, FOV gating; the NumPy rows' values."""
+
+import hashlib
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
-from uav_chase_env.core import observation
+from uav_chase_env.config import ChaseConfig
+from uav_chase_env.core import observation, rng, sensing
 
 from .conftest import HOVER
 
@@ -122,3 +125,39 @@ def test_fov_gating_hides_unseen_prey():
             np.testing.assert_array_equal(valid[5:], in_fov[:-5])
         else:
             assert valid.all()
+
+
+# Digests of sensing.draw_rows / draw_sensing as the published results drew them (16 episodes,
+# a 32-row block from rows 0, 5, 10, ... with a running burst on every third; 70 whole rows).
+PINNED = {
+    "default": ({}, "40a4528407931d12", "39814af14bbb4cd2"),
+    "bursts-jitter": ({"dropout_prob": 0.2, "dropout_burst_mean": 1.5, "delay_jitter": 0.3},
+                      "32275f2c2506835a", "646e7acf911e58b3"),
+    "dropout-one-step": ({"dropout_prob": 0.1, "dropout_burst_mean": 0.1, "pos_noise_var": 4.0,
+                          "vel_noise_var": 0.25}, "4ab8633bd8bcf28a", "14500d85c86d1cad"),
+    "fixed-wing": ({"dropout_prob": 0.05, "delay_jitter": 0.2}, "27389e6a4dc994a5", "b669333b765b8693"),
+}
+
+
+def _digest(*arrays):
+    h = hashlib.sha256()
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(str(a.dtype).encode() + str(a.shape).encode() + a.tobytes())
+    return h.hexdigest()[:16]
+
+
+@pytest.mark.parametrize("name", PINNED)
+def test_numpy_rows_are_the_published_ones(name):
+    kwargs, block_digest, whole_digest = PINNED[name]
+    cfg = ChaseConfig.from_kwargs(airframe="fixed_wing" if name == "fixed-wing" else "hover", **kwargs)
+    keys = rng.episode_keys(np.arange(16, dtype=np.uint64) * np.uint64(7919), np.arange(16, dtype=np.uint64))
+    first = np.arange(16, dtype=np.int64) * 5
+    carry = np.full(16, -1, dtype=np.int64)
+    carry[::3] = first[::3] + 2
+    out, new_carry = sensing.draw_rows(sensing.SensingPlan(cfg), keys, first, 32, carry)
+    assert _digest(out, new_carry) == block_digest
+    whole = sensing.draw_sensing(keys, 70, cfg)
+    assert _digest(whole["noise"], whole["drop"], whole["jit"]) == whole_digest
+    if name == "default":
+        assert out[0, 0, :2].tolist() == [0.4535319230736405, -0.32661044083308566]

@@ -8,9 +8,9 @@ microsecond per call on a 3-element array) on the hot path.
 
 Both give bit-identical results: ``+ - * /``, comparisons, ``sqrt``, ``cos``, ``sin`` and ``%``
 are IEEE-754 / libm operations that Python floats and NumPy's float64 loops compute the same
-way (``tests/test_core_ops.py`` checks this on random inputs). ``hypot`` and ``arctan2`` are
-not: NumPy's SIMD kernels round differently from Python's ``math`` module, so the scalar
-namespace calls NumPy's own ufuncs for those two.
+way (``tests/test_core_ops.py`` checks this on random inputs). ``hypot``, ``arctan2`` and
+``log1p`` are not: NumPy's SIMD kernels round differently from Python's ``math`` module, so the
+scalar namespace calls NumPy's own ufuncs for those.
 """
 
 from __future__ import annotations
@@ -33,9 +33,26 @@ class _NumpyOps:
     sin = staticmethod(np.sin)
     mod = staticmethod(np.mod)
 
+    log1p = staticmethod(np.log1p)
+
     @staticmethod
     def clip(x, lo, hi):
         return np.minimum(np.maximum(x, lo), hi)
+
+    @staticmethod
+    def floor_int(x):
+        """``floor(x)`` as int64."""
+        return np.floor(x).astype(np.int64)
+
+    @staticmethod
+    def log_one_minus(u):
+        """``log(1 - u)`` for uniforms ``u`` in [0, 1)."""
+        return np.log1p(-u)
+
+    @staticmethod
+    def cos_turns(u):
+        """``cos(2 pi u)``: the cosine of ``u`` turns."""
+        return np.cos(2.0 * np.pi * u)
 
     @staticmethod
     def to_float(flag):
@@ -68,6 +85,10 @@ def _arctan2(a, b):
     return float(np.arctan2(a, b))
 
 
+def _log1p(x):
+    return float(np.log1p(x))
+
+
 class _ScalarOps:
     """Python-float namespace (N = 1, one value per column)."""
 
@@ -82,6 +103,10 @@ class _ScalarOps:
     sin = staticmethod(math.sin)
     mod = staticmethod(lambda a, b: a % b)
     to_float = staticmethod(float)
+    log1p = staticmethod(_log1p)
+    floor_int = staticmethod(lambda x: int(math.floor(x)))
+    log_one_minus = staticmethod(lambda u: _log1p(-u))
+    cos_turns = staticmethod(lambda u: math.cos(2.0 * math.pi * u))
 
 
 NUMPY = _NumpyOps()

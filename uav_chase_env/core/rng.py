@@ -15,6 +15,11 @@ The mixer is SplitMix64 (Steele, Lea & Flood, "Fast splittable pseudorandom numb
 OOPSLA 2014), which passes BigCrush when used as a counter-based generator. Uniforms take the top
 53 bits (``uniform_at``); the sensing noise turns pairs of them into normals by Box-Muller
 (``core.sensing``).
+
+One source for both backends: the column functions (``mix``, ``hash_at``, ``to_unit``,
+``uniform_at``, ``episode_key``) are what NumPy runs over uint64 arrays and what the compiled
+backend compiles for uint64 scalars (``numba_kernels.rng``). Integer arithmetic and an exact
+conversion: the two backends draw bit-identical uniforms and keys.
 """
 
 from __future__ import annotations
@@ -28,12 +33,18 @@ _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 _STREAM_MUL = np.uint64(0xD1B54A32D192ED03)
 _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_ONE = np.uint64(1)
 _TWO_M53 = 1.0 / 9007199254740992.0  # 2**-53
 
 
-def _mix(z: np.ndarray) -> np.ndarray:
-    """SplitMix64 finaliser, elementwise on uint64 (wrap-around arithmetic is intended)."""
-    z = z ^ (z >> _S30)  # a new array: the input is never modified
+# ----------------------------------------------------------------- column functions
+# Written once for both backends: over uint64 arrays for NumPy (whose integer arrays wrap
+# around silently, as the hash intends; NumPy *scalars* would warn, so the NumPy path always
+# passes arrays), and over uint64 scalars when compiled (``numba_kernels.rng``). Every operand
+# is uint64: mixed uint64/int64 arithmetic would turn into float64 in Numba.
+def mix(z):
+    """SplitMix64 finaliser, elementwise on uint64 (a new array: the input is never modified)."""
+    z = z ^ (z >> _S30)
     z *= _M1
     z ^= z >> _S27
     z *= _M2
@@ -41,36 +52,20 @@ def _mix(z: np.ndarray) -> np.ndarray:
     return z
 
 
-def hash_u64(keys: np.ndarray, stream: int, n: int) -> np.ndarray:
-    """Raw 64-bit draws.
-
-    Args:
-        keys: ``(M,)`` uint64 episode keys, one per sub-env.
-        stream: a small integer naming what the draws are for (see ``Stream``).
-        n: how many draws per key.
-
-    Returns:
-        ``(M, n)`` uint64 array; row ``i`` depends only on ``keys[i]``, ``stream`` and the column.
-    """
-    keys = np.asarray(keys, dtype=np.uint64).reshape(-1, 1)
-    counter = np.arange(1, n + 1, dtype=np.uint64) * _GOLDEN
-    salt = _mix(np.asarray([stream], dtype=np.uint64) * _STREAM_MUL + _GOLDEN)
-    return _mix(keys ^ salt + counter)
+def hash_at(keys, salts, index):
+    """Raw 64-bit draw at flat position ``index`` (non-negative integers) of the stream whose salt
+    is ``salts`` (``stream_salt``), for episode ``keys``; the three broadcast together."""
+    counter = (np.uint64(index) + _ONE) * _GOLDEN
+    return mix(keys ^ (salts + counter))
 
 
-def uniform(keys: np.ndarray, stream: int, shape: tuple[int, ...]) -> np.ndarray:
-    """Uniform draws on [0, 1), shape ``(M, *shape)``."""
-    n = math.prod(shape)
-    u = _to_unit(hash_u64(keys, stream, n))
-    return u.reshape((u.shape[0], *shape))
+def to_unit(h):
+    """Top 53 bits of uint64 draws as floats on [0, 1). They fit in int64, whose conversion to
+    float64 is exact and much faster in NumPy than uint64's."""
+    return np.int64(h >> _S11) * _TWO_M53
 
 
-def stream_salt(stream: int) -> np.uint64:
-    """The 64-bit salt that ``hash_u64`` mixes into draws of ``stream``."""
-    return _mix(np.asarray([stream], dtype=np.uint64) * _STREAM_MUL + _GOLDEN)[0]
-
-
-def uniform_at(keys: np.ndarray, salts: np.ndarray, index: np.ndarray) -> np.ndarray:
+def uniform_at(keys, salts, index):
     """Uniform draws of several streams at chosen positions, in one batched pass.
 
     Each element is the draw that ``uniform(key, stream, shape)`` puts at flat position
@@ -84,21 +79,45 @@ def uniform_at(keys: np.ndarray, salts: np.ndarray, index: np.ndarray) -> np.nda
         salts: uint64 stream salts, broadcastable against ``index`` (e.g. ``(C, 1, 1)``).
         index: non-negative integer flat positions (e.g. ``(C, M, B)``).
     """
-    counter = (index.astype(np.uint64) + np.uint64(1)) * _GOLDEN
-    return _to_unit(_mix(keys ^ (salts + counter)))
+    return to_unit(hash_at(keys, salts, index))
 
 
-def _to_unit(h: np.ndarray) -> np.ndarray:
-    """Top 53 bits of uint64 draws as floats on [0, 1). They fit in int64, whose conversion to
-    float64 is exact and much faster in NumPy than uint64's."""
-    return (h >> _S11).view(np.int64).astype(np.float64) * _TWO_M53
+def episode_key(base_key, episode):
+    """Key of episode ``episode`` of a seeding whose base key is ``base_key`` (uint64, elementwise)."""
+    return mix(mix(base_key + _GOLDEN) ^ (episode * _STREAM_MUL + _GOLDEN))
+
+
+# ----------------------------------------------------------------- NumPy front ends
+def hash_u64(keys: np.ndarray, stream: int, n: int) -> np.ndarray:
+    """Raw 64-bit draws.
+
+    Args:
+        keys: ``(M,)`` uint64 episode keys, one per sub-env.
+        stream: a small integer naming what the draws are for (see ``Stream``).
+        n: how many draws per key.
+
+    Returns:
+        ``(M, n)`` uint64 array; row ``i`` depends only on ``keys[i]``, ``stream`` and the column.
+    """
+    keys = np.asarray(keys, dtype=np.uint64).reshape(-1, 1)
+    return hash_at(keys, stream_salt(stream), np.arange(n))
+
+
+def uniform(keys: np.ndarray, stream: int, shape: tuple[int, ...]) -> np.ndarray:
+    """Uniform draws on [0, 1), shape ``(M, *shape)``."""
+    n = math.prod(shape)
+    u = to_unit(hash_u64(keys, stream, n))
+    return u.reshape((u.shape[0], *shape))
+
+
+def stream_salt(stream: int) -> np.uint64:
+    """The 64-bit salt that ``hash_at`` mixes into draws of ``stream``."""
+    return mix(np.asarray([stream], dtype=np.uint64) * _STREAM_MUL + _GOLDEN)[0]
 
 
 def episode_keys(base_keys: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
     """Key of episode ``e`` of a seeding whose base key is ``base_key`` (elementwise)."""
-    base = np.asarray(base_keys, dtype=np.uint64)
-    ep = np.asarray(episode_index, dtype=np.uint64)
-    return _mix(_mix(base + _GOLDEN) ^ (ep * _STREAM_MUL + _GOLDEN))
+    return episode_key(np.asarray(base_keys, dtype=np.uint64), np.asarray(episode_index, dtype=np.uint64))
 
 
 def base_key_from_generator(generator: np.random.Generator) -> np.uint64:

@@ -1,7 +1,10 @@
 """The ``xp`` namespace of the column functions (``core.ops``) for compiled scalar code.
 
 Numba types a module passed as an argument, so ``hover_cols(ops, p, ...)`` compiles with these
-functions in place of NumPy's; each one is inlined. Same semantics as ``core.ops.SCALAR``.
+functions in place of NumPy's; each one is inlined. Same semantics as ``core.ops.SCALAR``; the
+sensing noise's two transcendentals, :func:`log_one_minus` and :func:`cos_turns`, are
+branch-free polynomials (so that the noise loop vectorises) within a few units in the last
+place of NumPy's.
 """
 
 from __future__ import annotations
@@ -9,8 +12,11 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from uav_chase_env.core.numba_kernels import cache
+from uav_chase_env.core.numba_kernels.logarithm import log_positive
+from uav_chase_env.core.numba_kernels.trig import cos_2pi
 
 cache.ensure_fresh()  # before any kernel is compiled or loaded from the disk cache
 
@@ -82,3 +88,26 @@ def mod(a, b):
 @numba.njit(inline="always", cache=True)
 def to_float(flag):
     return 1.0 if flag else 0.0
+
+
+@numba.njit(inline="always", cache=True)
+def floor_int(x):
+    return np.int64(math.floor(x))
+
+
+@numba.njit(inline="always", cache=True)
+def log1p(x):
+    return math.log1p(x)
+
+
+@numba.njit(inline="always", cache=True)
+def log_one_minus(u):
+    """``log(1 - u)`` for a 53-bit uniform ``u`` in [0, 1): ``1 - u`` is exact, and
+    :func:`.logarithm.log_positive` is within one unit in the last place of the C library."""
+    return log_positive(1.0 - u)
+
+
+@numba.njit(inline="always", cache=True)
+def cos_turns(u):
+    """``cos(2 pi u)`` for ``u`` in [0, 1), within a few 1e-16 (:func:`.trig.cos_2pi`)."""
+    return cos_2pi(u)

@@ -35,19 +35,10 @@ import numpy as np
 from uav_chase_env.core import chaser, reward, scenarios
 from uav_chase_env.core import sim as ref
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes, simd, trig
+from uav_chase_env.core.numba_kernels.compile import jit as _jit
 from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.rng import Stream
-
-
-def _jit(func, **callees):
-    """Compile a column function as it is written; the column functions it calls (``callees``,
-    by their global names) are replaced by their compiled versions."""
-    scope = dict(func.__globals__, **callees)
-    clone = types.FunctionType(func.__code__, scope, func.__name__, func.__defaults__, func.__closure__)
-    clone.__qualname__, clone.__module__ = func.__qualname__, func.__module__
-    return numba.njit(cache=True)(clone)
-
 
 _band = _jit(chaser._band)
 _hover_cols = _jit(chaser.hover_cols, _band=_band)
@@ -354,7 +345,6 @@ def _reset_one(i, k, ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_
     """``sim.reset`` of sub-env ``i`` with episode key ``k`` (``head``: the ring's head after
     the call; the scratch as the kernels allocate it per chunk: ``prey_scratch`` at least
     ``first_fill + 1`` rows, ``pre`` ``(1, H, 6)``, ``noise_scratch`` at least ``4 H``)."""
-    salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
     H, n, P, W, dt = c.H, c.n, c.P, c.W, c.dt
     key[i] = k
     t[i] = 0
@@ -411,8 +401,7 @@ def _reset_one(i, k, ep_len_new, replay_new, t, ep_len, key, chaser_pos, chaser_
     in_fov_hist[i, s0] = inside
     oov[i] = 0 if inside else 1
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
-    drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, noise_scratch, salts, mul, add, scale,
-                                c_start, c_len, c_jit, d_prob, log_stay, n_jit)
+    drop_run[i] = draw_rows_one(k, 0, H, -1, pre, 0, noise_scratch, plan)
     sense_start[i] = H - c.block
     best = _NEVER
     for row in range(H):
@@ -557,7 +546,6 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
     """Step every sub-env; or, where ``pending`` (if not empty) is set, reset it instead as
     ``_reset_kernel``'s next-step autoreset does (advance its episode counter, derive its key,
     write its reset info). ``done``: terminated or truncated, per sub-env."""
-    salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
     h_new = (head - 1) % ci[0]
     n_env = t.shape[0]
     autoreset = pending.shape[0] > 0
@@ -661,8 +649,7 @@ def _step_kernel(action, t, ep_len, key, chaser_pos, chaser_vel, fw_speed, fw_he
             if jrow >= c.block:
                 first_row = sense_start[i] + jrow
                 drop_run[i] = draw_rows_one(key[i], first_row, c.block, drop_run[i], sense, i,
-                                            noise_scratch, salts, mul, add, scale, c_start, c_len,
-                                            c_jit, d_prob, log_stay, n_jit)
+                                            noise_scratch, plan)
                 sense_start[i] = first_row
                 jrow = 0
             jit = np.int64(sense[i, jrow, 5])

@@ -6,7 +6,8 @@ nearest multiple of pi/2 (Cody and Waite's two-part subtraction, as in fdlibm's 
 reduction) and evaluates both Taylor polynomials on at most pi/4, then selects by quadrant:
 within two units in the last place of the C library on the headings it is used for
 (``tests/test_numba_trig.py``), and the NumPy reference itself differs from the C library by
-such amounts (NumPy calls SIMD versions on CPUs that have them).
+such amounts (NumPy calls SIMD versions on CPUs that have them). :func:`cos_2pi` is the cosine
+in turns of the sensing noise's Box-Muller transform (``ops.cos_turns``), by the same polynomials.
 """
 
 from __future__ import annotations
@@ -89,3 +90,23 @@ def sincos(x):
     sin_v = -sin_v if q & 2 else sin_v
     cos_v = -cos_v if (q + 1) & 2 else cos_v
     return sin_v, cos_v
+
+
+_TWO_PI = 2.0 * math.pi
+
+
+@numba.njit(inline="always", cache=True)
+def cos_2pi(u):
+    """``cos(2 pi u)`` for ``u`` in [0, 1), within a few 1e-16 of ``math.cos(2 * pi * u)``.
+
+    The quarter turn ``q`` nearest ``u`` is taken off exactly (``u - q / 4`` is exact by
+    Sterbenz's lemma), leaving an angle of at most pi/4 whose sine or cosine is a short Taylor
+    polynomial: cos(theta + q pi/2) is cos, -sin, -cos, sin of theta for q = 0, 1, 2, 3.
+    """
+    q = math.floor(4.0 * u + 0.5)
+    x = (u - 0.25 * q) * _TWO_PI
+    quadrant = np.int64(q) & 3
+    # Both polynomials, then a select: the quadrant is random, so a branch would mispredict.
+    sin_x, cos_x = sin_cos_small(x)
+    val = sin_x if quadrant & 1 else cos_x
+    return -val if ((quadrant + 1) >> 1) & 1 else val
