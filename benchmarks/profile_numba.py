@@ -116,13 +116,6 @@ def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
 # The loops below are not cached: Numba's cache would not see changes to the kernel code they
 # inline (see numba_kernels.cache), and they compile in seconds.
 @numba.njit
-def _sensing_blocks(keys, out, plan):
-    noise = np.empty(4 * out.shape[1])
-    for i in range(keys.shape[0]):
-        compiled_sensing.draw_rows_one(keys[i], 100, out.shape[1], -1, out, i, noise, plan)
-
-
-@numba.njit
 def _observations(obs, ring, head, cpos, cvel, last_a, t, last_valid, low, high, cf, ci):
     _, c, _ = compiled_sim._unpack(cf, ci)
     for i in range(obs.shape[0]):
@@ -151,11 +144,14 @@ def parts(n: int, repeats: int) -> dict[str, float]:
     st, m = env.unwrapped.state, env.unwrapped.model
     cm = compiled_sim.compiled(m, st)
     rows = np.zeros((n, st.block, 6))
+    first_row, carry = np.full(n, 100, dtype=np.int64), np.full(n, -1, dtype=np.int64)
+    scratch = np.empty(4 * st.block)
     obs = np.zeros((n, m.obs_dim), np.float32)
     a = np.random.default_rng(0).uniform(-1, 1, (n, 3))
     out = np.zeros(n)
     calls = {
-        "sensing row (4 normals), in blocks": lambda: _sensing_blocks(st.key, rows, cm.plan),
+        "sensing row (4 normals), in blocks": lambda: compiled_sensing.draw_blocks(
+            st.key, first_row, carry, rows, scratch, cm.plan),
         "observation": lambda: _observations(obs, st.ring, st.head, st.chaser_pos, st.chaser_vel,
                                              st.last_action, st.t, st.last_valid_c, m.obs_low64[:, 0],
                                              m.obs_high64[:, 0], cm.cf, cm.ci),

@@ -88,14 +88,9 @@ CONFIGS = {
 
 
 def _compiled_rows(plan, keys, first, n_rows, carry):
-    m = keys.shape[0]
-    out = np.full((m, n_rows, 6), np.nan)
+    out = np.full((keys.shape[0], n_rows, 6), np.nan)
     scratch = np.empty(4 * n_rows)
-    args = compiled.plan_arrays(plan)
-    got_carry = np.array([
-        compiled.draw_rows_one(keys[i], first[i], n_rows, carry[i], out, i, scratch, args)
-        for i in range(m)
-    ])
+    got_carry = compiled.draw_blocks(keys, first, carry, out, scratch, compiled.plan_arrays(plan))
     return np.moveaxis(out, -1, 0), got_carry  # (6, M, B) as draw_rows returns it
 
 
@@ -166,3 +161,26 @@ def test_drivers_deliver_the_same_measurements(gated):
     np.testing.assert_array_equal(s_fast[..., 4], s_ref[..., 4])  # validity of every slot
     np.testing.assert_allclose(s_fast[..., 5], s_ref[..., 5], rtol=0, atol=1e-6)  # ages (float32)
     np.testing.assert_allclose(s_fast[..., :4], s_ref[..., :4], rtol=1e-5, atol=1e-4)
+
+
+def test_compiled_draws_are_bit_identical_to_numpys():
+    import numba
+
+    from uav_chase_env.core.numba_kernels import rng as compiled_rng
+
+    @numba.njit
+    def draws(keys, salt, index, base, episode, out, out_keys):
+        for k in range(keys.shape[0]):
+            out[k] = compiled_rng.uniform_at(keys[k], salt, index[k])
+            out_keys[k] = compiled_rng.episode_key(base[k], episode[k])
+
+    gen = np.random.default_rng(5)
+    base = gen.integers(0, 2**63, 5000, dtype=np.int64).astype(np.uint64)
+    episode = gen.integers(0, 2**40, 5000, dtype=np.int64).astype(np.uint64)
+    keys = rng.episode_keys(base, episode)
+    index = gen.integers(0, 2**40, 5000)
+    salt = rng.stream_salt(rng.Stream.DROPOUT_LEN)
+    out, out_keys = np.empty(5000), np.empty(5000, dtype=np.uint64)
+    draws(keys, salt, index, base, episode, out, out_keys)
+    np.testing.assert_array_equal(out_keys, keys)
+    np.testing.assert_array_equal(out, rng.uniform_at(keys, salt, index))

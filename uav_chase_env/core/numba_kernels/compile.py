@@ -11,6 +11,8 @@ import types
 
 import numba
 
+from uav_chase_env.core.numba_kernels import cache
+
 
 def jit(func, options=None, /, **callees):
     """Compile a column function as it is written, cached on disk.
@@ -21,6 +23,7 @@ def jit(func, options=None, /, **callees):
             function a hot loop must vectorise through.
         **callees: the column functions it calls, by their global names, in compiled form.
     """
+    cache.ensure_fresh()  # before the first kernel is compiled or loaded from the disk cache
     scope = dict(func.__globals__, **callees)
     clone = types.FunctionType(func.__code__, scope, func.__name__, func.__defaults__, func.__closure__)
     clone.__qualname__, clone.__module__ = func.__qualname__, func.__module__

@@ -70,3 +70,14 @@ def draw_rows_one(key, first_row, n_rows, carry, out, i, scratch, plan):
         for j in range(n_rows):
             out[i, j, 4] = 0.0
     return run
+
+
+@numba.njit(cache=True)
+def draw_blocks(keys, first_row, carry, out, scratch, plan):
+    """:func:`draw_rows_one` for every sub-env: blocks of ``out.shape[1]`` rows from
+    ``first_row[i]`` with carries ``carry[i]`` into ``out`` ``(N, B, 6)``; the new carries.
+    (``scratch``: at least ``4 B`` floats.) What the tests and the benchmarks call."""
+    new = np.empty_like(carry)
+    for i in range(keys.shape[0]):
+        new[i] = draw_rows_one(keys[i], first_row[i], out.shape[1], carry[i], out, i, scratch, plan)
+    return new
