@@ -13,7 +13,6 @@ Best of ``--repeats``. Nothing is asserted: numbers are the machine's.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from collections.abc import Callable
@@ -31,10 +30,8 @@ CONFIGS = {
 
 
 def _sizes(s: str) -> list[int]:
-    try:
-        return [positive_int(x) for x in s.split(",")]
-    except argparse.ArgumentTypeError as e:
-        raise argparse.ArgumentTypeError(f"--sizes: {e}") from None
+    """``argparse`` type: comma-separated integers >= 1."""
+    return [positive_int(x) for x in s.split(",")]
 
 
 def _best(run: Callable[[], object], repeats: int) -> float:
@@ -69,9 +66,8 @@ def compiled_rows(plan: sensing.SensingPlan, n: int, repeats: int) -> float:
 
     keys, first, carry = _inputs(n)
     out = np.zeros((n, sim.COMPILED_BLOCK, sensing.BLOCK_COLS))
-    scratch = np.empty(4 * sim.COMPILED_BLOCK)
     cols = compiled.plan_arrays(plan)
-    sec = _best(lambda: compiled.draw_blocks(keys, first, carry, out, scratch, cols), repeats)
+    sec = _best(lambda: compiled.draw_blocks(keys, first, carry, out, cols), repeats)
     return sec / (n * sim.COMPILED_BLOCK)
 
 

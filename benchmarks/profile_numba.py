@@ -145,13 +145,12 @@ def parts(n: int, repeats: int) -> dict[str, float]:
     cm = compiled_sim.compiled(m, st)
     rows = np.zeros((n, st.block, 6))
     first_row, carry = np.full(n, 100, dtype=np.int64), np.full(n, -1, dtype=np.int64)
-    scratch = np.empty(4 * st.block)
     obs = np.zeros((n, m.obs_dim), np.float32)
     a = np.random.default_rng(0).uniform(-1, 1, (n, 3))
     out = np.zeros(n)
     calls = {
         "sensing row (4 normals), in blocks": lambda: compiled_sensing.draw_blocks(
-            st.key, first_row, carry, rows, scratch, cm.plan),
+            st.key, first_row, carry, rows, cm.plan),
         "observation": lambda: _observations(obs, st.ring, st.head, st.chaser_pos, st.chaser_vel,
                                              st.last_action, st.t, st.last_valid_c, m.obs_low64[:, 0],
                                              m.obs_high64[:, 0], cm.cf, cm.ci),

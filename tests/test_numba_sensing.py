@@ -89,8 +89,7 @@ CONFIGS = {
 
 def _compiled_rows(plan, keys, first, n_rows, carry):
     out = np.full((keys.shape[0], n_rows, 6), np.nan)
-    scratch = np.empty(4 * n_rows)
-    got_carry = compiled.draw_blocks(keys, first, carry, out, scratch, compiled.plan_arrays(plan))
+    got_carry = compiled.draw_blocks(keys, first, carry, out, compiled.plan_arrays(plan))
     return np.moveaxis(out, -1, 0), got_carry  # (6, M, B) as draw_rows returns it
 
 

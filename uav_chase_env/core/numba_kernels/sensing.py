@@ -73,11 +73,13 @@ def draw_rows_one(key, first_row, n_rows, carry, out, i, scratch, plan):
 
 
 @numba.njit(cache=True)
-def draw_blocks(keys, first_row, carry, out, scratch, plan):
+def draw_blocks(keys, first_row, carry, out, plan):
     """:func:`draw_rows_one` for every sub-env: blocks of ``out.shape[1]`` rows from
-    ``first_row[i]`` with carries ``carry[i]`` into ``out`` ``(N, B, 6)``; the new carries.
-    (``scratch``: at least ``4 B`` floats.) What the tests and the benchmarks call."""
+    ``first_row[i]`` with carries ``carry[i]`` into ``out`` ``(len(keys), B, 6)``; returns the
+    new carries. What the tests and the benchmarks call."""
+    n_rows = out.shape[1]
+    scratch = np.empty(4 * n_rows)
     new = np.empty_like(carry)
-    for i in range(keys.shape[0]):
-        new[i] = draw_rows_one(keys[i], first_row[i], out.shape[1], carry[i], out, i, scratch, plan)
+    for i in range(min(keys.shape[0], out.shape[0])):
+        new[i] = draw_rows_one(keys[i], first_row[i], n_rows, carry[i], out, i, scratch, plan)
     return new
