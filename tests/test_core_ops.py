@@ -123,3 +123,12 @@ def test_blocked_sensing_draws_equal_whole_episode(kw):
 def test_paper_block_shorter_than_two_turn_radii_is_rejected():
     with pytest.raises(ValueError, match="block"):
         scenarios.validate_options("paper", {"block": 20.0})
+
+
+def test_scalar_namespace_matches_numpy_for_the_sensing_primitives():
+    u = R.integers(0, 2**53, 3000) * 2.0**-53  # 53-bit uniforms, as the sensing draws them
+    x = R.uniform(-50.0, 50.0, 3000)
+    for name, arg in (("log_one_minus", u), ("cos_turns", u), ("log1p", u - 0.5), ("floor_int", x)):
+        got = getattr(NUMPY, name)(arg)
+        assert _same(got, [getattr(SCALAR, name)(v) for v in arg.tolist()]), name
+    assert NUMPY.floor_int(np.array([-0.5, 2.0, 2.999])).tolist() == [-1, 2, 2]

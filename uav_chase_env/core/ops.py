@@ -32,7 +32,6 @@ class _NumpyOps:
     cos = staticmethod(np.cos)
     sin = staticmethod(np.sin)
     mod = staticmethod(np.mod)
-
     log1p = staticmethod(np.log1p)
 
     @staticmethod
