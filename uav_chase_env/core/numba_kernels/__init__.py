@@ -3,9 +3,10 @@
 The NumPy backend is the reference. This package re-expresses its per-sub-env work (resets,
 lazy prey blocks, sensing rows, the step, the observation) as loops over sub-envs compiled by
 Numba, so a step costs one kernel call instead of a few hundred NumPy calls. The dynamics,
-the FOV geometry, the reward terms and the evasive prey are not rewritten: the column functions
-of ``core.chaser``, ``core.reward`` and ``core.scenarios`` are compiled as they are, with
-:mod:`.ops` as their ``xp`` namespace.
+the FOV geometry, the reward terms, the evasive prey, the counter-based draws and the sensing
+rows are not rewritten: the column functions of ``core.chaser``, ``core.reward``,
+``core.scenarios``, ``core.rng`` and ``core.sensing`` are compiled as they are
+(:mod:`.compile`), with :mod:`.ops` as their ``xp`` namespace.
 
 Results agree with the NumPy backend up to the rounding of transcendental functions: NumPy
 dispatches ``log1p``, ``hypot`` and ``arctan2`` to SIMD kernels (SVML on AVX-512 machines) that
