@@ -6,7 +6,7 @@ Numba, so a step costs one kernel call instead of a few hundred NumPy calls. The
 the FOV geometry, the reward terms, the evasive prey, the counter-based draws and the sensing
 rows are not rewritten: the column functions of ``core.chaser``, ``core.reward``,
 ``core.scenarios``, ``core.rng`` and ``core.sensing`` are compiled as they are
-(:mod:`.compile`), with :mod:`.ops` as their ``xp`` namespace.
+(:mod:`.columns`), with :mod:`.ops` as their ``xp`` namespace.
 
 Results agree with the NumPy backend up to the rounding of transcendental functions: NumPy
 dispatches ``log1p``, ``hypot`` and ``arctan2`` to SIMD kernels (SVML on AVX-512 machines) that

@@ -2,7 +2,7 @@
 
 Numba stamps a cached function with a hash of its *own* file only. The kernels in
 :mod:`.sim` inline functions of :mod:`.ops`, :mod:`.logarithm`, :mod:`.trig`, :mod:`.rng`,
-:mod:`.sensing` and :mod:`.routes`, compile (:mod:`.compile`) the column functions of
+:mod:`.sensing` and :mod:`.routes`, compile (:mod:`.columns`) the column functions of
 ``core.chaser``, ``core.reward``, ``core.scenarios``, ``core.rng`` and ``core.sensing``, and
 freeze constants of ``core.rng`` and ``core.sim`` into their code; after an edit of one of
 those (or a ``git pull`` into an editable install that changes one), a kernel cached from an

@@ -1,7 +1,7 @@
 """``core.sensing``'s rows for one sub-env at a time: its column functions, compiled.
 
 Not a re-implementation: the column functions of ``core.sensing`` (noise, burst ends, jitter,
-the burst carry) compiled as they are written (see :mod:`.compile`), with :mod:`.ops` as their
+the burst carry) compiled as they are written (see :mod:`.columns`), with :mod:`.ops` as their
 namespace, and a driver that fills one sub-env's block row by row. Dropout flags, the carry
 and the jitter are identical to the NumPy backend's; the noise agrees within 1e-12 relative
 (``ops.log_one_minus`` and ``ops.cos_turns`` are polynomials within a few units in the last
@@ -15,18 +15,18 @@ import numpy as np
 
 from uav_chase_env.core import sensing as _sensing
 from uav_chase_env.core.numba_kernels import ops
-from uav_chase_env.core.numba_kernels.compile import jit
+from uav_chase_env.core.numba_kernels.columns import jit_columns
 from uav_chase_env.core.numba_kernels.rng import uniform_at
 
 # Inlined into the driver's loops (the noise loop must vectorise through them). The driver
 # compiles with error_model="numpy": Python's zero-division checks (on log_stay < 0 and inside
 # the logarithm's reduction, never zero) would keep the loops from vectorising.
 _INLINE = {"inline": "always"}
-noise_cols = jit(_sensing.noise_cols, _INLINE, uniform_at=uniform_at)
-burst_end_cols = jit(_sensing.burst_end_cols, _INLINE, uniform_at=uniform_at)
-jitter_cols = jit(_sensing.jitter_cols, _INLINE, uniform_at=uniform_at)
-carry_bursts = jit(_sensing.carry_bursts, _INLINE)
-dropped_cols = jit(_sensing.dropped_cols, _INLINE)
+noise_cols = jit_columns(_sensing.noise_cols, _INLINE, uniform_at=uniform_at)
+burst_end_cols = jit_columns(_sensing.burst_end_cols, _INLINE, uniform_at=uniform_at)
+jitter_cols = jit_columns(_sensing.jitter_cols, _INLINE, uniform_at=uniform_at)
+carry_bursts = jit_columns(_sensing.carry_bursts, _INLINE)
+dropped_cols = jit_columns(_sensing.dropped_cols, _INLINE)
 
 
 def plan_arrays(plan: _sensing.SensingPlan) -> tuple:

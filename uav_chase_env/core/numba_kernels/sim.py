@@ -35,7 +35,7 @@ import numpy as np
 from uav_chase_env.core import chaser, reward, scenarios
 from uav_chase_env.core import sim as ref
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, ops, routes, simd, trig
-from uav_chase_env.core.numba_kernels.compile import jit as _jit
+from uav_chase_env.core.numba_kernels.columns import jit_columns as _jit
 from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.rng import Stream
