@@ -116,14 +116,6 @@ def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
 # The loops below are not cached: Numba's cache would not see changes to the kernel code they
 # inline (see numba_kernels.cache), and they compile in seconds.
 @numba.njit
-def _sensing_blocks(keys, out, salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit):
-    noise = np.empty(4 * out.shape[1])
-    for i in range(keys.shape[0]):
-        compiled_sensing.draw_rows_one(keys[i], 100, out.shape[1], -1, out, i, noise, salts, mul, add,
-                                       scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit)
-
-
-@numba.njit
 def _observations(head, low, high, rec, *arrays):
     S = compiled_sim.Arrays(*arrays)
     p = rec[0]
@@ -150,10 +142,12 @@ def parts(n: int, repeats: int) -> dict[str, float]:
     st, m = env.unwrapped.state, env.unwrapped.model
     cm = compiled_sim.compiled(m, st)
     rows = np.zeros((n, st.block, 6))
+    first_row, carry = np.full(n, 100, dtype=np.int64), np.full(n, -1, dtype=np.int64)
     a = np.random.default_rng(0).uniform(-1, 1, (n, 3))
     out = np.zeros(n)
     calls = {
-        "sensing row (4 normals), in blocks": lambda: _sensing_blocks(st.key, rows, *cm.plan),
+        "sensing row (4 normals), in blocks": lambda: compiled_sensing.draw_blocks(
+            st.key, first_row, carry, rows, cm.plan),
         "observation": lambda: _observations(st.head, m.obs_low64, m.obs_high64, cm.rec,
                                              *compiled_sim.state_arrays(st)),
         "chaser + FOV + reward (core.step.advance)": lambda: _dynamics(st.chaser_pos, st.chaser_vel, a,

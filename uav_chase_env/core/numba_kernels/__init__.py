@@ -2,10 +2,9 @@
 
 This package runs the per-sub-env work (resets, lazy prey blocks, sensing rows, the step, the
 observation) as loops over sub-envs compiled by Numba, so a step costs one kernel call instead
-of a few hundred NumPy calls. The dynamics,
-the FOV geometry, the reward terms and the evasive prey are not rewritten: the column functions
-of ``core.chaser``, ``core.reward`` and ``core.scenarios`` are compiled as they are, with
-:mod:`.ops` as their ``xp`` namespace.
+of a few hundred NumPy calls. Nothing of the model is rewritten here: the column functions of
+``core`` (step, chaser, reward, observation, scenarios, rng, sensing) are compiled as they are
+(:mod:`.compile`), with :mod:`.ops` as their ``xp`` namespace.
 
 Results agree with the NumPy backend up to the rounding of transcendental functions: NumPy
 dispatches ``log1p``, ``hypot`` and ``arctan2`` to SIMD kernels (SVML on AVX-512 machines) that

@@ -3,7 +3,7 @@
 The model is not written here. Each sub-env's step is ``core.step.advance``, its start state
 ``core.step.start_chaser``, its measurements ``core.step.measurement`` and its observation
 ``core.observation.own_cols`` / ``slot_cols``: the very functions the NumPy driver runs,
-compiled by :func:`.compile.jit_model` with :mod:`.ops` as the namespace and the config's
+compiled by :func:`.columns.jit_model` with :mod:`.ops` as the namespace and the config's
 ``core.params.Params`` as a record. What is here is what a compiled driver needs and NumPy
 does not: the loop over sub-envs (threaded for large vector envs), reading and writing the
 state arrays one sub-env at a time, the blocks of pre-drawn randomness and the info buffers.
@@ -44,7 +44,7 @@ from uav_chase_env.core import observation, params, reward, scenarios, sensing, 
 from uav_chase_env.core import sim as ref
 from uav_chase_env.core.chaser import waypoint_to_action_cols
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, first_use, ops, routes
-from uav_chase_env.core.numba_kernels.compile import jit_model
+from uav_chase_env.core.numba_kernels.columns import jit_model
 from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.observation import N_INFO_BOOL, N_INFO_FLOAT, N_OWN, SLOT, B, F
@@ -296,7 +296,6 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     """``sim.reset`` of sub-env ``i`` with episode key ``k`` (``head``: the ring's head after
     the call; scratch as the kernels allocate it per chunk: ``prey_scratch`` at least
     ``first_fill + 1`` rows, ``pre`` ``(1, H, 6)``, ``noise_scratch`` at least ``4 H``)."""
-    salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
     H, P, W, dt = p.H, p.P, g.W, p.dt
     S.key[i] = k
     S.t[i] = 0
@@ -335,8 +334,7 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     S.in_fov_hist[i, s0] = inside
     S.oov[i] = 0 if inside else 1
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
-    S.drop_run[i] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, salts, mul, add, scale,
-                                  c_start, c_len, c_jit, d_prob, log_stay, n_jit)
+    S.drop_run[i] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, plan)
     S.sense_start[i] = H - g.block
     best = _NEVER
     for row in range(H):
@@ -456,7 +454,6 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     """Step sub-env ``i``: ``core.step.advance``, the state written back, the measurement of
     the new step delivered into ring slot ``h_new``, the info row and the observation.
     Returns whether its episode ended."""
-    salts, mul, add, scale, c_start, c_len, c_jit, d_prob, log_stay, n_jit = plan
     W, dt = g.W, p.dt
     ti = S.t[i]
     i_now = p.P + ti
@@ -489,8 +486,7 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     if jrow >= g.block:
         first_row = S.sense_start[i] + jrow
         S.drop_run[i] = draw_rows_one(S.key[i], first_row, g.block, S.drop_run[i], S.sense, i,
-                                      noise_scratch, salts, mul, add, scale, c_start, c_len,
-                                      c_jit, d_prob, log_stay, n_jit)
+                                      noise_scratch, plan)
         S.sense_start[i] = first_row
         jrow = 0
     jit = np.int64(S.sense[i, jrow, _JIT])
