@@ -31,7 +31,7 @@ def test_scalar_namespace_matches_numpy_elementwise():
         fa, fs = getattr(NUMPY, name), getattr(SCALAR, name)
         b = np.abs(y) + 0.5 if name == "mod" else y
         assert _same(fa(x, b), [fs(p, q) for p, q in zip(x.tolist(), b.tolist(), strict=True)]), name
-    for name in ("cos", "sin"):
+    for name in ("cos", "sin", "floor", "ceil"):
         assert _same(getattr(NUMPY, name)(x), [getattr(SCALAR, name)(v) for v in x.tolist()]), name
     assert _same(NUMPY.sqrt(np.abs(x)), [SCALAR.sqrt(abs(v)) for v in x.tolist()])
     assert _same(NUMPY.clip(x, -3.0, 7.0), [SCALAR.clip(v, -3.0, 7.0) for v in x.tolist()])

@@ -81,21 +81,20 @@ def test_copies_continue_identically(how):
 
 
 def test_unpickled_vector_env_continues_identically():
-    # Pickling stores the road route's leg table in route_params' layout; the kernels take it
-    # leg by leg, so the copy's table is converted before its first step.
+    # The copy's route arrays (the road route's leg table, the legs built so far) are the
+    # kernels' own, unconverted.
     vec = gym.make_vec(HOVER, num_envs=4, vectorization_mode="vector_entry_point", backend="numba")
     vec.reset(seed=5)
     actions = np.random.default_rng(2).uniform(-1, 1, (90, 4, 3))
     for a in actions[:30]:
         vec.step(a)
     twin = pickle.loads(pickle.dumps(vec))
-    assert not twin.unwrapped.state.route["leg"].transpose(0, 2, 1).flags.c_contiguous
+    assert twin.unwrapped.state.route["resume"][:, 0].max() > 0  # some legs were built
     for a in actions[30:]:
         r1, r2 = vec.step(a), twin.step(a)
         for x, y in zip(r1[:4], r2[:4], strict=True):
             np.testing.assert_array_equal(x, y)
         np.testing.assert_array_equal(r1[4]["prey_pos"], r2[4]["prey_pos"])
-    assert twin.unwrapped.state.route["leg"].transpose(0, 2, 1).flags.c_contiguous
 
 
 @pytest.mark.parametrize("env_id", [HOVER, FIXED])

@@ -32,6 +32,8 @@ class _NumpyOps:
     cos = staticmethod(np.cos)
     sin = staticmethod(np.sin)
     mod = staticmethod(np.mod)
+    floor = staticmethod(np.floor)
+    ceil = staticmethod(np.ceil)
 
     @staticmethod
     def clip(x, lo, hi):
@@ -81,6 +83,8 @@ class _ScalarOps:
     cos = staticmethod(math.cos)
     sin = staticmethod(math.sin)
     mod = staticmethod(lambda a, b: a % b)
+    floor = staticmethod(lambda x: float(np.floor(x)))  # math.floor(-0.0) loses the sign
+    ceil = staticmethod(lambda x: float(np.ceil(x)))
     to_float = staticmethod(float)
 
 

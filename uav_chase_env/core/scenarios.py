@@ -3,7 +3,8 @@
 Every exogenous scenario produces a planar position track sampled at ``dt`` for a batch of
 episodes at once (no Python loop over episodes), either whole (``exogenous_tracks``) or lazily:
 per-episode parameters at reset (``route_params``) and blocks of samples on demand
-(``route_block``), bit-identical to the whole track. Velocities are forward differences,
+(``route_block``), bit-identical to the whole track. The routes themselves are written once in
+column form in ``core.routes`` (which both backends run). Velocities are forward differences,
 ``v(k) = (x(k+1) - x(k)) / T``, so the prey obeys eq. (1) of the paper *exactly*:
 ``x(k+1) = x(k) + T v(k)``, ``v(k+1) = v(k) + T a(k)`` with ``a(k) = (v(k+1) - v(k)) / T`` the
 unknown acceleration input. The ``evasive`` prey reacts to the chaser and is integrated step by
@@ -47,6 +48,9 @@ import numpy as np
 from uav_chase_env.core import rng
 from uav_chase_env.core.ops import NUMPY
 from uav_chase_env.core.rng import Stream
+from uav_chase_env.core.routes import LAZY, route_block, route_params
+
+__all__ = ["LAZY", "route_block", "route_params"]  # the routes' NumPy driver, re-exported
 
 SCENARIO_DEFAULTS: dict[str, dict[str, Any]] = {
     "paper": {
@@ -196,72 +200,17 @@ def velocities_from_positions(pos: np.ndarray, dt: float) -> np.ndarray:
     return vel
 
 
-def _trapezoid_distance(tau, v0, v_pk, accel, t_acc, t_cruise):
-    """Distance after ``tau`` s on a straight: v0 -> v_pk at +accel, cruise, back to v0."""
-    ta = np.minimum(tau, t_acc)
-    s = v0 * ta + 0.5 * accel * ta**2
-    tc = np.minimum(np.maximum(tau - t_acc, 0.0), t_cruise)
-    s = s + v_pk * tc
-    td = np.minimum(np.maximum(tau - t_acc - t_cruise, 0.0), t_acc)
-    s = s + np.where(tau > t_acc + t_cruise, v_pk * td - 0.5 * accel * td**2, 0.0)
-    return s
-
-
-# --------------------------------------------------------------------------- paper road grid
-def _paper_route(u: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-    """Corners ``(M, n_legs+1, 2)`` and leg directions ``(M, n_legs, 2)`` of random routes.
-
-    Legs alternate east (1..max_east_blocks blocks) and north/south (1..max_vertical_blocks,
-    staying within the rows). The row after a vertical leg depends on the row before it, so the
-    vertical legs are resolved as transition tables over every possible row (vectorised), then
-    chained by one gather per vertical leg.
-    """
-    m, n_legs, _ = u.shape
-    block, n_rows = opt["block"], opt["n_rows"]
-    row0 = np.floor(u[:, 0, 2] * n_rows).astype(np.int64)
-    direc = np.zeros((m, n_legs, 2))
-    disp = np.zeros((m, n_legs + 1, 2))
-    disp[:, 0, 1] = row0 * block  # corner 0; the cumulative sum below adds the legs
-    east = np.arange(n_legs) if n_rows == 1 else np.arange(0, n_legs, 2)
-    k_e = 1 + np.floor(u[:, east, 0] * opt["max_east_blocks"]).astype(np.int64)
-    direc[:, east, 0] = 1.0
-    disp[:, east + 1, 0] = k_e * block
-    if n_rows > 1:
-        vert = np.arange(1, n_legs, 2)
-        s = np.arange(n_rows)
-        up_room, down_room = n_rows - 1 - s, s
-        u0, u1 = u[:, vert, 0][..., None], u[:, vert, 1][..., None]
-        go_up = np.where(up_room == 0, False, np.where(down_room == 0, True, u1 < 0.5))
-        room = np.where(go_up, up_room, down_room)
-        k_tab = 1 + np.floor(u0 * np.minimum(room, opt["max_vertical_blocks"])).astype(np.int64)
-        sgn_tab = np.where(go_up, 1.0, -1.0)
-        next_tab = s + (sgn_tab * k_tab).astype(np.int64)
-        ar = np.arange(m)
-        before = np.empty((m, vert.shape[0]), dtype=np.int64)
-        row = row0
-        for j in range(vert.shape[0]):  # a dozen vertical legs, vectorised over episodes
-            before[:, j] = row
-            row = next_tab[ar, j, row]
-        k = k_tab[ar[:, None], np.arange(vert.shape[0]), before]
-        sgn = sgn_tab[ar[:, None], np.arange(vert.shape[0]), before]
-        direc[:, vert, 1] = sgn
-        disp[:, vert + 1] = direc[:, vert] * (k * block)[..., None]
-    # Corners are sums of whole blocks: exact in floating point, in any order.
-    return np.cumsum(disp, axis=1), direc
-
-
+# --------------------------------------------------------------------------- exogenous routes
 def paper_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
     """Routes over the road grid, ``(M, n_samples, 2)`` positions [m] (one block of the lazy route)."""
     return _whole("paper", keys, n_samples, dt, opt)
 
 
-# --------------------------------------------------------------------------- random
 def random_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
     """Band-limited random velocity within speed and acceleration limits (one block)."""
     return _whole("random", keys, n_samples, dt, opt)
 
 
-# --------------------------------------------------------------------------- stop and go
 def stop_and_go_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping[str, Any]) -> np.ndarray:
     """Straight road, go/stop cycles with trapezoidal speed profiles (one block)."""
     return _whole("stop_and_go", keys, n_samples, dt, opt)
@@ -364,205 +313,3 @@ def evasive_prey_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, dt,
     vmax = prm[4]
     k = xp.where(sp > vmax, vmax / xp.maximum(sp, 1e-12), 1.0)
     return ppx + dt * pvx, ppy + dt * pvy, nvx * k, nvy * k
-
-
-# --------------------------------------------------------------------------- lazy evaluation
-# An episode's route is fixed at reset by a few parameters per episode (`route_params`); its
-# positions are then evaluated in blocks of samples as the episode reaches them
-# (`route_block`), elementwise with the same expressions at the same times as the whole-track
-# functions above, so a lazily evaluated track equals the whole one bit for bit
-# (tests/test_core_scenarios_lazy.py). The piece active at sample k is the number of pieces
-# started by then (t_start <= k dt, compared exactly, as the whole-track lookup does for one
-# episode) minus one: each piece's first sample index is found once at reset, and a block
-# counts them with one integer `searchsorted` over all its episodes.
-LAZY = ("paper", "random", "stop_and_go")
-
-#: Sample indices are counted up to this bound beyond the track (blocks may run past its end).
-_SAMPLE_CAP_MARGIN = 4096
-
-
-def _first_samples(t_start: np.ndarray, dt: float, cap: int) -> np.ndarray:
-    """Smallest ``k`` with ``k * dt >= t_start`` (elementwise, exact), clipped to ``cap``."""
-    lim = np.minimum(t_start / dt, cap)
-    c = np.ceil(lim)
-    # The division rounds: step once each way so that the float comparison decides, exactly
-    # as `k * dt >= t_start` does for the samples.
-    c = np.where((c - 1) * dt >= t_start, c - 1, c)
-    c = np.where(c * dt < t_start, c + 1, c)
-    return np.minimum(np.maximum(c, 0), cap).astype(np.int64)
-
-
-def _block_pieces(first_k: np.ndarray, rows: np.ndarray, k: np.ndarray, cap: int) -> np.ndarray:
-    """Active piece ``(M, B)`` at samples ``k`` of episodes ``rows``: pieces started, minus one."""
-    fk = first_k[rows]  # (M, J), non-decreasing along J, values in [0, cap]
-    m, j = fk.shape
-    off = (np.arange(m, dtype=np.int64) * (cap + 1))[:, None]
-    started = np.searchsorted((fk + off).ravel(), (np.minimum(k, cap) + off).ravel(), side="right")
-    started = started.reshape(k.shape) - off // (cap + 1) * j
-    return np.minimum(np.maximum(started - 1, 0), j - 1)
-
-
-def _paper_params(keys, n_samples, dt, opt):
-    m = keys.shape[0]
-    v_t, v_max, acc = opt["v_turn"], opt["v_max"], opt["accel"]
-    radius = v_t**2 / acc
-    n_legs = int(math.ceil(n_samples * dt * v_max / opt["block"])) + 3
-    u = rng.uniform(keys, Stream.ROUTE, (n_legs, 3))
-    corner, direc = _paper_route(u, opt)
-    seg_len = np.linalg.norm(corner[:, 1:] - corner[:, :-1], axis=-1)
-    turns = direc[:, 1:, 0] * direc[:, :-1, 1] * -1 + direc[:, :-1, 0] * direc[:, 1:, 1]
-    turning = np.abs(turns) > 0.5
-    trim_start = np.concatenate([np.zeros((m, 1)), np.where(turning, radius, 0.0)], 1)
-    trim_end = np.concatenate([np.where(turning, radius, 0.0), np.zeros((m, 1))], 1)
-    straight = seg_len - trim_start - trim_end
-    straight[:, -1] = 1e9
-    v_pk = np.minimum(np.sqrt(v_t**2 + acc * straight), v_max)
-    t_acc = (v_pk - v_t) / acc
-    d_acc = (v_pk**2 - v_t**2) / (2 * acc)
-    t_cr = np.maximum(straight - 2 * d_acc, 0.0) / v_pk
-    t_arc = np.where(turning, 0.5 * math.pi * radius / v_t, 0.0)
-    dur = np.zeros((m, 2 * n_legs - 1))
-    dur[:, 0::2] = 2 * t_acc + t_cr
-    dur[:, 1::2] = t_arc
-    t_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dur, 1)[:, :-1]], 1)
-    start = corner[:, :-1] + direc * trim_start[..., None]
-    d0, c = direc[:, :-1], corner[:, 1:-1]
-    left = np.stack([-d0[..., 1], d0[..., 0]], -1)
-    centre = c - radius * d0 + radius * turns[..., None] * left
-    r0 = (c - radius * d0) - centre
-    theta0 = np.arctan2(r0[..., 1], r0[..., 0])
-    omega = turns * (v_t / radius)
-    # Per leg: straight (v_pk, t_acc, t_cr, start x/y, dir x/y) and the arc after it (centre
-    # x/y, theta0, omega; zeros after the last leg), one (M, 11, legs) table: a block gathers
-    # each quantity with one flat `take` into a contiguous array.
-    zero = np.zeros((m, 1))
-    cap = n_samples + _SAMPLE_CAP_MARGIN
-    leg = np.stack([v_pk, t_acc, t_cr, start[..., 0], start[..., 1], direc[..., 0], direc[..., 1],
-                    np.concatenate([centre[..., 0], zero], 1), np.concatenate([centre[..., 1], zero], 1),
-                    np.concatenate([theta0, zero], 1), np.concatenate([omega, zero], 1)], 1)
-    return {"t_start": t_start, "first_k": _first_samples(t_start, dt, cap), "leg": leg}
-
-
-def _paper_block(p, rows, k, dt, opt, cap):
-    v_t, acc = opt["v_turn"], opt["accel"]
-    radius = v_t**2 / acc
-    times = k * dt
-    piece = _block_pieces(p["first_k"], rows, k, cap)
-    j = p["t_start"].shape[1]
-    tau = times - p["t_start"].ravel().take(rows[:, None] * j + piece)
-    table = p["leg"]
-    nq, nl = table.shape[1:]
-    base = rows[:, None] * (nq * nl) + piece // 2
-    flat = table.ravel()
-
-    def leg(q):
-        return flat.take(base + q * nl)
-
-    is_arc = (piece % 2) == 1
-    s = _trapezoid_distance(tau, v_t, leg(0), acc, leg(1), leg(2))
-    theta = leg(9) + leg(10) * tau
-    out = np.empty((2,) + k.shape)
-    out[0] = np.where(is_arc, leg(7) + radius * np.cos(theta), leg(3) + leg(5) * s)
-    out[1] = np.where(is_arc, leg(8) + radius * np.sin(theta), leg(4) + leg(6) * s)
-    return np.moveaxis(out, 0, -1)
-
-
-def _random_params(keys, n_samples, dt, opt):
-    nc = opt["n_components"]
-    u = rng.uniform(keys, Stream.ROUTE, (2, nc, 3))
-    w = 2 * math.pi * opt["bandwidth"] * (0.2 + 0.8 * u[..., 0])
-    phase = 2 * math.pi * u[..., 1]
-    rel = 0.2 + 0.8 * u[..., 2]
-    head = rng.uniform(keys, Stream.ROUTE_B, (2,))
-    v_mean = 0.5 * opt["v_max"] * head[:, 0]
-    mean = v_mean[:, None] * np.stack([np.cos(2 * math.pi * head[:, 1]), np.sin(2 * math.pi * head[:, 1])], 1)
-    s2 = math.sqrt(2.0)
-    c_v = (opt["v_max"] - v_mean)[:, None] / s2 / rel.sum(-1)
-    c_a = opt["accel_max"] / s2 / (rel * w).sum(-1)
-    amp = np.minimum(c_v, c_a)[..., None] * rel
-    return {"amp": amp, "w": w, "phase": phase, "mean": mean, "carry": np.zeros((keys.shape[0], 2))}
-
-
-def _random_block(p, rows, k, dt, opt, cap):
-    # Positions are the running sum of velocity * dt: block [k0, k0 + B] continues from the
-    # carried position at k0 (the last sample of the block before), in the same order.
-    t = k[:, :-1] * dt
-    vel = p["mean"][rows][:, None, :] + np.einsum(
-        "mac,mtac->mta", p["amp"][rows],
-        np.cos(p["w"][rows][:, None] * t[:, :, None, None] + p["phase"][rows][:, None])
-    )
-    out = np.empty(k.shape + (2,))
-    out[:, 0] = p["carry"][rows]
-    out[:, 1:] = vel * dt
-    np.cumsum(out, axis=1, out=out)
-    return out
-
-
-def _stop_and_go_params(keys, n_samples, dt, opt):
-    m = keys.shape[0]
-    acc = opt["accel"]
-    (c_lo, c_hi), (s_lo, s_hi) = opt["cruise_time"], opt["stop_time"]
-    min_cycle = max(s_lo, 0.0) + c_lo + 2 * opt["v_min"] / acc
-    n_cyc = int(math.ceil(n_samples * dt / max(min_cycle, dt))) + 2
-    u = rng.uniform(keys, Stream.ROUTE, (n_cyc, 3))
-    v_c = opt["v_min"] + (opt["v_max"] - opt["v_min"]) * u[..., 0]
-    t_cr = c_lo + (c_hi - c_lo) * u[..., 1]
-    t_st = s_lo + (s_hi - s_lo) * u[..., 2]
-    t_acc = v_c / acc
-    dist = v_c * t_acc + v_c * t_cr
-    dur = np.zeros((m, 2 * n_cyc))
-    dur[:, 0::2] = 2 * t_acc + t_cr
-    dur[:, 1::2] = t_st
-    t_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dur, 1)[:, :-1]], 1)
-    s_start = np.concatenate([np.zeros((m, 1)), np.cumsum(dist, 1)[:, :-1]], 1)
-    if opt["heading_random"]:
-        h = 2 * math.pi * rng.uniform(keys, Stream.ROUTE_B, (1,))[:, 0]
-    else:
-        h = np.zeros(m)
-    cap = n_samples + _SAMPLE_CAP_MARGIN
-    return {"t_start": t_start, "first_k": _first_samples(t_start, dt, cap),
-            "cyc": np.stack([v_c, t_acc, t_cr, dist, s_start], -1),
-            "heading": np.stack([np.cos(h), np.sin(h)], -1)}
-
-
-def _stop_and_go_block(p, rows, k, dt, opt, cap):
-    times = k * dt
-    piece = _block_pieces(p["first_k"], rows, k, cap)
-    tau = times - p["t_start"][rows[:, None], piece]
-    cyc = p["cyc"][rows[:, None], piece // 2]  # (M, B, 5)
-    s_go = _trapezoid_distance(tau, 0.0, cyc[..., 0], opt["accel"], cyc[..., 1], cyc[..., 2])
-    s = cyc[..., 4] + np.where(piece % 2 == 0, s_go, cyc[..., 3])
-    return s[..., None] * p["heading"][rows][:, None, :]
-
-
-_LAZY_FUNCS = {
-    "paper": (_paper_params, _paper_block),
-    "random": (_random_params, _random_block),
-    "stop_and_go": (_stop_and_go_params, _stop_and_go_block),
-}
-
-
-def route_params(scenario: str, keys: np.ndarray, n_samples: int, dt: float, opt) -> dict[str, np.ndarray]:
-    """Per-episode parameters ``{name: (M, ...)}`` of the routes that :func:`exogenous_tracks`
-    would evaluate over ``n_samples`` samples (the random scenario's entry ``carry`` is the
-    position at the first sample of the next block, updated by :func:`route_block`)."""
-    return _LAZY_FUNCS[scenario][0](keys, n_samples, dt, opt)
-
-
-def route_block(scenario: str, params: dict[str, np.ndarray], rows: np.ndarray, first: np.ndarray,
-                n: int, n_samples: int, dt: float, opt) -> np.ndarray:
-    """Positions ``(M, n, 2)`` at samples ``first .. first + n - 1`` of the routes ``rows``.
-
-    ``params`` are :func:`route_params` of all episodes (``rows`` index them) for tracks of
-    ``n_samples`` samples. Bit-identical to the same samples of :func:`exogenous_tracks`
-    (samples up to ``n_samples + 4096``). Blocks of an episode are evaluated in order from
-    sample 0, each starting at the previous one's last sample (``first`` = previous
-    ``first + n - 1``): the random scenario continues its running sum from there and updates
-    ``params["carry"][rows]``.
-    """
-    k = first[:, None] + np.arange(n)
-    out = _LAZY_FUNCS[scenario][1](params, rows, k.astype(np.float64) if scenario == "random" else k,
-                                   dt, opt, n_samples + _SAMPLE_CAP_MARGIN)
-    if scenario == "random":
-        params["carry"][rows] = out[:, -1]
-    return out

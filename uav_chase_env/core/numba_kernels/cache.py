@@ -2,7 +2,8 @@
 
 Numba stamps a cached function with a hash of its *own* file only. The kernels in
 :mod:`.sim` inline functions of :mod:`.ops`, :mod:`.rng`, :mod:`.sensing` and :mod:`.routes`,
-compile the column functions of ``core.chaser``, ``core.reward`` and ``core.scenarios``, and
+compile the column functions of ``core.chaser``, ``core.reward``, ``core.scenarios`` and
+``core.routes`` (through :mod:`.columns`), and
 freeze constants of ``core.rng`` and ``core.sim`` into their code; after an edit of one of
 those (or a ``git pull`` into an editable install that changes one), a kernel cached from an
 unchanged file would run the old code: wrong results, or a crash when a signature changed.

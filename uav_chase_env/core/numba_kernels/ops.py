@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from uav_chase_env.core.numba_kernels import cache
 
@@ -61,6 +62,18 @@ def cos(x):
 @numba.njit(inline="always", cache=True)
 def sin(x):
     return math.sin(x)
+
+
+@numba.njit(inline="always", cache=True)
+def floor(x):
+    """``np.floor``: a float, -0.0 kept (``math.floor`` gives an integer)."""
+    return np.floor(x)
+
+
+@numba.njit(inline="always", cache=True)
+def ceil(x):
+    """``np.ceil``: a float, -0.0 kept."""
+    return np.ceil(x)
 
 
 @numba.njit(inline="always", cache=True)

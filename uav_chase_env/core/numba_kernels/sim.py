@@ -163,7 +163,7 @@ class Compiled:
             w_altitude=w["altitude"], w_smoothness=w["smoothness"], init_offset=cfg.init_offset,
             init_heading=math.radians(cfg.init_heading_range), init_speed=cfg.init_speed_range,
             speed_min=cfg.speed_min, speed_max=cfg.speed_max,
-            code=routes.SCENARIO_CODE.get(cfg.scenario, -1), n_route=model.L,
+            code=routes.scenario_code(cfg.scenario), n_route=model.L,
         )
         evasive = model.evasive_prm if model.evasive else (0.0,) * 5
         self.cf = np.array(list(p) + [getattr(c, f) for f in _FLOAT_FIELDS] + list(evasive), dtype=np.float64)
@@ -185,8 +185,7 @@ class Compiled:
         """``routes.route_tuple`` of the state's route arrays (rebuilt when they change)."""
         if self._route_key is not state.route:
             self._route_key = state.route
-            route = {} if state.route is None else routes.to_kernel_layout(state.route)
-            self._route = routes.route_tuple(route)
+            self._route = routes.route_tuple({} if state.route is None else state.route)
         return self._route
 
 
