@@ -341,6 +341,16 @@ def _stop_and_go_positions(t_start, first_k, cyc, heading, i, first, n, c, n_sam
 
 
 # --------------------------------------------------------------------------- entry points
+# The entry points are compiled for these argument types only (any caller's arguments are
+# converted to them), so that the kernels' calls never compile a variant: a literal 0 for
+# ``first``, say, would otherwise get one of its own.
+_ROUTE = numba.typeof(route_tuple({}))
+_PARAMS_SIG = numba.void(numba.int64, numba.uint64, numba.int64, _ROUTE, numba.float64[::1], numba.int64,
+                         numba.float64)
+_POSITIONS_SIG = numba.void(numba.int64, numba.uint64, _ROUTE, numba.int64, numba.int64, numba.int64,
+                            numba.float64[::1], numba.int64, numba.float64, numba.float64[:, ::1])
+
+
 @numba.njit(cache=True)
 def _check_row(R, i, code):
     """Row ``i`` exists in the scenario's arrays (``route_tuple`` checked that they agree)."""
@@ -349,7 +359,7 @@ def _check_row(R, i, code):
         raise ValueError("route row out of range")
 
 
-@numba.njit(cache=True)
+@numba.njit(_PARAMS_SIG, cache=True)
 def params_one(code, key, i, R, sopt, n_samples, dt):
     """Fill row ``i`` of the route arrays with episode ``key``'s parameters.
 
@@ -360,7 +370,7 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
 
     Args:
         code: ``SCENARIO_CODE[scenario]``.
-        key: the episode key (``np.uint64``; a signed integer is reinterpreted).
+        key: the episode key (``np.uint64``).
         i: the row to fill.
         R: :func:`route_tuple` of the arrays.
         sopt: :func:`pack_options` of the scenario.
@@ -371,7 +381,6 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
         ValueError: for an unknown ``code`` or a row outside the arrays.
     """
     _check_row(R, i, code)
-    key = np.uint64(key)  # an int64 key would turn the hash's mixed-sign arithmetic into floats
     if code == _PAPER:
         _paper_params(key, i, R[0], R[1], R[10], sopt, n_samples, dt)
     elif code == _RANDOM:
@@ -382,7 +391,7 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
         raise ValueError("unknown route code")
 
 
-@numba.njit(cache=True)
+@numba.njit(_POSITIONS_SIG, cache=True)
 def positions_one(code, key, R, i, first, n, sopt, n_samples, dt, out):
     """Positions of samples ``first .. first + n - 1`` of episode ``i`` into ``out[:n]``.
 
@@ -409,7 +418,7 @@ def positions_one(code, key, R, i, first, n, sopt, n_samples, dt, out):
     if n < 1 or n > out.shape[0] or out.shape[1] != 2 or first < 0:
         raise ValueError("route block does not fit its output")
     if code == _PAPER:
-        _paper_positions(np.uint64(key), R[0], R[1], R[2], R[10], i, first, n, sopt, n_samples, dt,
+        _paper_positions(key, R[0], R[1], R[2], R[10], i, first, n, sopt, n_samples, dt,
                          out)
     elif code == _RANDOM:
         _random_positions(R[3], R[4], R[5], R[6], R[7], i, first, n, dt, out)
