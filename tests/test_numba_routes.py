@@ -219,6 +219,13 @@ def test_kernels_reject_codes_rows_and_blocks_they_have_no_branch_or_room_for():
         routes.params_one(code, keys[0], 3, tup, sopt, 50, 0.1)
     with pytest.raises(ValueError, match="does not fit"):
         routes.positions_one(code, keys[0], tup, 0, 0, 9, sopt, 50, 0.1, out)
+    with pytest.raises(ValueError, match="options too short"):  # the random route's options
+        routes.positions_one(code, keys[0], tup, 0, 0, 4, sopt[:3], 50, 0.1, out)
+    paper_opt = scenarios.validate_options("paper", {})
+    _, got, (p_code, p_tup, p_sopt) = _compiled("paper", keys, 50, 0.1, paper_opt)
+    got["resume"][1, 0] = -3.0  # a corrupted row: its legs would be read before the table
+    with pytest.raises(ValueError, match="resume row"):
+        routes.positions_one(p_code, keys[1], p_tup, 1, 0, 4, p_sopt, 50, 0.1, out)
     routes.positions_one(code, keys[0], tup, 0, 0, 8, sopt, 50, 0.1, out)  # a block that fits
 
 

@@ -156,7 +156,7 @@ def grid_leg_cols(xp, u0, u1, vertical, row, c):
     return 0.0, sgn, 0.0, sgn * (k * block), row + sgn * k
 
 
-def _turn_cols(dx, dy, d1x, d1y):
+def turn_cols(dx, dy, d1x, d1y):
     """+1 for a left turn from direction d to d1, -1 for a right turn, 0 straight on."""
     return d1x * dy * -1.0 + dx * d1y
 
@@ -176,8 +176,8 @@ def paper_leg_cols(xp, cx, cy, nx, ny, dpx, dpy, dx, dy, d1x, d1y, last, c):
     """
     v_t, v_max, acc = c[P_VT], c[P_VMAX], c[P_ACC]
     radius = v_t * v_t / acc
-    turn_in = _turn_cols(dpx, dpy, dx, dy)
-    turn = _turn_cols(dx, dy, d1x, d1y)
+    turn_in = turn_cols(dpx, dpy, dx, dy)
+    turn = turn_cols(dx, dy, d1x, d1y)
     trim_s = xp.where(turn_in * turn_in > 0.25, radius, 0.0)
     turning = turn * turn > 0.25
     trim_e = xp.where(turning, radius, 0.0)

@@ -62,14 +62,17 @@ _SALT_ROUTE = stream_salt(Stream.ROUTE)
 _SALT_ROUTE_B = stream_salt(Stream.ROUTE_B)
 _CAP_MARGIN = cols.SAMPLE_CAP_MARGIN
 _LEG_FIELDS = cols.LEG_FIELDS
+#: Length of pack_options' vector, by scenario code.
+_N_OPTIONS = tuple(len(cols.pack_options(s, scenarios.validate_options(s, {})))
+                   for s in sorted(SCENARIO_CODE, key=SCENARIO_CODE.get))
 
 _first_sample = jit_columns(cols.first_sample_cols)
 _trapezoid = jit_columns(cols.trapezoid_cols)
 _vertical = numba.njit(cache=True)(cols.paper_vertical)
 _grid_start = jit_columns(cols.grid_start_cols)
 _grid_leg = jit_columns(cols.grid_leg_cols)
-_turn = numba.njit(inline="always", cache=True)(cols._turn_cols)
-_paper_leg = jit_columns(cols.paper_leg_cols, _turn_cols=_turn)
+_turn = numba.njit(inline="always", cache=True)(cols.turn_cols)
+_paper_leg = jit_columns(cols.paper_leg_cols, turn_cols=_turn)
 _paper_straight = jit_columns(cols.paper_straight_cols, trapezoid_cols=_trapezoid)
 _paper_arc = jit_columns(cols.paper_arc_cols)
 _random_component = jit_columns(cols.random_component_cols)
@@ -225,6 +228,8 @@ def _paper_legs(key, i, t_start, first_k, table, resume, c, dt, cap, q_last):
     its table row and the start times and first samples of its arc and the next straight."""
     n_legs = table.shape[1]
     leg = np.int64(resume[i, 0])
+    if leg < 0:
+        raise ValueError("route resume row out of range")
     row, cx, cy, nx, ny = resume[i, 1], resume[i, 2], resume[i, 3], resume[i, 4], resume[i, 5]
     dpx, dpy, dx, dy, t_run = resume[i, 6], resume[i, 7], resume[i, 8], resume[i, 9], resume[i, 10]
     while leg < n_legs and first_k[i, 2 * leg] <= q_last:
@@ -352,11 +357,14 @@ _POSITIONS_SIG = numba.void(numba.int64, numba.uint64, _ROUTE, numba.int64, numb
 
 
 @numba.njit(cache=True)
-def _check_row(R, i, code):
-    """Row ``i`` exists in the scenario's arrays (``route_tuple`` checked that they agree)."""
+def _check_args(R, i, code, sopt):
+    """Row ``i`` exists in the scenario's arrays (``route_tuple`` checked that they agree) and
+    ``sopt`` is as long as the scenario's options."""
     rows = R[0].shape[0] if code != _RANDOM else R[3].shape[0]
     if i < 0 or i >= rows:
         raise ValueError("route row out of range")
+    if 0 <= code < len(_N_OPTIONS) and sopt.shape[0] < _N_OPTIONS[code]:
+        raise ValueError("route options too short for the scenario")
 
 
 @numba.njit(_PARAMS_SIG, cache=True)
@@ -380,7 +388,7 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
     Raises:
         ValueError: for an unknown ``code`` or a row outside the arrays.
     """
-    _check_row(R, i, code)
+    _check_args(R, i, code, sopt)
     if code == _PAPER:
         _paper_params(key, i, R[0], R[1], R[10], sopt, n_samples, dt)
     elif code == _RANDOM:
@@ -414,7 +422,7 @@ def positions_one(code, key, R, i, first, n, sopt, n_samples, dt, out):
         ValueError: for an unknown ``code``, a row outside the arrays or a block that does not
             fit ``out``.
     """
-    _check_row(R, i, code)
+    _check_args(R, i, code, sopt)
     if n < 1 or n > out.shape[0] or out.shape[1] != 2 or first < 0:
         raise ValueError("route block does not fit its output")
     if code == _PAPER:
