@@ -33,6 +33,8 @@ class _NumpyOps:
     sin = staticmethod(np.sin)
     mod = staticmethod(np.mod)
     log1p = staticmethod(np.log1p)
+    floor = staticmethod(np.floor)
+    ceil = staticmethod(np.ceil)
 
     @staticmethod
     def clip(x, lo, hi):
@@ -110,6 +112,8 @@ class _ScalarOps:
     cos = staticmethod(math.cos)
     sin = staticmethod(math.sin)
     mod = staticmethod(lambda a, b: a % b)
+    floor = staticmethod(lambda x: float(np.floor(x)))  # math.floor(-0.0) loses the sign
+    ceil = staticmethod(lambda x: float(np.ceil(x)))
     to_float = staticmethod(float)
     sincos = staticmethod(_sincos)
     log1p = staticmethod(_log1p)

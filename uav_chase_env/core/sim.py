@@ -83,6 +83,8 @@ class Model:
         self.lazy = not self.evasive
         self.backend = cfg.resolved_backend  # "numba" or "numpy"
         self.numba = self.backend == "numba"
+        if self.numba:  # a gap of the compiled driver is an error at construction, not later
+            _compiled().check_supported(cfg)
         self.evasive_prm = scenarios.evasive_params(cfg.scenario_options) if self.evasive else ()
 
 

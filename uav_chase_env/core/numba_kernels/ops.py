@@ -70,6 +70,18 @@ def sin(x):
 
 
 @numba.njit(inline="always", cache=True)
+def floor(x):
+    """``np.floor``: a float, -0.0 kept (``math.floor`` gives an integer)."""
+    return np.floor(x)
+
+
+@numba.njit(inline="always", cache=True)
+def ceil(x):
+    """``np.ceil``: a float, -0.0 kept."""
+    return np.ceil(x)
+
+
+@numba.njit(inline="always", cache=True)
 def mod(a, b):
     """Python's (and NumPy's) float ``a % b``: ``fmod``, plus ``b`` if the signs differ, and
     +0.0 for a zero result. For ``b > 0`` and ``-b <= a < 2 b`` (the angle wraps of the fixed

@@ -128,18 +128,21 @@ def state_arrays(state) -> list:
     return [getattr(state, name) for name in Arrays._fields]
 
 
+def check_supported(cfg) -> None:
+    """Raise ``ValueError`` now for a configuration the kernels have no branch for (called when
+    a compiled model is built, before any state exists)."""
+    routes.scenario_code(cfg.scenario)
+
+
 class Compiled:
     """Everything the kernels need from a model, built once per (model, state size)."""
 
     def __init__(self, model, state) -> None:
         cfg = model.cfg
-        if model.lazy and cfg.scenario not in routes.SCENARIO_CODE and cfg.scenario != "replay":
-            raise ValueError(f"invalid scenario={cfg.scenario!r}: the compiled path has no route for it; "
-                             "use backend='numpy'")
         self.rec = params.as_record(model.params)
         self.lay = params.as_record(Layout(
             W=state.W, L=model.L, block=state.block, prey_block=state.prey_block,
-            first_fill=state.first_fill, code=routes.SCENARIO_CODE.get(cfg.scenario, -1), n_route=model.L))
+            first_fill=state.first_fill, code=routes.scenario_code(cfg.scenario), n_route=model.L))
         self.plan = plan_arrays(model.plan)
         exogenous = cfg.scenario in routes.SCENARIO_CODE
         self.sopt = routes.pack_options(cfg.scenario, cfg.scenario_options) if exogenous else np.zeros(1)
@@ -152,8 +155,7 @@ class Compiled:
         """``routes.route_tuple`` of the state's route arrays (rebuilt when they change)."""
         if self._route_key is not state.route:
             self._route_key = state.route
-            route = {} if state.route is None else routes.to_kernel_layout(state.route)
-            self._route = routes.route_tuple(route)
+            self._route = routes.route_tuple({} if state.route is None else state.route)
         return self._route
 
 
