@@ -90,9 +90,11 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
     horizon = _horizon(env)
     dt = env.unwrapped.config.dt
     obs, _ = env.reset(seed=list(seeds))
+    # Each sub-env's own horizon: a replayed track shorter than max_episode_steps ends earlier.
+    own_horizon = np.minimum(env.unwrapped.state.ep_len, horizon)
     if hasattr(policy, "reset"):
         policy.reset(n)
-    rec = {k: np.zeros((horizon, n)) for k in ("in_fov", "nd", "z", "rew")}
+    rec = {k: np.zeros((horizon, n)) for k in ("in_fov", "nd", "z", "rew", "d")}
     length = np.full(n, horizon, dtype=np.int64)
     terminated = np.zeros(n, dtype=bool)
     done = np.zeros(n, dtype=bool)
@@ -105,6 +107,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
         live = ~done
         rec["in_fov"][k] = info["in_fov"]
         rec["nd"][k] = info["distance"] / info["fov_radius"]
+        rec["d"][k] = info["distance"]
         rec["z"][k] = info["chaser_pos"][:, 2]
         rec["rew"][k] = rew
         active = int(live.sum())
@@ -131,6 +134,8 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
             reward=rec["rew"][:L, j].copy(),
             terminated=bool(terminated[j]),
             dt=dt,
+            horizon=int(own_horizon[j]),
+            planar_distance=rec["d"][:L, j].copy(),
         ))
     return episodes, steps
 
@@ -262,16 +267,22 @@ def format_table(result: dict[str, Any], timing: dict[str, float] | None = None)
     def f(x, spec):
         return "-" if x is None else format(x, spec)
 
-    head = ["policy", "in-view (95% CI)", "mean d/r", "p95 d/r", "loss", "reacq [s]",
-            "mean z", "max z", "return", "steps/s"]
+    def with_ci(x, ci, spec):
+        return f(x, spec) + ("" if ci is None else f" [{ci[0]:{spec}}, {ci[1]:{spec}}]")
+
+    head = ["policy", "in-view (95% CI)", "in-view/horizon (95% CI)", "mean d/r", "p95 d/r",
+            "mean d [m] (95% CI)", "loss", "time to loss [s] (95% CI)", "reacq [s]", "mean z",
+            "max z", "return", "steps/s"]
     rows = []
     for label, m in result["policies"].items():
-        ci = m["in_view_ci95"]
-        inview = f(m["in_view_fraction"], ".3f") + (
-            "" if ci is None else f" [{ci[0]:.3f}, {ci[1]:.3f}]")
         rate = None if timing is None else timing.get(label)
-        rows.append([label, inview, f(m["mean_norm_distance"], ".3f"), f(m["p95_norm_distance"], ".3f"),
-                     f(m["loss_rate"], ".3f"), f(m["mean_reacquisition_time"], ".2f"),
+        rows.append([label, with_ci(m["in_view_fraction"], m["in_view_ci95"], ".3f"),
+                     with_ci(m["in_view_horizon_fraction"], m["in_view_horizon_ci95"], ".3f"),
+                     f(m["mean_norm_distance"], ".3f"), f(m["p95_norm_distance"], ".3f"),
+                     with_ci(m["mean_planar_distance"], m["planar_distance_ci95"], ".2f"),
+                     f(m["loss_rate"], ".3f"),
+                     with_ci(m["mean_time_to_loss"], m["time_to_loss_ci95"], ".1f"),
+                     f(m["mean_reacquisition_time"], ".2f"),
                      f(m["mean_altitude"], ".2f"), f(m["max_altitude"], ".2f"),
                      f(m["mean_return"], ".1f"), f(rate, ".0f")])
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]

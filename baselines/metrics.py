@@ -11,8 +11,20 @@ state after each of the episode's steps; the reset state is not counted):
   footprint radius ``z tan(alpha/2)``; <= 1 means in view). Per episode its mean and 95th
   percentile over the steps; aggregate: the mean of the episode means, and the 95th percentile
   over all steps of all episodes pooled.
+* **in-view horizon fraction**: in-view steps over the episode's *horizon* (the env's
+  ``max_episode_steps``, or the scripted length of a replayed track if shorter); the steps after
+  a loss of track count as out of view. The in-view fraction above is taken over the steps the
+  episode lasted, so an episode lost early and in view until then scores high there; this one
+  does not flatter early losses. Aggregate: mean over episodes with its 95 % interval (clipped
+  to [0, 1]).
 * **loss of track**: the episode terminated, i.e. the prey stayed out of view for
   ``lost_time``. ``loss_rate`` is the fraction of episodes that did.
+* **time to loss** [s]: ``steps x dt`` of a lost episode (the time of the termination), the
+  horizon ``x dt`` of an episode never lost. Aggregate: mean with its 95 % interval (clipped to
+  [0, max horizon x dt]).
+* **planar distance** [m]: ``info["distance"]``, the chaser-prey distance in the ground plane.
+  Its mean beside the mean d/r shows an altitude advantage (d/r also falls when a policy just
+  flies higher). Aggregate: the mean of the episode means, with its 95 % interval (clipped at 0).
 * **reacquisition time**: the duration (steps x dt) of an out-of-view spell that ended back in
   view within the episode (a spell still running at the episode end is not a reacquisition).
   Per episode the mean over its spells; aggregate the mean over all spells of all episodes.
@@ -39,7 +51,12 @@ DECIMALS = 6
 
 @dataclass
 class EpisodeData:
-    """Per-step records of one finished episode (arrays of length ``steps``)."""
+    """Per-step records of one finished episode (arrays of length ``steps``).
+
+    ``horizon``: the steps the episode would have lasted had it not been lost (``None``: the
+    steps it lasted); ``planar_distance`` [m] per step (``None``: not recorded, its metric is
+    ``None``).
+    """
 
     seed: int
     in_fov: np.ndarray
@@ -48,10 +65,37 @@ class EpisodeData:
     reward: np.ndarray
     terminated: bool
     dt: float
+    horizon: int | None = None
+    planar_distance: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.horizon is not None and self.horizon < self.steps:
+            raise ValueError(f"invalid horizon={self.horizon!r}: shorter than the episode's "
+                             f"{self.steps} steps")
 
     @property
     def steps(self) -> int:
         return int(self.in_fov.shape[0])
+
+    @property
+    def full_horizon(self) -> int:
+        """The horizon in steps (the episode's length when ``horizon`` is not given)."""
+        return self.steps if self.horizon is None else int(self.horizon)
+
+    @property
+    def in_view_horizon_fraction(self) -> float:
+        """In-view steps over the horizon (steps after a loss count as out of view)."""
+        return float(np.count_nonzero(self.in_fov)) / max(self.full_horizon, 1)
+
+    @property
+    def time_to_loss(self) -> float:
+        """Time of the termination [s] if lost, else the horizon [s]."""
+        return (self.steps if self.terminated else self.full_horizon) * self.dt
+
+    @property
+    def mean_planar_distance(self) -> float | None:
+        """Mean planar chaser-prey distance [m] over the steps, ``None`` if not recorded."""
+        return None if self.planar_distance is None else float(np.mean(self.planar_distance))
 
 
 def clean(x: float | None) -> float | None:
@@ -92,6 +136,10 @@ def episode_row(ep: EpisodeData) -> dict:
         "mean_altitude": clean(np.mean(ep.altitude)),
         "max_altitude": clean(np.max(ep.altitude)),
         "return": clean(np.sum(ep.reward)),
+        "horizon": ep.full_horizon,
+        "in_view_horizon_fraction": clean(ep.in_view_horizon_fraction),
+        "time_to_loss": clean(ep.time_to_loss),
+        "mean_planar_distance": clean(ep.mean_planar_distance),
     }
 
 
@@ -104,6 +152,15 @@ def mean_ci95(values: np.ndarray) -> tuple[float, float | None]:
     return mean, float(Z95 * v.std(ddof=1) / math.sqrt(v.size))
 
 
+def ci95_interval(values: np.ndarray, low: float = -math.inf,
+                  high: float = math.inf) -> tuple[float, list[float | None] | None]:
+    """Mean of ``values`` and its 95 % interval ``[low, high]``-clipped (``None`` if n < 2)."""
+    m, half = mean_ci95(values)
+    if half is None:
+        return m, None
+    return m, [clean(max(m - half, low)), clean(min(m + half, high))]
+
+
 def summarize(episodes: list[EpisodeData]) -> dict:
     """Aggregate metrics of a policy over ``episodes`` plus the per-episode rows.
 
@@ -111,19 +168,29 @@ def summarize(episodes: list[EpisodeData]) -> dict:
         dict with ``in_view_fraction``, ``in_view_ci95`` ([low, high] or ``None``),
         ``mean_norm_distance``, ``p95_norm_distance``, ``loss_rate``,
         ``mean_reacquisition_time``, ``reacquisitions``, ``mean_altitude``, ``max_altitude``,
-        ``mean_return``, ``n_episodes`` and ``episodes`` (rows of :func:`episode_row`).
+        ``mean_return``, ``in_view_horizon_fraction`` and ``in_view_horizon_ci95``,
+        ``mean_time_to_loss`` [s] and ``time_to_loss_ci95``, ``mean_planar_distance`` [m] and
+        ``planar_distance_ci95`` (``None`` when an episode did not record it),
+        ``n_episodes`` and ``episodes`` (rows of :func:`episode_row`).
     """
     if not episodes:
         raise ValueError("no episodes to summarize")
     rows = [episode_row(ep) for ep in episodes]
-    ivf = np.array([np.mean(ep.in_fov) for ep in episodes])
-    m, half = mean_ci95(ivf)
+    m, ivf_ci = ci95_interval(np.array([np.mean(ep.in_fov) for ep in episodes]), 0.0, 1.0)
+    ivh, ivh_ci = ci95_interval(np.array([ep.in_view_horizon_fraction for ep in episodes]), 0.0, 1.0)
+    ttl, ttl_ci = ci95_interval(np.array([ep.time_to_loss for ep in episodes]), 0.0,
+                                max(ep.full_horizon * ep.dt for ep in episodes))
+    dists = [ep.mean_planar_distance for ep in episodes]
+    if any(d is None for d in dists):
+        dist, dist_ci = None, None
+    else:
+        dist, dist_ci = ci95_interval(np.array(dists), 0.0)
     spells = np.concatenate([reacquisition_spells(ep.in_fov, ep.dt) for ep in episodes])
     pooled = np.concatenate([ep.norm_distance for ep in episodes])
     return {
         "n_episodes": len(episodes),
         "in_view_fraction": clean(m),
-        "in_view_ci95": None if half is None else [clean(max(m - half, 0.0)), clean(min(m + half, 1.0))],
+        "in_view_ci95": ivf_ci,
         "mean_norm_distance": clean(np.mean([np.mean(ep.norm_distance) for ep in episodes])),
         "p95_norm_distance": clean(np.percentile(pooled, 95)),
         "loss_rate": clean(np.mean([ep.terminated for ep in episodes])),
@@ -132,5 +199,11 @@ def summarize(episodes: list[EpisodeData]) -> dict:
         "mean_altitude": clean(np.mean([np.mean(ep.altitude) for ep in episodes])),
         "max_altitude": clean(np.max([np.max(ep.altitude) for ep in episodes])),
         "mean_return": clean(np.mean([np.sum(ep.reward) for ep in episodes])),
+        "in_view_horizon_fraction": clean(ivh),
+        "in_view_horizon_ci95": ivh_ci,
+        "mean_time_to_loss": clean(ttl),
+        "time_to_loss_ci95": ttl_ci,
+        "mean_planar_distance": clean(dist),
+        "planar_distance_ci95": dist_ci,
         "episodes": rows,
     }

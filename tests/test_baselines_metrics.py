@@ -59,3 +59,62 @@ def test_clean_rounds_and_maps_non_finite_to_none():
     assert clean(float("nan")) is None and clean(float("inf")) is None and clean(None) is None
     assert math.copysign(1.0, clean(-0.0)) == 1.0
     assert mean_ci95(np.array([2.0])) == (2.0, None)
+
+
+def _rec(in_fov, terminated=False, horizon=None, seed=0, dt=0.1, distance=None):
+    """An episode record with the horizon and planar distances of the loss-aware metrics."""
+    ep = _ep(in_fov, terminated=terminated, seed=seed, dt=dt)
+    ep.horizon = horizon
+    ep.planar_distance = None if distance is None else np.asarray(distance, dtype=np.float64)
+    return ep
+
+
+def test_lost_episode_counts_the_steps_after_the_loss_as_out_of_view():
+    # In view for 6 of its 10 steps, then lost (terminated) with a 40-step horizon.
+    ep = _rec([True] * 6 + [False] * 4, terminated=True, horizon=40, distance=np.arange(10.0))
+    row = episode_row(ep)
+    assert row["in_view_fraction"] == 0.6  # the flattering one: over the steps it lasted
+    assert row["in_view_horizon_fraction"] == 6 / 40
+    assert row["time_to_loss"] == 1.0  # 10 steps x 0.1 s: the time of the termination
+    assert row["horizon"] == 40
+    assert row["mean_planar_distance"] == 4.5
+
+
+def test_never_lost_episode_lasts_the_horizon():
+    ep = _rec([True, False, True, True], terminated=False, horizon=4, distance=[1.0, 2.0, 3.0, 6.0])
+    row = episode_row(ep)
+    assert row["in_view_horizon_fraction"] == row["in_view_fraction"] == 0.75
+    assert row["time_to_loss"] == pytest.approx(0.4)
+    # Without a given horizon the episode's own length is the horizon.
+    assert episode_row(_rec([True] * 5))["time_to_loss"] == pytest.approx(0.5)
+
+
+def test_replay_shorter_than_the_env_horizon_uses_its_scripted_length():
+    # A replayed track of 20 steps in an env whose max_episode_steps is 400: the episode's
+    # horizon is 20, so a full run in view scores 1 and lasts 2 s.
+    ep = _rec([True] * 20, terminated=False, horizon=20, distance=np.full(20, 3.0))
+    row = episode_row(ep)
+    assert row["in_view_horizon_fraction"] == 1.0 and row["time_to_loss"] == 2.0
+    with pytest.raises(ValueError, match="horizon"):
+        EpisodeData(0, np.ones(5, bool), np.ones(5), np.ones(5), np.ones(5), False, 0.1, horizon=3)
+
+
+def test_summary_of_the_loss_aware_metrics_and_their_intervals():
+    eps = [_rec([True] * 10, horizon=10, distance=np.full(10, 2.0), seed=0),
+           _rec([True] * 3 + [False] * 2, terminated=True, horizon=10, distance=np.full(5, 8.0), seed=1),
+           _rec([True] * 8 + [False] * 2, horizon=10, distance=np.full(10, 5.0), seed=2)]
+    s = summarize(eps)
+    ivh = np.array([1.0, 0.3, 0.8])
+    ttl = np.array([1.0, 0.5, 1.0])
+    assert s["in_view_horizon_fraction"] == clean(ivh.mean())
+    half = 1.959963984540054 * ivh.std(ddof=1) / math.sqrt(3)
+    assert s["in_view_horizon_ci95"] == [clean(ivh.mean() - half), 1.0]  # clipped to [0, 1]
+    assert s["mean_time_to_loss"] == clean(ttl.mean())
+    half_t = 1.959963984540054 * ttl.std(ddof=1) / math.sqrt(3)
+    assert s["time_to_loss_ci95"] == [clean(ttl.mean() - half_t), 1.0]  # clipped to the horizon
+    assert s["mean_planar_distance"] == 5.0
+    half_d = 1.959963984540054 * 3.0 / math.sqrt(3)
+    assert s["planar_distance_ci95"] == [clean(5.0 - half_d), clean(5.0 + half_d)]
+    # An episode without recorded distances leaves the distance metric empty, not wrong.
+    assert summarize([_rec([True])])["mean_planar_distance"] is None
+    assert summarize([_rec([True], distance=[1.0])])["planar_distance_ci95"] is None

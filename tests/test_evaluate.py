@@ -39,7 +39,7 @@ def test_episode_i_is_the_single_env_reset_with_seed_s_plus_i_whatever_the_chunk
     env = gym.make("uav_chase_env/HoverChase-v0", **kw)
     pol = PaperController(env)
     obs, _ = env.reset(seed=43)
-    rec = {"in_fov": [], "nd": [], "z": [], "r": []}
+    rec = {"in_fov": [], "nd": [], "z": [], "r": [], "d": []}
     start, term = True, False
     while True:
         action, _ = pol.predict(obs, episode_start=[start])
@@ -49,10 +49,12 @@ def test_episode_i_is_the_single_env_reset_with_seed_s_plus_i_whatever_the_chunk
         rec["nd"].append(info["distance"] / info["fov_radius"])
         rec["z"].append(info["chaser_pos"][2])
         rec["r"].append(r)
+        rec["d"].append(info["distance"])
         if term or trunc:
             break
     want = episode_row(EpisodeData(43, np.array(rec["in_fov"]), np.array(rec["nd"]), np.array(rec["z"]),
-                                   np.array(rec["r"]), term, 0.1))
+                                   np.array(rec["r"]), term, 0.1, horizon=40,
+                                   planar_distance=np.array(rec["d"])))
     assert rows[3] == want
 
 
@@ -138,3 +140,37 @@ def test_the_real_command_line_exits_2_without_traceback():
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "Traceback" not in proc.stderr
     assert proc.stderr.startswith("error: unknown policy")
+
+
+NEW_KEYS = ("in_view_horizon_fraction", "in_view_horizon_ci95", "mean_time_to_loss", "time_to_loss_ci95",
+            "mean_planar_distance", "planar_distance_ci95")
+
+
+def test_loss_aware_metrics_in_the_json_and_the_table(capsys):
+    kw = {"episode_seconds": 3.0, "lost_time": 0.3, "pos_noise_var": 400.0, "vel_noise_var": 400.0}
+    res = evaluate_policies("FixedWingChase-v0", ["naive"], 3, 7, kw, progress=False)
+    m = res["policies"]["naive"]
+    for key in NEW_KEYS:
+        assert key in m
+    rows = m["episodes"]
+    for r in rows:
+        assert r["horizon"] == 30
+        want = r["in_view_fraction"] * r["steps"] / 30
+        assert r["in_view_horizon_fraction"] == pytest.approx(want, abs=1e-6)
+        assert r["time_to_loss"] == pytest.approx(0.1 * (r["steps"] if r["terminated"] else 30))
+    assert m["mean_planar_distance"] > 0
+    assert main(["--env", "FixedWingChase-v0", "--policy", "naive", "--episodes", "2", "--no-progress",
+                 "--env-kwargs", "episode_seconds=3.0"]) == 0
+    head = capsys.readouterr().out.splitlines()[1]
+    for col in ("in-view/horizon", "time to loss [s]", "mean d [m]"):
+        assert col in head
+
+
+def test_a_replay_shorter_than_the_horizon_is_scored_over_its_own_length():
+    track = [[2.0 * k, 0.0] for k in range(21)]  # 20 steps at 20 m/s, shorter than 400
+    kw = {"scenario": "replay", "prey_trajectory": track}
+    row = evaluate_policies("HoverChase-v0", ["paper"], 1, 0, kw, progress=False)["policies"]["paper"]
+    ep = row["episodes"][0]
+    assert ep["steps"] == ep["horizon"] == 20
+    assert ep["in_view_horizon_fraction"] == ep["in_view_fraction"] == 1.0
+    assert row["mean_time_to_loss"] == pytest.approx(2.0)
