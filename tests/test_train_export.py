@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from train import rundir
-from train.compare import compare, markdown
+from train.compare import BOUND_ROW, SETTINGS, compare, gap_closed, markdown
 from train.export import export_run
 from train.export import main as export_main
 from train.train import main as train_main
@@ -47,6 +47,40 @@ def test_compare_table(tiny_run):
     assert res["settings"]["delay"]["env_kwargs"] == {"delay": 1.0, "episode_seconds": 1.0}
     table = markdown(res)
     assert table.count("\n") == 2 + 2 * 3 and "paper)" in table
+
+
+def test_compare_with_the_bound_row_and_the_paper_and_stop_and_go_settings(tiny_run):
+    import json
+
+    assert SETTINGS["lost_time_inf"] == {"lost_time": float("inf")}
+    assert SETTINGS["stop_and_go"] == {"scenario": "stop_and_go"}
+    res = compare("HoverChase-v0", str(tiny_run), episodes=2, seed=1000,
+                  settings=["lost_time_inf", "stop_and_go"], policies=["paper"],
+                  extra_kwargs={"episode_seconds": 2.0}, bound=True)
+    json.dumps(res, allow_nan=False)  # lost_time=inf is written as "inf"
+    assert res["settings"]["lost_time_inf"]["env_kwargs"] == {"lost_time": "inf", "episode_seconds": 2.0}
+    for s in res["settings"].values():
+        pols = s["policies"]
+        assert list(pols)[-1] == BOUND_ROW
+        b = pols[BOUND_ROW]
+        assert b["in_view_horizon_fraction"] <= b["reachability_upper"]
+        assert b["in_view_horizon_fraction"] >= pols["paper"]["in_view_horizon_fraction"]
+        for m in pols.values():
+            assert m["mean_distance_m"] == m["mean_planar_distance"]
+            assert m["mean_time_to_loss"] == pytest.approx(2.0)  # never lost with lost_time=inf
+    table = markdown(res)
+    head = table.splitlines()[0]
+    for col in ("in-view/horizon", "gap closed", "time to loss [s]"):
+        assert col in head
+    assert table.count("*bound* (oracle") == 2
+
+
+def test_gap_closed_is_the_share_of_the_paper_to_bound_gap():
+    paper, bound = {"in_view_horizon_fraction": 0.2}, {"in_view_horizon_fraction": 0.6}
+    assert gap_closed({"in_view_horizon_fraction": 0.5}, paper, bound) == pytest.approx(0.75)
+    assert gap_closed({"in_view_horizon_fraction": 0.1}, paper, bound) == pytest.approx(-0.25)
+    assert gap_closed({"in_view_horizon_fraction": 0.5}, paper, paper) is None  # no gap to close
+    assert gap_closed({"in_view_horizon_fraction": 0.5}, paper, None) is None
 
 
 @pytest.mark.parametrize("seed,episodes", [(0, 5), (9_990, 20)])

@@ -4,20 +4,28 @@ Usage::
 
     python -m train.compare --env HoverChase-v0 --agent train/pretrained/HoverChase-v0 \\
         [--episodes 50] [--seed 1000] [--settings default delay noise dropout fov_gated] \\
-        [--policies paper kalman naive orbit] [--json out.json] [--markdown out.md]
+        [--policies paper kalman naive orbit] [--bound] [--json out.json] [--markdown out.md]
 
 Every setting is one ``baselines.evaluate.evaluate_policies`` call (same seeds and metrics for
 every policy). The seeds must be held out: in ``[HELDOUT_SEED_START, EVAL_SEED_START)``, i.e.
 never used for training (``< 1000``) nor for model selection (``>= 10000``). The markdown table
 marks whether the agent beats the paper controller on both in-view fraction (higher or equal)
-and mean normalised distance (lower). The mean planar distance in metres is added (computed by
-:func:`train.evaluation.evaluate_on_seeds` on the same seeds) because the normalised distance
-d / r also falls when a policy simply flies higher.
+and mean normalised distance (lower). Beside the in-view fraction (over the steps an episode
+lasted) it shows the in-view fraction over the whole horizon and the time to loss, which do
+not flatter an episode lost early, and the mean planar distance in metres
+(``mean_distance_m``, the ``mean_planar_distance`` of ``baselines.evaluate``), because the
+normalised distance d / r also falls when a policy simply flies higher.
+
+``--bound`` adds, per setting, the oracle reference of :mod:`baselines.bounds` on the same
+seeds (row ``bound``: a clairvoyant plan, not a policy) with its reachability upper bound, and
+a "gap closed" column: ``(policy - paper) / (bound - paper)`` of the in-view horizon fraction
+(``-`` where the bound does not exceed the paper controller).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -36,14 +44,26 @@ SETTINGS: dict[str, dict[str, Any]] = {
     # All of the above at once: not a setting any agent was trained on.
     "combined": {"delay": 1.0, "pos_noise_var": 20.0, "vel_noise_var": 20.0, "dropout_prob": 0.1,
                  "dropout_burst_mean": 0.5, "fov_gated": True},
+    # The paper's own protocol (baselines.reproduce_paper): the chase never ends on a loss.
+    "lost_time_inf": {"lost_time": math.inf},
+    # A prey that stops and goes on a straight road: the fixed wing must loiter.
+    "stop_and_go": {"scenario": "stop_and_go"},
 }
+
+#: Label of the oracle reference's row.
+BOUND_ROW = "bound"
 
 
 def compare(env: str, agent: str, episodes: int, seed: int, settings: Sequence[str],
-            policies: Sequence[str], extra_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Run the comparison; returns ``{"env", "agent", "seeds", "settings": {name: result}}``."""
+            policies: Sequence[str], extra_kwargs: dict[str, Any] | None = None,
+            bound: bool = False) -> dict[str, Any]:
+    """Run the comparison; returns ``{"env", "agent", "seeds", "settings": {name: result}}``.
+
+    With ``bound``, each setting's ``policies`` also holds the oracle reference as
+    ``"bound"`` (a :mod:`baselines.bounds` summary, plus ``reachability_upper``: the provable
+    upper bound on the in-view horizon fraction).
+    """
     from baselines.evaluate import evaluate_policies
-    from train.evaluation import evaluate_on_seeds
 
     if seed < HELDOUT_SEED_START or seed + episodes > EVAL_SEED_START:
         raise ValueError(f"seeds {seed}..{seed + episodes - 1} are not held out: use seeds in "
@@ -57,33 +77,61 @@ def compare(env: str, agent: str, episodes: int, seed: int, settings: Sequence[s
         t0 = time.perf_counter()
         res = evaluate_policies(env, [agent, *policies], episodes=episodes, seed=seed, env_kwargs=kw,
                                 progress=False)
-        for spec, p in zip([agent, *policies], res["policies"].values(), strict=True):
+        if bound:
+            from baselines.bounds import oracle_bound
+
+            ref = oracle_bound(env, episodes, seed, kw)
+            res["policies"][BOUND_ROW] = {**ref["bound"], "reachability_upper":
+                                          ref["reachability"]["in_view_horizon_fraction"]}
+        for p in res["policies"].values():
             p.pop("episodes", None)  # keep the summary small
             # Planar distance in metres: d/r alone rewards flying higher (r grows with altitude).
-            p["mean_distance_m"] = evaluate_on_seeds(spec, env, kw, res["seeds"])["mean_distance"]
-        out["settings"][name] = {"env_kwargs": kw, "policies": res["policies"]}
+            p["mean_distance_m"] = p["mean_planar_distance"]
+        out["settings"][name] = {"env_kwargs": res["env_kwargs"], "policies": res["policies"]}
         print(f"{name}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return out
 
 
+def gap_closed(policy: dict[str, Any], paper: dict[str, Any] | None,
+               bound: dict[str, Any] | None) -> float | None:
+    """``(policy - paper) / (bound - paper)`` of the in-view horizon fraction, or ``None``.
+
+    ``None`` without a paper or bound row, or when the bound does not exceed the paper
+    controller (nothing to close).
+    """
+    if paper is None or bound is None:
+        return None
+    key = "in_view_horizon_fraction"
+    room = bound[key] - paper[key]
+    if not room > 0:
+        return None
+    return (policy[key] - paper[key]) / room
+
+
 def markdown(result: dict[str, Any]) -> str:
-    """One table: a row per (setting, policy)."""
-    lines = ["| setting | policy | in-view | mean d/r | p95 d/r | mean d [m] | loss rate | mean z [m] "
-             "| return |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    """One table: a row per (setting, policy), the oracle reference last when present."""
+    lines = ["| setting | policy | in-view | in-view/horizon | gap closed | mean d/r | p95 d/r "
+             "| mean d [m] | loss rate | time to loss [s] | mean z [m] | return |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, s in result["settings"].items():
         pols = s["policies"]
         learned = next(k for k in pols if k.startswith("learned:"))
         paper = pols.get("paper")
-        for label, m in pols.items():
+        bound = pols.get(BOUND_ROW)
+        for label, m in sorted(pols.items(), key=lambda kv: kv[0] == BOUND_ROW):
             tag = label
             if label == learned and paper is not None:
                 win = (m["in_view_fraction"] >= paper["in_view_fraction"]
                        and m["mean_norm_distance"] < paper["mean_norm_distance"])
                 tag = f"**{label}** ({'beats' if win else 'does not beat'} paper)"
-            lines.append(f"| {name} | {tag} | {m['in_view_fraction']:.3f} | {m['mean_norm_distance']:.3f} | "
+            if label == BOUND_ROW:
+                tag = f"*{label}* (oracle; upper <= {m['reachability_upper']:.3f})"
+            gap = None if label in ("paper", BOUND_ROW) else gap_closed(m, paper, bound)
+            lines.append(f"| {name} | {tag} | {m['in_view_fraction']:.3f} | "
+                         f"{m['in_view_horizon_fraction']:.3f} | {'-' if gap is None else f'{gap:.2f}'} | "
+                         f"{m['mean_norm_distance']:.3f} | "
                          f"{m['p95_norm_distance']:.3f} | {m['mean_distance_m']:.2f} | "
-                         f"{m['loss_rate']:.2f} | {m['mean_altitude']:.1f} | "
+                         f"{m['loss_rate']:.2f} | {m['mean_time_to_loss']:.1f} | {m['mean_altitude']:.1f} | "
                          f"{m['mean_return']:.1f} |")
     return "\n".join(lines) + "\n"
 
@@ -98,12 +146,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--policies", nargs="+", default=["paper", "kalman", "naive", "orbit"])
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="extra env kwargs applied to every setting")
+    p.add_argument("--bound", action="store_true",
+                   help="add the oracle reference row (baselines.bounds) and the gap-closed column")
     p.add_argument("--json", help="write the results here")
     p.add_argument("--markdown", help="write the markdown table here")
     args = p.parse_args(argv)
     try:
         res = compare(args.env, args.agent, args.episodes, args.seed, args.settings, args.policies,
-                      parse_env_kwargs(args.env_kwargs))
+                      parse_env_kwargs(args.env_kwargs), bound=args.bound)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
