@@ -3,24 +3,29 @@
 Usage::
 
     python -m baselines.bounds --env FixedWingChase-v0 --episodes N --seed S \\
-        [--env-kwargs key=value ...] [--plan-seconds 14] [--replan-seconds 0.5] [--json PATH]
+        [--env-kwargs key=value ...] [--plan-seconds 20] [--replan-seconds 0.5] [--json PATH]
 
 Neither number is a policy's score; both use ground truth no policy has.
 
 * ``bound`` (the **oracle reference**): the episodes of :class:`baselines.oracle.OraclePlanner`,
   a receding-horizon planner that knows the prey's whole future track, run through the real env
   (:func:`baselines.evaluate.run_episodes`, the same seeds ``S + i`` and metrics as
-  ``baselines.evaluate``, so its summary has the same keys). Its trajectory is feasible, so its
-  in-view time is a **lower** bound on the clairvoyant optimum; it is an upper reference for a
-  causal policy only as far as the planner is good (a policy can beat it on an episode where the
-  planner's finite horizon or candidate family misses a better plan).
+  ``baselines.evaluate``, so its summary has the same keys). The planner runs once per
+  :data:`VARIANTS` entry (its switch times); per episode the run with the most in-view steps
+  (then the lowest mean d/r, then the first) is kept: a receding-horizon search is greedy, so
+  which candidate family does best differs from episode to episode, and every run is a
+  feasible trajectory. So the kept in-view time is a **lower** bound on the clairvoyant
+  optimum; it is an upper reference for a causal policy only as far as the planner is good (a
+  policy can beat it on an episode where the planner's finite horizon or candidate family
+  misses a better plan).
 * ``reachability`` (a **provable upper** bound on the in-view horizon fraction): step ``k`` of an
   episode is counted when a viewing position is not excluded by the envelope alone
   (:func:`reachable_in_view`). No chaser, clairvoyant or not, can have more in-view steps. It
   ignores the coupling between steps, so it is loose.
 
-Sensing (delay, noise, dropouts, FOV gating) does not enter either number: with the same seeds,
-the prey tracks, the initial states and the wind are the same in every sensing setting.
+Sensing noise, dropouts and FOV gating do not enter either number: with the same seeds the prey
+tracks, the initial states and the wind are the same in those settings. The delay does, but
+only through the pre-roll: a longer delay starts the prey later on its route.
 
 Bad input exits with status 2 and one ``error: ...`` line on stderr.
 """
@@ -52,6 +57,9 @@ from uav_chase_env.core import sim
 
 #: Name of the oracle's row in tables and JSON.
 BOUND_LABEL = "bound"
+
+#: Switch times [s] of the planner runs whose best episode is kept (see the module docstring).
+VARIANTS: tuple[tuple[float, ...], ...] = ((2.0, 6.0), (1.0, 3.0), (3.0, 8.0))
 
 
 def reachable_in_view(env: Any) -> np.ndarray:
@@ -114,6 +122,7 @@ def oracle_bound(
     plan_seconds: float = DEFAULT_PLAN_SECONDS,
     replan_seconds: float = DEFAULT_REPLAN_SECONDS,
     chunk_size: int = DEFAULT_CHUNK,
+    variants: tuple[tuple[float, ...], ...] = VARIANTS,
 ) -> dict[str, Any]:
     """The oracle reference and the reachability bound on ``episodes`` seeded episodes.
 
@@ -125,12 +134,14 @@ def oracle_bound(
         plan_seconds: the planner's rollout length [s].
         replan_seconds: time between the planner's replans [s].
         chunk_size: most sub-envs run at once (does not change the results).
+        variants: the switch times [s] of each planner run (at least one run).
 
     Returns:
         ``{"env", "env_kwargs", "episodes", "seed", "seeds", "planner", "bound", "reachability"}``:
         ``bound`` is a :func:`baselines.metrics.summarize` summary (the keys of a policy in
         ``baselines.evaluate``'s JSON, per-episode rows included); ``reachability`` holds the
-        upper bound ``in_view_horizon_fraction`` (mean) and its per-episode values.
+        upper bound ``in_view_horizon_fraction`` (mean) and its per-episode values;
+        ``planner`` its settings and ``chosen_variant``, per episode the index of the kept run.
 
     Raises:
         ValueError: bad env id, env kwargs, counts, or a setting the oracle cannot plan in.
@@ -139,23 +150,31 @@ def oracle_bound(
     for name, v in (("episodes", episodes), ("chunk_size", chunk_size)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise ValueError(f"invalid {name}={v!r}: must be an integer >= 1")
+    if not variants:
+        raise ValueError("invalid variants=(): at least one planner run is needed")
     env_kwargs = dict(env_kwargs or {})
     seeds = episode_seeds(seed, episodes)
     eps: list[EpisodeData] = []
+    chosen: list[int] = []
     reach_rows: list[dict[str, Any]] = []
-    planner = None
+    planners: list[OraclePlanner] = []
     for start in range(0, len(seeds), chunk_size):
         chunk = seeds[start : start + chunk_size]
         env = make_eval_env(full_id, len(chunk), env_kwargs)
         try:
-            planner = OraclePlanner(env, plan_seconds, replan_seconds)
+            planners = [OraclePlanner(env, plan_seconds, replan_seconds, sw) for sw in variants]
             env.reset(seed=list(chunk))
             reach = reachable_in_view(env)
             horizon = np.minimum(env.unwrapped.state.ep_len, reach.shape[1])
-            got, _ = run_episodes(planner, env, list(chunk))
+            runs = [run_episodes(pl, env, list(chunk))[0] for pl in planners]
         finally:
             env.close()
-        eps.extend(got)
+        for j in range(len(chunk)):
+            # Most in-view steps, then the lowest mean d/r, then the first run.
+            best = min(range(len(runs)), key=lambda v: (-int(np.count_nonzero(runs[v][j].in_fov)),
+                                                        float(np.mean(runs[v][j].norm_distance)), v))
+            eps.append(runs[best][j])
+            chosen.append(best)
         for j, sd in enumerate(chunk):
             reach_rows.append({"seed": int(sd), "in_view_horizon_fraction":
                                clean(reach[j].sum() / max(int(horizon[j]), 1))})
@@ -166,9 +185,10 @@ def oracle_bound(
         "episodes": int(episodes),
         "seed": int(seed),
         "seeds": seeds,
-        "planner": {"plan_seconds": float(plan_seconds), "plan_steps": planner.plan_steps,
-                    "replan_seconds": float(replan_seconds), "replan_steps": planner.replan_steps,
-                    "candidates": planner.n_candidates},
+        "planner": {"plan_seconds": float(plan_seconds), "plan_steps": planners[0].plan_steps,
+                    "replan_seconds": float(replan_seconds), "replan_steps": planners[0].replan_steps,
+                    "variants": [list(pl.switch_seconds) for pl in planners],
+                    "candidates": [pl.n_candidates for pl in planners], "chosen_variant": chosen},
         "bound": summarize(eps),
         "reachability": {"in_view_horizon_fraction": clean(np.mean(fractions)), "episodes": reach_rows},
     }
@@ -178,10 +198,11 @@ def format_bounds(result: dict[str, Any]) -> str:
     """The table of the oracle's episodes (``baselines.evaluate``'s layout) and the upper bound."""
     table = format_table({**result, "policies": {BOUND_LABEL: result["bound"]}})
     up = result["reachability"]["in_view_horizon_fraction"]
+    pl = result["planner"]
     return (f"{table}\nreachability upper bound on in-view/horizon: {up:.3f}"
-            f"  (planner: {result['planner']['candidates']} candidates, "
-            f"{result['planner']['plan_seconds']:g} s rollouts, replanned every "
-            f"{result['planner']['replan_seconds']:g} s)")
+            f"  (planner: best of {len(pl['variants'])} runs with switch times {pl['variants']} s, "
+            f"{'/'.join(map(str, pl['candidates']))} candidate plans, {pl['plan_seconds']:g} s "
+            f"rollouts, replanned every {pl['replan_seconds']:g} s)")
 
 
 def build_parser() -> argparse.ArgumentParser:

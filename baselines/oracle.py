@@ -18,9 +18,9 @@ it only orders plans with the same count, preferring the prey nearer the footpri
 best plan is flown for ``replan_seconds`` (its laws applied to the env's true state, which the
 rollout predicted exactly), then the planner plans again from where the chaser is.
 
-Candidate plans: every law alone; every ordered pair of laws switching after each of
-:data:`SWITCH_SECONDS` (so "orbit, then sprint when the prey accelerates away" is a plan); and
-the previous step's best plan, shifted by one step (so a plan found once is never lost).
+Candidate plans: every law alone; every ordered pair of laws switching after each of the
+``switch_seconds`` (so "orbit, then sprint when the prey accelerates away" is a plan); and the
+previous step's best plan, shifted by one step (so a plan found once is never lost).
 
 Laws (:func:`law_table`), each with the airframe's altitude modes:
 
@@ -61,15 +61,15 @@ ORBIT_LEAD_S = 1.0
 ORBIT_GAIN = 1.0
 #: Altitude set point above the current altitude in the gentle-climb mode [m].
 CLIMB_STEP_M = 0.25
-#: Switch times [s] of the two-law plans.
-SWITCH_SECONDS = (1.0, 3.0)
+#: Default switch times [s] of the two-law plans.
+SWITCH_SECONDS = (2.0, 6.0)
 #: Largest total tie-break of a rollout, in in-view steps (< 1: never outweighs one step).
 TIE_SHARE = 0.5
 #: Cap of the d/r tie-break per step.
 TIE_CAP = 2.0
 #: Default rollout length [s]: long enough to see a slow phase of the prey coming (a fixed
 #: wing needs many seconds to set up a loiter pattern).
-DEFAULT_PLAN_SECONDS = 14.0
+DEFAULT_PLAN_SECONDS = 20.0
 #: Default time between replans [s].
 DEFAULT_REPLAN_SECONDS = 0.5
 
@@ -128,14 +128,16 @@ class OraclePlanner:
             exogenous prey (not ``scenario="evasive"``, whose future depends on the chaser).
         plan_seconds: rollout length [s] (> 0).
         replan_seconds: time between replans [s] (> 0; at most the rollout length).
+        switch_seconds: switch times [s] of the two-law plans (each > 0).
 
     Raises:
         ValueError: evasive prey, compiled backend, or a bad ``plan_seconds`` /
-            ``replan_seconds``.
+            ``replan_seconds`` / ``switch_seconds``.
     """
 
     def __init__(self, env: Any, plan_seconds: float = DEFAULT_PLAN_SECONDS,
-                 replan_seconds: float = DEFAULT_REPLAN_SECONDS) -> None:
+                 replan_seconds: float = DEFAULT_REPLAN_SECONDS,
+                 switch_seconds: tuple[float, ...] = SWITCH_SECONDS) -> None:
         u = env.unwrapped
         cfg = u.config
         if cfg.scenario == "evasive":
@@ -146,6 +148,7 @@ class OraclePlanner:
                              "backend='numpy'")
         plan_seconds = _check_seconds("plan_seconds", plan_seconds)
         replan_seconds = _check_seconds("replan_seconds", replan_seconds)
+        switch_seconds = tuple(_check_seconds("switch_seconds", v) for v in switch_seconds)
         if replan_seconds > plan_seconds:
             raise ValueError(f"invalid replan_seconds={replan_seconds!r}: must be at most "
                              f"plan_seconds={plan_seconds!r}")
@@ -156,7 +159,8 @@ class OraclePlanner:
         self._since_plan = 0
         self.laws = law_table(m.fixed_wing)
         self.n_laws = self.laws["kind"].shape[0]
-        switch = tuple(int(round(s / cfg.dt)) for s in SWITCH_SECONDS)
+        self.switch_seconds = switch_seconds
+        switch = tuple(int(round(s / cfg.dt)) for s in switch_seconds)
         self.sequences = plan_sequences(self.n_laws, self.plan_steps, switch)
         self.n_candidates = self.sequences.shape[0] + 1  # + the previous best plan, shifted
         self._lead = np.rint(self.laws["lead_s"] / cfg.dt).astype(np.int64)
