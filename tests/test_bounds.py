@@ -132,3 +132,14 @@ def test_cli_writes_the_json_and_prints_both_bounds(tmp_path, capsys):
     assert res["bound"]["n_episodes"] == 1 and res["episodes"] == 1
     assert 0.0 <= res["reachability"]["in_view_horizon_fraction"] <= 1.0
     assert np.isfinite(res["bound"]["in_view_horizon_fraction"])
+
+
+def test_the_real_command_line_exits_2_without_traceback():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "baselines.bounds", "--env", "HoverChase-v0",
+                          "--env-kwargs", "scenario=evasive"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "evasive" in lines[0]
