@@ -23,6 +23,10 @@ Neither number is a policy's score; both use ground truth no policy has.
   (:func:`reachable_in_view`). No chaser, clairvoyant or not, can have more in-view steps. It
   ignores the coupling between steps, so it is loose.
 
+The oracle's episodes always run on the NumPy backend (``backend`` and ``threads`` in the env
+kwargs are overridden): the planner rolls out the NumPy column functions, and the bound is a
+property of the model, not of the backend that steps it.
+
 Sensing noise, dropouts and FOV gating do not enter either number: with the same seeds the prey
 tracks, the initial states and the wind are the same in those settings. The delay does, but
 only through the pre-roll: a longer delay starts the prey later on its route.
@@ -153,6 +157,9 @@ def oracle_bound(
     if not variants:
         raise ValueError("invalid variants=(): at least one planner run is needed")
     env_kwargs = dict(env_kwargs or {})
+    # The planner's rollouts are the NumPy column functions: step the episodes with them too.
+    run_kwargs = {k: v for k, v in env_kwargs.items() if k != "threads"}
+    run_kwargs["backend"] = "numpy"
     seeds = episode_seeds(seed, episodes)
     eps: list[EpisodeData] = []
     chosen: list[int] = []
@@ -160,7 +167,7 @@ def oracle_bound(
     planners: list[OraclePlanner] = []
     for start in range(0, len(seeds), chunk_size):
         chunk = seeds[start : start + chunk_size]
-        env = make_eval_env(full_id, len(chunk), env_kwargs)
+        env = make_eval_env(full_id, len(chunk), run_kwargs)
         try:
             planners = [OraclePlanner(env, plan_seconds, replan_seconds, sw) for sw in variants]
             env.reset(seed=list(chunk))

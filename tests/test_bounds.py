@@ -85,6 +85,15 @@ def test_reachability_excludes_a_prey_faster_than_the_envelope():
     assert res["bound"]["in_view_horizon_fraction"] <= up < 1.0
 
 
+def test_the_bound_runs_on_the_numpy_backend_whatever_the_env_kwargs_ask():
+    kw = {"episode_seconds": 2.0}
+    plain = oracle_bound("FixedWingChase-v0", 1, 1000, kw, plan_seconds=1.0)
+    asked = oracle_bound("FixedWingChase-v0", 1, 1000, {**kw, "backend": "numba", "threads": 2},
+                         plan_seconds=1.0)
+    assert asked["bound"] == plain["bound"]
+    assert asked["env_kwargs"]["backend"] == "numba"  # echoed as given
+
+
 def test_the_bound_is_not_a_policy():
     assert "bound" not in POLICIES and "oracle" not in POLICIES
     env = make_eval_env("HoverChase-v0", 1)
