@@ -6,7 +6,7 @@ is kept out of :mod:`baselines.registry`. :mod:`baselines.bounds` runs it throug
 to measure how much in-view time a feasible plan with perfect foresight achieves.
 
 Method. A plan is a sequence of *laws* (feedback rules from the chaser's state and the true
-prey track to an action), one per step of a rollout of ``plan_steps`` steps. At every step the
+prey track to an action), one per step of a rollout of ``plan_steps`` steps. At every replan the
 candidate plans of every sub-env are rolled out together, as NumPy columns, on copies of the
 chaser's state with the env's own column dynamics (``core.chaser.hover_cols`` /
 ``fixed_wing_cols``, the env's ``ChaserParams`` and wind) and its FOV test
@@ -32,8 +32,8 @@ Laws (:func:`law_table`), each with the airframe's altitude modes:
   autopilot turns at its rate limit with the tightest radius (loops and S-turns behind a slow
   prey are sequences of these and pursuit).
 
-(Straight flight in fixed compass directions was tried as a further law and never changed the
-result on the fixed wing while doubling the cost.)
+(Straight flight in fixed compass directions was tried as a further law: it did not improve the
+fixed-wing bound and doubled the cost.)
 
 Altitude modes: the fixed wing climbs (its vertical channel does not interact with the planar
 one, and a larger footprint only helps); the hover chaser shares one 3-D acceleration budget
