@@ -64,7 +64,7 @@ def test_the_entry_point_declared_in_pyproject_registers_train_s_loader(monkeypa
 
     from train import agent
 
-    assert registry._LOADERS == [(os.path.exists, agent.load_run)]
+    assert registry._LOADERS == [(os.path.exists, agent.load_for_env)]
 
 
 def test_register_loader_rejects_what_it_cannot_call():
