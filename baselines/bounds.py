@@ -94,7 +94,7 @@ def reachable_in_view(env: Any) -> np.ndarray:
     """
     u = env.unwrapped
     s, m = u.state, sim.Model(u.config)
-    p, dt, K = m.cp, m.dt, m.K
+    p, dt, K = m.params, m.dt, m.K
     k = np.arange(1, K + 1, dtype=np.float64)  # (K,)
     a_step = p.a_max * (2.0 if m.fixed_wing else 1.0)
     p0 = s.chaser_pos[:, None, :2]

@@ -9,7 +9,7 @@ Method. A plan is a sequence of *laws* (feedback rules from the chaser's state a
 prey track to an action), one per step of a rollout of ``plan_steps`` steps. At every replan the
 candidate plans of every sub-env are rolled out together, as NumPy columns, on copies of the
 chaser's state with the env's own column dynamics (``core.chaser.hover_cols`` /
-``fixed_wing_cols``, the env's ``ChaserParams`` and wind) and its FOV test
+``fixed_wing_cols``, the env's ``core.params.Params`` and wind) and its FOV test
 (``core.reward.fov_cols``) against the true future prey positions. A plan scores the number of
 in-view steps of its rollout (steps after a simulated loss of track, ``n_lost`` consecutive
 out-of-view steps, and steps beyond the episode's horizon score nothing), minus a tie-break of
@@ -143,7 +143,7 @@ class OraclePlanner:
         if cfg.scenario == "evasive":
             raise ValueError("scenario 'evasive' cannot be planned against: the evasive prey "
                              "reacts to the chaser, so its future track is not fixed")
-        if cfg.backend != "numpy":
+        if cfg.resolved_backend != "numpy":
             raise ValueError(f"backend={cfg.backend!r}: the oracle plans on the NumPy state; use "
                              "backend='numpy'")
         plan_seconds = _check_seconds("plan_seconds", plan_seconds)
@@ -218,7 +218,7 @@ class OraclePlanner:
         ``i_next``: the prey sample after this step; ``base``: each column's sub-env times
         ``L`` (the offset of its track in the flattened tables).
         """
-        m, p = self.model, self.model.cp
+        m, p = self.model, self.model.params
         prm = self._params[law]  # (columns, 5): one gather instead of one per field
         kind, sense = prm[:, 0], prm[:, 3]
         target = self._flat_pos[base + np.minimum(i_next + self._lead[law], m.L - 1)]
@@ -257,7 +257,7 @@ class OraclePlanner:
         The best plans (law per step, the first for the current step) are kept for the steps
         until the next replan.
         """
-        s, m, p = self._env.state, self.model, self.model.cp
+        s, m, p = self._env.state, self.model, self.model.params
         n, H = s.n, self.plan_steps
         shifted = np.concatenate([self._best[:, 1:], self._best[:, -1:]], axis=1)  # (N, H)
         seqs = np.concatenate([np.broadcast_to(self.sequences, (n,) + self.sequences.shape),

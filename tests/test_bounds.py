@@ -58,7 +58,8 @@ def test_on_the_fixed_wing_the_oracle_keeps_the_prey_seconds_longer_than_the_pap
 def test_a_plan_flown_to_its_end_delivers_the_in_view_steps_its_rollout_predicted(env):
     # One plan for the whole 8 s episode, from up to 90 m off the prey (so not every step is
     # in view): the env's steps must reproduce the rollout exactly.
-    kw = {"episode_seconds": 8.0, "lost_time": float("inf"), "init_offset": 90.0}
+    kw = {"episode_seconds": 8.0, "lost_time": float("inf"), "init_offset": 90.0,
+          "backend": "numpy"}  # the oracle reads the NumPy driver's state
     vec = make_eval_env(env, 3, kw)
     planner = OraclePlanner(vec, plan_seconds=8.0, replan_seconds=8.0)
     eps, _ = run_episodes(planner, vec, [1000, 1001, 1002])
@@ -73,7 +74,7 @@ def test_reachability_excludes_a_prey_faster_than_the_envelope():
     # A replayed prey at 100 m/s leaves any chaser (25 m/s at most) behind: after a few
     # seconds no viewing position is reachable, and the oracle cannot beat that.
     track = [[100.0 * 0.1 * k, 0.0] for k in range(41)]
-    kw = {"scenario": "replay", "prey_trajectory": track}
+    kw = {"scenario": "replay", "prey_trajectory": track, "replay_speed_max": 150.0}
     env = make_eval_env("HoverChase-v0", 1, kw)
     env.reset(seed=[0])
     ok = reachable_in_view(env)[0]

@@ -33,10 +33,10 @@ def test_error_matrix_is_the_closed_loop_of_law_7_and_eq_2(script):
     # One step of eq. (2) toward the derived waypoint x_ref = x_p + tau_x v_p (a_p = 0) must move
     # the error (dx, dv) exactly by the printed matrix.
     from uav_chase_env.config import ChaseConfig
-    from uav_chase_env.core import chaser
+    from uav_chase_env.core import chaser, params
 
     cfg = ChaseConfig.from_kwargs("hover", accel_max=1e9, speed_max=1e9)
-    p = chaser.ChaserParams(cfg)
+    p = params.from_config(cfg)
     xp, vp = np.array([3.0, -2.0]), np.array([4.0, 1.0])
     dx, dv = np.array([1.5, -0.5]), np.array([0.3, 0.2])
     pos, vel = np.r_[xp + dx, 30.0][None], np.r_[vp + dv, 0.0][None]
