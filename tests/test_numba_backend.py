@@ -21,17 +21,38 @@ pytest.importorskip("numba")
 
 TRACK = np.cumsum(np.random.default_rng(3).normal(0.0, 1.0, (300, 2)), axis=0)
 
-CASES = [
-    (HOVER, {}),
-    (FIXED, {}),
-    (HOVER, {"scenario": "random", "dropout_prob": 0.1, "dropout_burst_mean": 0.5, "fov_gated": True,
-             "delay_jitter": 0.2}),
-    (FIXED, {"scenario": "stop_and_go", "lost_time": float("inf")}),
-    (FIXED, {"scenario": "evasive", "wind_speed": 3.0, "gust_std": 1.0}),
-    (HOVER, {"scenario": "replay", "prey_trajectory": TRACK, "init_offset": 10.0,
-             "init_heading_range": 30.0, "init_speed_range": 3.0, "delay": 1.0}),
+#: The agreement bound between the drivers (docs/performance.md, "Agreement between the
+#: drivers"): identical done and validity flags, states and rewards within RTOL relative plus
+#: ATOL, observations within float32 rounding of that.
+RTOL = ATOL = 1e-9
+
+SCENARIOS = {
+    "paper": {},
+    "random": {"scenario": "random"},
+    "stop_and_go": {"scenario": "stop_and_go"},
+    "evasive": {"scenario": "evasive"},
+    "replay": {"scenario": "replay", "prey_trajectory": TRACK},
+}
+#: Each sensing option (and the realism options) meets every scenario once per airframe.
+SENSING = [
+    {},
+    {"dropout_prob": 0.1, "dropout_burst_mean": 0.5},
+    {"delay_jitter": 0.2, "delay": 1.0},
+    {"fov_gated": True, "pos_noise_var": 20.0, "vel_noise_var": 20.0},
+    {"wind_speed": 3.0, "gust_std": 1.0, "init_offset": 10.0, "init_heading_range": 30.0,
+     "init_speed_range": 3.0},
 ]
-IDS = ["hover", "fw", "random-dropout-gated-jitter", "fw-stopgo", "fw-evasive-wind", "replay-init"]
+CASES, IDS = [], []
+for _env, _name in ((HOVER, "hover"), (FIXED, "fw")):
+    for _k, (_scen, _kw) in enumerate(SCENARIOS.items()):
+        _j = (_k + (_name == "fw")) % len(SENSING)
+        CASES.append((_env, {**_kw, **SENSING[_j]}))
+        IDS.append(f"{_name}-{_scen}-sensing{_j}")
+CASES.append((HOVER, {"scenario": "random", "dropout_prob": 0.1, "dropout_burst_mean": 0.5, "fov_gated": True,
+                      "delay_jitter": 0.2}))
+IDS.append("hover-random-all-sensing")
+CASES.append((FIXED, {"scenario": "stop_and_go", "lost_time": float("inf")}))
+IDS.append("fw-stop_and_go-never-lost")
 
 
 def _rollout(env_id, kwargs, backend, n=3, steps=300):
@@ -39,14 +60,19 @@ def _rollout(env_id, kwargs, backend, n=3, steps=300):
                        **kwargs)
     actions = np.random.default_rng(1).uniform(-1.2, 1.2, (steps, n, 3))
     obs, _ = vec.reset(seed=11)
-    out = {"obs": [obs], "reward": [], "done": [], "distance": [], "prey": []}
+    out = {"obs": [obs], "reward": [], "done": [], "valid": [], "in_fov": [], "distance": [], "prey": [],
+           "chaser": [], "vel": []}
     for a in actions:
         obs, rew, term, trunc, info = vec.step(a)
         out["obs"].append(obs)
         out["reward"].append(rew)
         out["done"].append(term | trunc)
+        out["valid"].append(info["measurement_valid"])
+        out["in_fov"].append(info["in_fov"])
         out["distance"].append(info["distance"])
         out["prey"].append(info["prey_pos"])
+        out["chaser"].append(info["chaser_pos"])
+        out["vel"].append(info["chaser_vel"])
     return {k: np.array(v) for k, v in out.items()}
 
 
@@ -54,14 +80,12 @@ def _rollout(env_id, kwargs, backend, n=3, steps=300):
 def test_agrees_with_the_numpy_reference(env_id, kwargs):
     ref = _rollout(env_id, kwargs, "numpy")
     fast = _rollout(env_id, kwargs, "numba")
-    assert ref["done"].sum() >= 1 or kwargs.get("lost_time") == float("inf")
-    np.testing.assert_array_equal(fast["done"], ref["done"])  # same episodes, same autoresets
-    # The prey's route is integer- and libm-exact; what differs is an ulp of NumPy's SIMD
-    # log1p / hypot / arctan2 now and then, which the stable dynamics do not amplify.
-    np.testing.assert_allclose(fast["prey"], ref["prey"], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(fast["distance"], ref["distance"], rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(fast["reward"], ref["reward"], rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(fast["obs"], ref["obs"], rtol=1e-5, atol=1e-4)
+    assert ref["done"].sum() >= 1 or kwargs.get("lost_time") == float("inf")  # autoresets ran
+    for flags in ("done", "valid", "in_fov"):  # same episodes, autoresets and measurements
+        np.testing.assert_array_equal(fast[flags], ref[flags], err_msg=flags)
+    for key in ("prey", "chaser", "vel", "distance", "reward"):
+        np.testing.assert_allclose(fast[key], ref[key], rtol=RTOL, atol=ATOL, err_msg=key)
+    np.testing.assert_allclose(fast["obs"], ref["obs"], rtol=1e-6, atol=1e-6)  # float32 entries
 
 
 @pytest.mark.parametrize("how", ["pickle", "deepcopy"])
