@@ -32,12 +32,12 @@ def test_quick_run_prints_table_and_writes_json(quick):
     text = proc.stdout
     assert "machine:" in text and "NumPy" in text and "cores" in text
     for name in ("CartPole-v1 gym.make", "hover gym.make", "fixed_wing raw", "CartPoleVectorEnv",
-                 "hover vector", "fixed_wing vector"):
+                 "hover vector", "fixed_wing vector", "[numpy]", "[default:"):
         assert name in text
     data = json.loads(out.read_text())
     rows = data["rows"]
     names = {(r["name"], r["num_envs"]) for r in rows}
-    assert ("hover vector", 8) in names and ("CartPoleVectorEnv", 8) in names
+    assert ("hover vector [numpy]", 8) in names and ("CartPoleVectorEnv", 8) in names
     for r in rows:
         assert r["env_steps_per_s"] > 0 and r["us_per_env_step"] > 0
         is_ref = r["name"].startswith("CartPole")

@@ -238,11 +238,10 @@ def test_scenario_codes_and_unsupported_scenarios(monkeypatch):
         routes.pack_options("evasive", {})
     with pytest.raises(ValueError, match="n_components"):
         routes.pack_options("random", {"n_components": 0})
-    # A route without a compiled branch is refused when the compiled model is built, before
-    # any kernel runs (never evaluated by another scenario's branch).
+    # A route without a compiled branch is refused when the env is built, before any kernel
+    # runs (never evaluated by another scenario's branch).
     from uav_chase_env import UAVChaseEnv
 
     monkeypatch.delitem(routes.SCENARIO_CODE, "random")
-    env = UAVChaseEnv(backend="numba", scenario="random")
     with pytest.raises(ValueError, match="scenario='random' for backend='numba'"):
-        env.reset(seed=0)
+        UAVChaseEnv(backend="numba", scenario="random")
