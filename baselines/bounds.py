@@ -44,7 +44,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from baselines.cli import ArgumentParser, positive_int
+from baselines.cli import ArgumentParser, one_line_errors, positive_int
 from baselines.evaluate import (
     DEFAULT_CHUNK,
     _jsonable,
@@ -238,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from baselines.registry import parse_assignments
 
-    try:
+    def run() -> int:
         env_kwargs = parse_assignments(args.env_kwargs, "--env-kwargs entry")
         t0 = time.perf_counter()
         result = oracle_bound(args.env, args.episodes, args.seed, env_kwargs,
@@ -249,16 +249,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.json:
             with open(args.json, "w", encoding="utf-8") as fh:
                 fh.write(text)
-    except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
-    except (ValueError, TypeError, OSError, gym.error.Error) as exc:
-        msg = " ".join(str(exc).split()) or type(exc).__name__
-        print(f"error: {msg}", file=sys.stderr)
-        return 2
-    print(format_bounds(result))
-    print(f"wall time: {wall:.1f} s", file=sys.stderr)
-    return 0
+        print(format_bounds(result))
+        print(f"wall time: {wall:.1f} s", file=sys.stderr)
+        return 0
+
+    return one_line_errors(run, (ValueError, TypeError, OSError, gym.error.Error))
 
 
 if __name__ == "__main__":

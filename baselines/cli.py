@@ -19,34 +19,44 @@ class ArgumentParser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {message}\n")
 
 
+def _number(s: str, cast, ok, need: str):
+    """``cast(s)`` if ``ok`` of it, else an ``argparse.ArgumentTypeError`` saying ``need``."""
+    try:
+        v = cast(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{s!r} is not {'an integer' if cast is int else 'a number'}") \
+            from None
+    if not ok(v):
+        raise argparse.ArgumentTypeError(f"{s!r} must be {need}")
+    return v
+
+
 def positive_int(s: str) -> int:
     """``argparse`` type: an integer >= 1."""
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{s!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{s!r} must be >= 1")
-    return v
+    return _number(s, int, lambda v: v >= 1, ">= 1")
 
 
 def nonnegative_int(s: str) -> int:
     """``argparse`` type: an integer >= 0 (seeds, frequencies where 0 means never)."""
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{s!r} is not an integer") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{s!r} must be >= 0")
-    return v
+    return _number(s, int, lambda v: v >= 0, ">= 0")
 
 
 def positive_float(s: str) -> float:
     """``argparse`` type: a finite number > 0."""
+    return _number(s, float, lambda v: math.isfinite(v) and v > 0, "a finite number > 0")
+
+
+def one_line_errors(body, errors: tuple = (ValueError, TypeError, OSError)) -> int:
+    """Run ``body()`` (a CLI's work, returning its exit status) so that bad input ends in one
+    ``error:`` line and status 2, and Ctrl-C in one line and status 130, never a traceback."""
+    import sys
+
     try:
-        v = float(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{s!r} is not a number") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"{s!r} must be a finite number > 0")
-    return v
+        return body()
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except errors as exc:
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"error: {msg}", file=sys.stderr)
+        return EXIT_BAD_INPUT

@@ -33,7 +33,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 import uav_chase_env
-from baselines.cli import ArgumentParser, nonnegative_int, positive_int
+from baselines.cli import ArgumentParser, nonnegative_int, one_line_errors, positive_int
 from baselines.metrics import EpisodeData, summarize
 from baselines.registry import POLICIES, make_policy, parse_assignments, policy_label
 
@@ -319,7 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
+
+    def run() -> int:
         env_kwargs = parse_assignments(args.env_kwargs, "--env-kwargs entry")
         timing: dict[str, float] = {}
         result = evaluate_policies(
@@ -330,15 +331,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.json:
             with open(args.json, "w", encoding="utf-8") as fh:
                 fh.write(text)
-    except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
-    except (ValueError, TypeError, OSError, gym.error.Error) as exc:
-        msg = " ".join(str(exc).split()) or type(exc).__name__
-        print(f"error: {msg}", file=sys.stderr)
-        return 2
-    print(format_table(result, timing))
-    return 0
+        print(format_table(result, timing))
+        return 0
+
+    return one_line_errors(run, (ValueError, TypeError, OSError, gym.error.Error))
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from baselines.cli import ArgumentParser, positive_int
+from baselines.cli import ArgumentParser, one_line_errors, positive_int
 from baselines.evaluate import evaluate_policies
 from baselines.registry import parse_assignments
 from baselines.seeds import TRAIN_SEED_END
@@ -128,19 +128,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
+    def run() -> int:
         specs = args.baseline + grid_specs(args.policy, parse_grid(args.grid))
         rows = tune(args.env, specs, args.settings, args.episodes, args.seed)
-    except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
-    except (ValueError, TypeError, gym.error.Error) as exc:
-        msg = " ".join(str(exc).split()) or type(exc).__name__
-        print(f"error: {msg}", file=sys.stderr)
-        return 2
-    print(f"{args.env}  seeds={args.seed}..{args.seed + args.episodes - 1}  in-view fraction")
-    print(format_rows(rows[: args.top] if args.top else rows, args.settings))
-    return 0
+        print(f"{args.env}  seeds={args.seed}..{args.seed + args.episodes - 1}  in-view fraction")
+        print(format_rows(rows[: args.top] if args.top else rows, args.settings))
+        return 0
+
+    return one_line_errors(run, (ValueError, TypeError, gym.error.Error))
 
 
 if __name__ == "__main__":
