@@ -6,17 +6,21 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SETTINGS = ["default", "delay", "noise", "dropout", "fov_gated", "combined"]  # README row order
+SETTINGS = ["default", "delay", "noise", "dropout", "fov_gated", "combined", "lost_time_inf",
+            "stop_and_go"]  # README row order
 
 
 def _results_rows() -> dict[tuple[str, str], tuple[str, str, str]]:
     """``(setting, policy) -> (in-view, mean d/r, loss rate)`` as printed in the results table."""
     out = {}
-    for line in (ROOT / "docs/results/learned_vs_classical_HoverChase-v0.md").read_text().splitlines()[2:]:
+    lines = (ROOT / "docs/results/learned_vs_classical_HoverChase-v0.md").read_text().splitlines()
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    cols = [header.index(name) for name in ("in-view", "mean d/r", "loss rate")]
+    for line in lines[2:]:
         cells = [c.strip() for c in line.strip("|").split("|")]
         policy = re.sub(r"\*\*|\s*\(.*\)", "", cells[1])
         policy = "learned" if policy.startswith("learned:") else policy
-        out[cells[0], policy] = (cells[2], cells[3], cells[6])
+        out[cells[0], policy] = tuple(cells[c] for c in cols)
     return out
 
 
