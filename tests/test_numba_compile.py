@@ -1,6 +1,7 @@
 """Compiled kernels are cached on disk: a second process loads them instead of compiling, and a
 first call that compiles for long says so in one line."""
 
+import os
 import subprocess
 import sys
 
@@ -16,15 +17,18 @@ print(sum(k.stats.cache_misses.total() for k in kernels), sum(k.stats.cache_hits
 
 
 def _run(env=None):
-    out = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True, timeout=600, env=env)
+    out = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True, timeout=900, env=env)
     assert out.returncode == 0, out.stderr
     misses, hits = map(int, out.stdout.split())
     return misses, hits, out.stderr
 
 
-def test_a_second_process_loads_the_kernels_from_the_cache():
-    _run()  # compiles what is not cached yet (scripts/setup.sh normally has)
-    misses, hits, err = _run()
+def test_a_second_process_loads_the_kernels_from_the_cache(tmp_path):
+    # An empty cache directory, as on a fresh clone (the first run compiles: about 20-50 s).
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    misses, _, _ = _run(env)
+    assert misses >= 3
+    misses, hits, err = _run(env)
     assert misses == 0, f"{misses} kernels were compiled again"
     assert hits >= 3  # each entry kernel was loaded from the cache
     assert "compiling the Numba kernels" not in err  # loading is quick: no notice

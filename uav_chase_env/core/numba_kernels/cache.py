@@ -54,7 +54,11 @@ def purge_if_changed(files: list[Path], cache_dirs: Iterable[Path]) -> list[Path
     for d in cache_dirs:
         stamp = d / STAMP_NAME
         try:
-            if not d.is_dir() or (stamp.is_file() and stamp.read_text() == want):
+            if not d.is_dir():  # nothing cached there yet: stamp it for what Numba will write
+                d.mkdir(parents=True, exist_ok=True)
+                stamp.write_text(want)
+                continue
+            if stamp.is_file() and stamp.read_text() == want:
                 continue
             for entry in d.iterdir():
                 if entry.suffix in (".nbi", ".nbc") and entry.name.split(".", 1)[0] in modules:
