@@ -138,7 +138,7 @@ def _dynamics(cpos, cvel, a, rec, out):
         o = compiled_sim._advance(ops, p, 0, 400, (a[i, 0], a[i, 1], a[i, 2]), (0.0, 0.0, 0.0),
                                   (cpos[i, 0], cpos[i, 1], cpos[i, 2]), (cvel[i, 0], cvel[i, 1], cvel[i, 2]),
                                   (0.0, 0.0, 1.0, 0.0), (cpos[i, 0], cpos[i, 1], 0.0, 0.0),
-                                  (cpos[i, 0], cpos[i, 1], 0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0)
+                                  (cpos[i, 0], cpos[i, 1], 0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0, (0.0, 0.0))
         out[i] = o.vel[0] + o.reward
 
 

@@ -24,7 +24,7 @@ from uav_chase_env import backends
 from uav_chase_env.backends import BACKENDS
 
 AIRFRAMES = ("hover", "fixed_wing")
-SCENARIOS = ("paper", "random", "stop_and_go", "evasive", "replay")
+SCENARIOS = ("paper", "random", "stop_and_go", "evasive", "replay", "controlled")
 REWARD_TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 
 #: Default reward weights. ``in_view`` (+1 per step the prey is inside the footprint) is the
@@ -129,7 +129,8 @@ class ChaseConfig:
         alt_start: start altitude [m] (paper: 30).
         max_offset: planar waypoint offset at |action| = 1 [m].
         history_len: number H of past measurement slots in the observation (>= 6 for the FIR).
-        scenario: prey motion: ``paper``, ``random``, ``stop_and_go``, ``evasive``, ``replay``.
+        scenario: prey motion: ``paper``, ``random``, ``stop_and_go``, ``evasive``, ``replay``,
+            ``controlled`` (the prey is an agent: ``uav_chase_env.games``).
         scenario_options: options of the scenario (see ``uav_chase_env.core.scenarios``).
         prey_trajectory: recorded ``(K, 2)`` track or CSV path; only with ``scenario="replay"``
             (any other scenario refuses it, so a config never silently replays a track).

@@ -42,6 +42,8 @@ class Params(NamedTuple):
     # Features.
     fixed_wing: bool
     evasive: bool
+    controlled: bool  # the prey is an agent (core.prey)
+    integrated: bool  # the prey is integrated step by step (evasive or controlled)
     wind_on: bool
     gated: bool
     # Camera footprint and reward (core.reward).
@@ -64,6 +66,10 @@ class Params(NamedTuple):
     ev_react_radius: float  # [m]
     ev_brake_radius: float  # [m]
     ev_v_max: float  # [m/s]
+    # Controlled prey (core.prey; zeros for other scenarios; its start reads ev_cruise_speed).
+    pc_accel_max: float  # [m/s^2]
+    pc_v_max: float  # [m/s]
+    pc_bound: float  # half-width of the square map [m]
 
 
 _NUMPY_TYPES = {float: np.float64, int: np.int64, bool: np.bool_}
@@ -73,7 +79,8 @@ _NUMPY_TYPES = {float: np.float64, int: np.int64, bool: np.bool_}
 def from_config(cfg) -> Params:
     """The constants of ``cfg`` (a :class:`uav_chase_env.config.ChaseConfig`)."""
     w = cfg.reward_weights
-    ev = cfg.scenario_options if cfg.scenario == "evasive" else {}
+    ev = cfg.scenario_options if cfg.scenario in ("evasive", "controlled") else {}
+    pc = cfg.scenario_options if cfg.scenario == "controlled" else {}
     return Params(
         dt=cfg.dt,
         k_pos=1.0 / (cfg.tau_x * cfg.tau_v),
@@ -95,6 +102,8 @@ def from_config(cfg) -> Params:
         n_lost=float(cfg.n_lost),
         fixed_wing=cfg.airframe == "fixed_wing",
         evasive=cfg.scenario == "evasive",
+        controlled=cfg.scenario == "controlled",
+        integrated=cfg.scenario in ("evasive", "controlled"),
         wind_on=cfg.wind_speed > 0 or cfg.gust_std > 0,
         gated=cfg.fov_gated,
         tan=cfg.tan_half_fov,
@@ -109,11 +118,14 @@ def from_config(cfg) -> Params:
         init_heading=math.radians(cfg.init_heading_range),
         init_speed=cfg.init_speed_range,
         ev_heading_random=bool(ev.get("heading_random", False)),
-        ev_accel_max=float(ev.get("accel_max", 0.0)),
+        ev_accel_max=float(ev.get("accel_max", 0.0)) if cfg.scenario == "evasive" else 0.0,
         ev_cruise_speed=float(ev.get("cruise_speed", 0.0)),
         ev_react_radius=float(ev.get("react_radius", 0.0)),
         ev_brake_radius=float(ev.get("brake_radius", 0.0)),
-        ev_v_max=float(ev.get("v_max", 0.0)),
+        ev_v_max=float(ev.get("v_max", 0.0)) if cfg.scenario == "evasive" else 0.0,
+        pc_accel_max=float(pc.get("accel_max", 0.0)),
+        pc_v_max=float(pc.get("v_max", 0.0)),
+        pc_bound=float(pc.get("bound", 0.0)),
     )
 
 

@@ -31,6 +31,11 @@ Scenarios and their options (defaults in brackets):
     ``brake_radius`` [10 m] (it hides under the UAV, which a fixed wing cannot do), turns away
     and accelerates when within ``react_radius`` [60 m], otherwise weaves at ``cruise_speed``
     [12 m/s]. Limits ``v_max`` [20 m/s], ``accel_max`` [4 m/s^2].
+``controlled``: the prey is an agent (``uav_chase_env.games``, ``core.prey``): eq. (1) driven
+    by the agent's action, limits ``accel_max`` [3 m/s^2] and ``v_max`` [25 m/s], inside the
+    square map ``|x|, |y| <= bound`` [1000 m]; it starts at the origin heading +x at
+    ``cruise_speed`` [10 m/s] (a start every sub-env of a game shares). In the single env
+    the action is zero: a straight drive.
 ``replay``: a recorded ``(K, 2)`` track (array or CSV path) given as ``prey_trajectory=`` or
     ``reset(options={"prey_trajectory": ...})``; the prey is at ``track[k]`` after ``k`` steps.
 """
@@ -76,6 +81,8 @@ SCENARIO_DEFAULTS: dict[str, dict[str, Any]] = {
         "heading_random": True,
     },
     "replay": {},
+    # The prey agent of uav_chase_env.games (core.prey): the paper's limits, a square map.
+    "controlled": {"v_max": 25.0, "accel_max": 3.0, "cruise_speed": 10.0, "bound": 1000.0},
 }
 
 MIN_TRACK_LEN = 3
@@ -129,7 +136,7 @@ def validate_options(scenario: str, options: Mapping[str, Any]) -> dict[str, Any
         )
     if scenario in ("stop_and_go",) and out["v_min"] > out["v_max"]:
         raise ValueError("invalid scenario_options['v_min']: must be <= v_max")
-    if scenario == "evasive" and out["cruise_speed"] > out["v_max"]:
+    if scenario in ("evasive", "controlled") and out["cruise_speed"] > out["v_max"]:
         raise ValueError("invalid scenario_options['cruise_speed']: must be <= v_max")
     return out
 
@@ -323,7 +330,8 @@ def evasive_start_cols(xp, u0, u1, u2, heading_random, cruise_speed):
 def evasive_init(keys: np.ndarray, opt: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """Initial velocity ``(M, 2)`` and weave parameters ``(M, 2)`` (rad/s, phase)."""
     u = rng.uniform(keys, Stream.ROUTE, (3,))
-    vx, vy, freq, phase = evasive_start_cols(NUMPY, u[:, 0], u[:, 1], u[:, 2], bool(opt["heading_random"]),
+    heading_random = bool(opt.get("heading_random", False))  # (the controlled prey: never)
+    vx, vy, freq, phase = evasive_start_cols(NUMPY, u[:, 0], u[:, 1], u[:, 2], heading_random,
                                              opt["cruise_speed"])
     return np.stack([vx, vy], -1), np.stack([freq, phase], -1)
 

@@ -64,6 +64,8 @@ class Model:
         self.R = self.K + self.H + 1  # delivery rows per episode
         self.fixed_wing = cfg.airframe == "fixed_wing"
         self.evasive = cfg.scenario == "evasive"
+        # Integrated step by step (the evasive prey, the game's controlled prey): whole track kept.
+        self.integrated = self.evasive or cfg.scenario == "controlled"
         self.gated = cfg.fov_gated
         self.tan = cfg.tan_half_fov
         self.alt_band = cfg.alt_max - cfg.alt_min
@@ -80,7 +82,7 @@ class Model:
         self.plan = sensing.SensingPlan(cfg)
         # Exogenous prey tracks are evaluated lazily (see ChaseState.W); the evasive prey is
         # integrated step by step and keeps its whole track.
-        self.lazy = not self.evasive
+        self.lazy = not self.integrated
         self.backend = cfg.resolved_backend  # "numba" or "numpy"
         self.numba = self.backend == "numba"
         self.evasive_prm = scenarios.evasive_params(cfg.scenario_options) if self.evasive else ()
@@ -140,6 +142,8 @@ class ChaseState:
         self.waypoint = np.zeros((n, 3))
         self.oov = np.zeros(n, dtype=np.int64)
         self.weave = np.zeros((n, 2))
+        # The controlled prey's action (ux, uy) for the next step, set by uav_chase_env.games.
+        self.prey_action = np.zeros((n, 2))
         self.wind = np.zeros((n, m.K + 1, 2)) if m.wind_on else None
         self.ar = np.arange(n)
         # The compiled backend writes observations as it steps (core.numba_kernels.sim).
@@ -504,7 +508,7 @@ def step(
     m, p = model, model.params
     ar, t = state.ar, state.t
     i_now = m.P + t
-    if m.evasive:  # the whole track is stored
+    if m.integrated:  # the whole track is stored
         prey_now = prey_next = state.prey[ar, i_now].T
     else:
         need = i_now + 1 >= state.prey_end
@@ -515,7 +519,8 @@ def step(
     fw = (state.fw_speed, state.fw_heading, state.fw_trig[:, 0], state.fw_trig[:, 1])
     wind = state.wind[ar, t].T if m.wind_on else None
     o = model_step.advance(NUMPY, p, t, state.ep_len, action.T, state.last_action.T, state.chaser_pos.T,
-                           state.chaser_vel.T, fw, prey_now, prey_next, state.weave.T, wind, state.oov)
+                           state.chaser_vel.T, fw, prey_now, prey_next, state.weave.T, wind, state.oov,
+                           state.prey_action.T)
     state.waypoint = np.stack(o.wp, -1)
     state.chaser_pos = np.stack(o.pos, -1)
     state.chaser_vel = np.stack(o.vel, -1)
@@ -523,7 +528,7 @@ def step(
         state.fw_speed, state.fw_heading = o.fw[0], o.fw[1]
         state.fw_trig = np.stack(o.fw[2:], -1)
     i_new = i_now + 1
-    if m.evasive:
+    if m.integrated:
         state.prey[ar, i_new] = np.stack(o.prey, -1)
     t += 1
     state.in_fov_hist[ar, i_new % state.W] = o.inside
@@ -587,7 +592,7 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
     m, p = model, model.params
     t = int(state.t[0])
     i_now = m.P + t
-    if m.evasive:
+    if m.integrated:
         prey_now = prey_next = state.prey[0, i_now].tolist()
     else:
         if i_now + 1 >= state.prey_end[0]:
@@ -597,7 +602,8 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
     wind = state.wind[0, t].tolist() if m.wind_on else None
     o = model_step.advance(SCALAR, p, t, int(state.ep_len[0]), action, state.last_action[0].tolist(),
                            state.chaser_pos[0].tolist(), state.chaser_vel[0].tolist(), fw, prey_now,
-                           prey_next, state.weave[0].tolist(), wind, int(state.oov[0]))
+                           prey_next, state.weave[0].tolist(), wind, int(state.oov[0]),
+                           state.prey_action[0].tolist())
     state.waypoint[0] = o.wp
     state.chaser_pos[0] = o.pos
     state.chaser_vel[0] = o.vel
@@ -605,7 +611,7 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
         state.fw_speed[0], state.fw_heading[0], state.fw_trig[0, 0], state.fw_trig[0, 1] = o.fw
     t += 1
     i_new = i_now + 1
-    if m.evasive:
+    if m.integrated:
         state.prey[0, i_new] = o.prey
     state.t[0] = t
     state.in_fov_hist[0, i_new % state.W] = o.inside

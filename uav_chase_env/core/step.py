@@ -27,6 +27,7 @@ from uav_chase_env.core.chaser import (
     fixed_wing_velocity_cols,
     hover_cols,
 )
+from uav_chase_env.core.prey import controlled_prey_cols
 from uav_chase_env.core.reward import combine_values, fov_cols, term_values_cols
 from uav_chase_env.core.scenarios import evasive_prey_cols
 
@@ -52,7 +53,8 @@ class Advance(NamedTuple):
     truncated: object
 
 
-def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, weave, wind, oov) -> Advance:
+def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, weave, wind, oov,
+            prey_a) -> Advance:
     """One step of the chase: physics, FOV, reward and episode end.
 
     Args:
@@ -69,6 +71,8 @@ def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, we
         weave: ``(frequency, phase)`` of the evasive prey; ``wind``: ``(wx, wy)`` [m/s] (read
             only if ``p.wind_on``).
         oov: consecutive out-of-view steps so far.
+        prey_a: the controlled prey's action ``(ux, uy)`` in [-1, 1] (read only if
+            ``p.controlled``).
     """
     cx, cy, cz = cpos
     wp = action_to_waypoint_cols(p, a[0], a[1], a[2], cx, cy)
@@ -76,6 +80,9 @@ def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, we
         prey_next = evasive_prey_cols(
             xp, prey_now[0], prey_now[1], prey_now[2], prey_now[3], cx, cy, t * p.dt, weave[0], weave[1],
             p.dt, (p.ev_accel_max, p.ev_cruise_speed, p.ev_react_radius, p.ev_brake_radius, p.ev_v_max))
+    if p.controlled:  # the prey agent's action
+        prey_next = controlled_prey_cols(xp, p, prey_now[0], prey_now[1], prey_now[2], prey_now[3],
+                                         prey_a[0], prey_a[1])
     if p.fixed_wing:
         if p.wind_on:
             npx, npy, npz, spd, head, nvz = fixed_wing_cols(

@@ -120,6 +120,7 @@ class Arrays(NamedTuple):
     waypoint: np.ndarray
     oov: np.ndarray
     weave: np.ndarray
+    prey_action: np.ndarray
     obs_buf: np.ndarray
 
 
@@ -302,7 +303,7 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     S.t[i] = 0
     S.ep_len[i] = ep_len_new
     # Prey.
-    if p.evasive:
+    if p.integrated:
         v0x, v0y, S.weave[i, 0], S.weave[i, 1] = _evasive_start(
             ops, uniform_at(k, _SALT_ROUTE, 0), uniform_at(k, _SALT_ROUTE, 1), uniform_at(k, _SALT_ROUTE, 2),
             p.ev_heading_random, p.ev_cruise_speed)
@@ -460,7 +461,7 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     W, dt = g.W, p.dt
     ti = S.t[i]
     i_now = p.P + ti
-    if p.evasive:
+    if p.integrated:
         prey_now = _row4(S.prey, i, _wrap(i_now, W))
     else:
         if i_now + 1 >= S.prey_end[i]:
@@ -469,7 +470,8 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     wnd = (wind[i, ti, 0], wind[i, ti, 1]) if p.wind_on else (0.0, 0.0)
     o = _advance(ops, p, ti, S.ep_len[i], _row3(action, i), _row3(S.last_action, i), _row3(S.chaser_pos, i),
                  _row3(S.chaser_vel, i), (S.fw_speed[i], S.fw_heading[i], S.fw_trig[i, 0], S.fw_trig[i, 1]),
-                 prey_now, prey_now, (S.weave[i, 0], S.weave[i, 1]), wnd, S.oov[i])
+                 prey_now, prey_now, (S.weave[i, 0], S.weave[i, 1]), wnd, S.oov[i],
+                 (S.prey_action[i, 0], S.prey_action[i, 1]))
     # State.
     for q in range(3):
         S.waypoint[i, q] = o.wp[q]
@@ -478,7 +480,7 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
         S.last_action[i, q] = action[i, q]
     S.fw_speed[i], S.fw_heading[i], S.fw_trig[i, 0], S.fw_trig[i, 1] = o.fw
     i_new = i_now + 1
-    if p.evasive:
+    if p.integrated:
         for q in range(4):
             S.prey[i, i_new, q] = o.prey[q]
     S.t[i] = o.t

@@ -1,0 +1,206 @@
+"""The pursuit-evasion game (uav_chase_env.games): API, seeding, rules, the prey model, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test  # noqa: E402
+
+from uav_chase_env import UAVChaseEnv  # noqa: E402
+from uav_chase_env.config import ChaseConfig  # noqa: E402
+from uav_chase_env.core import params  # noqa: E402
+from uav_chase_env.core.ops import NUMPY  # noqa: E402
+from uav_chase_env.core.prey import controlled_prey_cols  # noqa: E402
+from uav_chase_env.games import pursuit_evasion_v0 as pe  # noqa: E402
+from uav_chase_env.games.policies import EvasivePrey  # noqa: E402
+
+AIRFRAMES = ("hover", "fixed_wing")
+
+
+def _game(**kw):
+    return pe.parallel_env(backend="numpy", **kw)
+
+
+@pytest.mark.parametrize("airframe", AIRFRAMES)
+@pytest.mark.parametrize("k", [1, 2])
+def test_parallel_api_and_seed(airframe, k):
+    parallel_api_test(_game(airframe=airframe, num_chasers=k), num_cycles=60)
+    parallel_seed_test(lambda: _game(airframe=airframe, num_chasers=k), num_cycles=60)
+
+
+@pytest.mark.parametrize("airframe", AIRFRAMES)
+def test_aec_api_and_seed(airframe):
+    api_test(pe.env(airframe=airframe, num_chasers=2, backend="numpy"), num_cycles=30)
+    seed_test(lambda: pe.env(airframe=airframe, num_chasers=2, backend="numpy"), num_cycles=30)
+
+
+def _rollout(env, seed, steps, rs_seed=0):
+    obs, _ = env.reset(seed=seed)
+    rs = np.random.default_rng(rs_seed)
+    out = [obs]
+    for _ in range(steps):
+        acts = {a: rs.uniform(-1, 1, env.action_space(a).shape) for a in env.agents}
+        obs, rew, term, trunc, info = env.step(acts)
+        out.append((obs, rew, info))
+        if not env.agents:
+            break
+    return out
+
+
+def test_agents_spaces_and_teammates():
+    env = _game(num_chasers=2, init_offset=20.0)
+    obs, _ = env.reset(seed=1)
+    assert env.agents == ["chaser_0", "chaser_1", "prey_0"]
+    d = env.game.model.obs_dim
+    assert obs["chaser_0"].shape == (d + 6,) and obs["prey_0"].shape == (4 + 12,)
+    assert env.action_space("prey_0").shape == (2,) and env.action_space("chaser_1").shape == (3,)
+    # Teammate entries: chaser 1's true position relative to chaser 0, undelayed.
+    st = env.game.state
+    np.testing.assert_allclose(obs["chaser_0"][d : d + 3], st.chaser_pos[1] - st.chaser_pos[0], rtol=1e-6)
+    np.testing.assert_allclose(obs["chaser_1"][d : d + 3], st.chaser_pos[0] - st.chaser_pos[1], rtol=1e-6)
+    # The two chasers have their own keys: different start offsets and sensing noise.
+    assert not np.array_equal(st.chaser_pos[0], st.chaser_pos[1])
+    assert not np.array_equal(st.ring[:, 0, 0], st.ring[:, 0, 1])  # measured prey x (same prey)
+
+
+def test_prey_copies_stay_identical():
+    env = _game(num_chasers=2)
+    env.reset(seed=4)
+    rs = np.random.default_rng(1)
+    st = env.game.state
+    for _ in range(150):
+        env.step({a: rs.uniform(-1, 1, env.action_space(a).shape) for a in env.agents})
+        assert np.array_equal(st.prey[0], st.prey[1])
+        if not env.agents:
+            break
+
+
+def test_zero_sum_in_view_and_any_chaser_rule():
+    env = _game(num_chasers=1)
+    env.reset(seed=2)
+    rs = np.random.default_rng(3)
+    seen = set()
+    while env.agents:
+        _, rew, _, _, info = env.step({a: rs.uniform(-1, 1, env.action_space(a).shape) for a in env.agents})
+        in_view = info["chaser_0"]["reward_terms"]["in_view"]
+        assert in_view + rew["prey_0"] == 0.0  # zero-sum on the in-view term
+        seen.add(in_view)
+    assert seen == {0.0, 1.0}
+    env2 = _game(num_chasers=2)
+    env2.reset(seed=2)
+    while env2.agents:
+        acts = {a: rs.uniform(-1, 1, env2.action_space(a).shape) for a in env2.agents}
+        _, rew, _, _, info = env2.step(acts)
+        any_in = info["chaser_0"]["in_fov"] or info["chaser_1"]["in_fov"]
+        assert rew["prey_0"] == (-1.0 if any_in else 0.0)
+
+
+def test_episode_end_is_the_prey_win_after_lost_time():
+    env = _game(num_chasers=2, lost_time=1.0)
+    env.reset(seed=0)
+    steps, lost = 0, 0
+    while env.agents:
+        # Both chasers climb away east, the prey accelerates west: it escapes.
+        acts = {"chaser_0": [1, 0, 1], "chaser_1": [1, 0, 1], "prey_0": [-1, 0]}
+        _, _, term, trunc, info = env.step(acts)
+        steps += 1
+        lost = 0 if info["prey_0"]["in_view"] else lost + 1
+    assert term["prey_0"] and term["chaser_0"] and not trunc["prey_0"]
+    assert lost == env.game.model.n_lost  # no chaser saw it for lost_time, then it ended
+    assert steps < env.config.n_steps
+
+
+def test_truncation_at_the_horizon():
+    env = _game(episode_seconds=2.0, lost_time=100.0)
+    out = _rollout(env, 0, 100)
+    assert len(out) - 1 == 20 and not env.agents
+
+
+def test_single_env_equals_game_with_scripted_prey():
+    """The game with its prey replaying the evasive scenario is the single env's chase."""
+    from baselines.policies import PaperController
+
+    ev = {"heading_random": False, "brake_radius": 1.0}
+    single = UAVChaseEnv(backend="numpy", scenario="evasive", scenario_options=ev, init_offset=30.0)
+    game = _game(init_offset=30.0, scenario_options={"accel_max": 4.0, "v_max": 20.0, "cruise_speed": 12.0,
+                                                     "bound": 1e5})
+    prey = EvasivePrey(brake_radius=1.0)
+    pol_s, pol_g = PaperController(single.config), PaperController(single.config)
+    obs_s, _ = single.reset(seed=11)
+    obs_g, _ = game.reset(seed=11)
+    np.testing.assert_array_equal(obs_s, obs_g["chaser_0"])
+    moved = 0.0
+    for _ in range(400):
+        obs_s, r_s, te_s, tr_s, info_s = single.step(pol_s.predict(obs_s)[0])
+        acts = {"chaser_0": pol_g.predict(obs_g["chaser_0"])[0],
+                "prey_0": prey.act_game(game.game, None, None)[0]}
+        obs_g, r_g, te_g, tr_g, info_g = game.step(acts)
+        np.testing.assert_allclose(info_g["chaser_0"]["prey_pos"], info_s["prey_pos"], atol=1e-9)
+        np.testing.assert_allclose(info_g["chaser_0"]["chaser_pos"], info_s["chaser_pos"], atol=1e-9)
+        np.testing.assert_allclose(obs_g["chaser_0"], obs_s, atol=1e-4)
+        assert r_g["chaser_0"] == pytest.approx(r_s, abs=1e-9)
+        assert (te_g["chaser_0"], tr_g["chaser_0"]) == (te_s, tr_s)
+        moved = max(moved, float(np.hypot(*info_s["prey_pos"])))
+        if te_s or tr_s:
+            break
+    assert moved > 100.0  # the prey really drove (a route, not a stop under the chaser)
+
+
+def test_straight_prey_is_the_single_env_controlled_scenario():
+    single = UAVChaseEnv(backend="numpy", scenario="controlled")
+    game = _game()
+    obs_s, _ = single.reset(seed=5)
+    obs_g, _ = game.reset(seed=5)
+    for _ in range(50):
+        obs_s, *_ = single.step([0.3, -0.2, 0.1])
+        obs_g, *_ = game.step({"chaser_0": [0.3, -0.2, 0.1], "prey_0": [0.0, 0.0]})
+        np.testing.assert_array_equal(obs_s, obs_g["chaser_0"])
+
+
+def test_controlled_prey_limits_and_walls():
+    cfg = ChaseConfig(scenario="controlled", scenario_options={"bound": 100.0})
+    p = params.from_config(cfg)
+    rs = np.random.default_rng(0)
+    n = 2000
+    px, py = rs.uniform(-100, 100, n), rs.uniform(-100, 100, n)
+    vx, vy = rs.uniform(-25, 25, n), rs.uniform(-25, 25, n)
+    s0 = np.hypot(vx, vy)
+    k = np.where(s0 > 25, 25 / s0, 1.0)
+    vx, vy = vx * k, vy * k
+    ux, uy = rs.uniform(-1, 1, n), rs.uniform(-1, 1, n)
+    nx, ny, nvx, nvy = controlled_prey_cols(NUMPY, p, px, py, vx, vy, ux, uy)
+    assert (np.hypot(nvx, nvy) <= 25.0 + 1e-9).all()  # speed limit
+    free = (np.abs(nx) < 100) & (np.abs(ny) < 100) & (np.hypot(vx + p.dt * 3 * ux, vy + p.dt * 3 * uy) < 25)
+    acc = np.hypot(nvx - vx, nvy - vy) / p.dt
+    assert (acc[free] <= 3.0 + 1e-9).all() and acc[free].max() > 2.9  # |a| <= 3 m/s^2, reached
+    assert (np.abs(nx) <= 100).all() and (np.abs(ny) <= 100).all()  # inside the map
+    wall = nx >= 100
+    assert wall.any() and (nvx[wall] <= 0).all()  # no motion into the wall
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="num_chasers"):
+        pe.parallel_env(num_chasers=0)
+    with pytest.raises(ValueError, match="prey_dynamics"):
+        pe.parallel_env(prey_dynamics="flying")
+    with pytest.raises(ValueError, match="scenario"):
+        pe.parallel_env(scenario="paper")
+    with pytest.raises(ValueError, match="prey_sensing_noise_var"):
+        pe.parallel_env(prey_sensing_noise_var=-1.0)
+    with pytest.raises(ValueError, match="dt"):
+        pe.parallel_env(dt=-0.1)
+    env = _game(num_chasers=2)
+    env.reset(seed=0)
+    before = env.state().copy()
+    good = {"chaser_0": [0, 0, 0], "chaser_1": [0, 0, 0], "prey_0": [0, 0]}
+    for agent, bad in (("chaser_1", [0, 0]), ("prey_0", [0, 0, 0]), ("prey_0", [np.nan, 0]),
+                       ("chaser_0", ["a", "b", "c"])):
+        with pytest.raises(ValueError, match=agent):
+            env.step({**good, agent: bad})
+    with pytest.raises(ValueError, match="missing"):
+        env.step({"chaser_0": [0, 0, 0], "prey_0": [0, 0]})
+    np.testing.assert_array_equal(env.state(), before)  # nothing half-changed
+    env.step(good)

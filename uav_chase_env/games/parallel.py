@@ -1,0 +1,168 @@
+"""The pursuit-evasion game as a PettingZoo ``ParallelEnv`` (one game of a :class:`GameBatch`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from uav_chase_env.config import ChaseConfig
+from uav_chase_env.core.sim import check_action
+from uav_chase_env.games.batch import GameBatch, check_prey_action
+
+#: The prey's dynamics: ``"free"`` (planar double integrator in the map).
+PREY_DYNAMICS = ("free",)
+
+
+def game_config(airframe: str, prey_dynamics: str, fields: dict[str, Any]) -> ChaseConfig:
+    """The chase configuration of a game: ``fields`` (``ChaseConfig`` fields) with the prey as
+    an agent (scenario ``"controlled"``).
+
+    Raises:
+        ValueError: unknown ``prey_dynamics``, a ``scenario`` or ``prey_trajectory`` field (the
+            game fixes the prey), or an invalid field.
+    """
+    if prey_dynamics not in PREY_DYNAMICS:
+        raise ValueError(f"invalid prey_dynamics={prey_dynamics!r}: must be one of {PREY_DYNAMICS}")
+    for name in ("scenario", "prey_trajectory"):
+        if name in fields:
+            raise ValueError(f"invalid {name}=...: the game's prey is an agent (its scenario is "
+                             "'controlled'); set its limits with scenario_options")
+    return ChaseConfig.from_kwargs(airframe=airframe, scenario="controlled", **fields)
+
+
+class PursuitEvasionParallelEnv(ParallelEnv):
+    """k UAV chasers against one ground prey, all acting at once (see ``docs/game.md``).
+
+    Agents ``"chaser_0" ... "chaser_{k-1}"`` and ``"prey_0"``. A chaser acts, observes and is
+    rewarded as in the single env (``UAVChaseEnv``), its observation followed by its teammates'
+    relative positions and velocities; the prey's action is its planar acceleration
+    ``Box(-1, 1, (2,))`` scaled by ``accel_max``, its observation
+    ``uav_chase_env.games.prey_view``, its reward ``-1`` per step in view of any chaser. Every
+    agent's episode ends together: terminated when no chaser has seen the prey for
+    ``lost_time`` (the prey wins), truncated at the horizon.
+
+    Args:
+        airframe: ``"hover"`` or ``"fixed_wing"``.
+        prey_dynamics: ``"free"``.
+        num_chasers: k >= 1.
+        render_mode: ``None`` (no rendering yet).
+        prey_sensing_delay: [s]; prey_sensing_noise_var: [m^2] (``games.prey_view``).
+        **fields: ``ChaseConfig`` fields (``scenario_options`` sets the prey's ``accel_max``,
+            ``v_max``, ``cruise_speed``, ``bound``: ``core.prey``).
+
+    Raises:
+        ValueError: any invalid argument, naming it.
+    """
+
+    metadata = {"name": "pursuit_evasion_v0", "render_modes": [], "is_parallelizable": True}
+
+    def __init__(self, airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,
+                 render_mode: str | None = None, prey_sensing_delay: float = 0.5,
+                 prey_sensing_noise_var: float = 5.0, **fields: Any) -> None:
+        if render_mode is not None:
+            raise ValueError(f"invalid render_mode={render_mode!r}: the game has no rendering yet "
+                             "(use None)")
+        if isinstance(num_chasers, bool) or not isinstance(num_chasers, (int, np.integer)) or num_chasers < 1:
+            raise ValueError(f"invalid num_chasers={num_chasers!r}: must be an integer >= 1")
+        cfg = game_config(airframe, prey_dynamics, fields)
+        self.config = cfg
+        self.prey_dynamics = prey_dynamics
+        self.render_mode = None
+        self.game = GameBatch(cfg, 1, int(num_chasers), prey_sensing_delay, prey_sensing_noise_var)
+        k = self.game.k
+        self.chasers = [f"chaser_{j}" for j in range(k)]
+        self.possible_agents = self.chasers + ["prey_0"]
+        self.agents: list[str] = []
+        g = self.game
+        chaser_obs = spaces.Box(g.chaser_low, g.chaser_high, dtype=np.float32)
+        prey_obs = spaces.Box(g.prey_view.low.astype(np.float32), g.prey_view.high.astype(np.float32),
+                              dtype=np.float32)
+        # One space object per agent (PettingZoo asks for the same object on every call).
+        self._obs_spaces = {a: chaser_obs if a != "prey_0" else prey_obs for a in self.possible_agents}
+        self._act_spaces = {a: spaces.Box(-1.0, 1.0, (3,) if a != "prey_0" else (2,), dtype=np.float32)
+                            for a in self.possible_agents}
+        for j, a in enumerate(self.chasers):  # distinct spaces: seeding one does not seed another
+            if j:
+                self._obs_spaces[a] = spaces.Box(g.chaser_low, g.chaser_high, dtype=np.float32)
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._obs_spaces[self._known(agent)]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._act_spaces[self._known(agent)]
+
+    def _known(self, agent: str) -> str:
+        if agent not in self._obs_spaces:
+            raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
+        return agent
+
+    # ------------------------------------------------------------------ API
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        # The game has no reset options; a dict is accepted and ignored (PettingZoo's API test
+        # passes one), anything else is a caller's bug.
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"invalid options={options!r}: must be a dict or None")
+        self.game.reset(np.zeros(1, dtype=np.int64), seed)
+        self.agents = list(self.possible_agents)
+        return self._observations(), self._infos()
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("the episode is over (or never started): call reset() before step()")
+        ca, pa = self._check(actions)
+        g = self.game
+        rew, prey_rew, term, trunc = g.step(ca, pa)
+        rewards = {a: float(rew[0, j]) for j, a in enumerate(self.chasers)}
+        rewards["prey_0"] = float(prey_rew[0])
+        done_t, done_tr = bool(term[0]), bool(trunc[0])
+        terminations = dict.fromkeys(self.agents, done_t)
+        truncations = dict.fromkeys(self.agents, done_tr)
+        obs, infos = self._observations(), self._infos()
+        if done_t or done_tr:
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    def _check(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The validated, clipped actions as ``(k, 3)`` and ``(1, 2)`` arrays."""
+        if not isinstance(actions, dict):
+            raise ValueError(f"invalid actions: must be a dict of agent name to action, got "
+                             f"{type(actions).__name__}")
+        missing = [a for a in self.agents if a not in actions]
+        unknown = sorted(map(str, set(actions) - set(self.agents)))
+        if missing or unknown:
+            raise ValueError(f"invalid actions: missing {missing}, unknown {unknown}; expected one "
+                             f"action for each of {self.agents}")
+        rows = []
+        for a in self.chasers:
+            try:
+                rows.append(check_action(actions[a], 1, False)[0])
+            except ValueError as e:
+                raise ValueError(f"invalid action for {a!r}: {e}") from None
+        try:
+            pa = check_prey_action(actions["prey_0"], 1, False)
+        except ValueError as e:
+            raise ValueError(f"invalid action for 'prey_0': {e}") from None
+        return np.stack(rows), pa
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        co = self.game.chaser_obs()[0]
+        obs = {a: co[j] for j, a in enumerate(self.chasers)}
+        obs["prey_0"] = self.game.prey_obs()[0]
+        return obs
+
+    def _infos(self) -> dict[str, dict]:
+        g = self.game
+        infos = {a: g.chaser_info(0, j) for j, a in enumerate(self.chasers)}
+        prey = g.prey_state()[0]
+        infos["prey_0"] = {"in_view": bool(g.in_view[0]), "prey_pos": prey[:2], "prey_vel": prey[2:]}
+        return infos
+
+    def state(self) -> np.ndarray:
+        """The true state: the prey's ``(x, y, vx, vy)`` and each chaser's position and velocity."""
+        return np.concatenate([self.game.prey_state()[0], self.game._chasers()[0].reshape(-1)])
+
+    def close(self) -> None:
+        pass

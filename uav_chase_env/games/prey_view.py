@@ -1,0 +1,95 @@
+"""What the prey agent perceives: its own state and the chasers as it saw them a while ago.
+
+The prey's sensing mirrors the chaser's (eq. (8)): it sees each chaser's position and
+velocity ``prey_sensing_delay`` seconds late (rounded to whole steps, as ``delay`` is), with
+independent Gaussian noise of variance ``prey_sensing_noise_var`` [m^2] on each coordinate of
+the position (the velocity is delayed, not noisy). Before the episode's first step the chasers
+are seen where they start. The noise is drawn from a generator seeded by the game's key and
+episode, so a seeded game replays exactly.
+
+Observation of game ``g`` (float32, clipped to finite bounds):
+
+| index | meaning | unit |
+|---|---|---|
+| 0-1 | the prey's own position (x, y) | m |
+| 2-3 | the prey's own velocity (vx, vy) | m/s |
+| 4+6j .. 6+6j | chaser j's perceived position minus the prey's (dx, dy, and altitude z) | m |
+| 7+6j .. 9+6j | chaser j's perceived velocity (vx, vy, vz) | m/s |
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uav_chase_env.config import ChaseConfig
+
+#: Entries of the prey's own state and of each chaser in its observation.
+OWN, PER_CHASER = 4, 6
+
+
+def check_sensing(delay: float, noise_var: float) -> tuple[float, float]:
+    """Validated ``(prey_sensing_delay, prey_sensing_noise_var)`` as floats.
+
+    Raises:
+        ValueError: either is not a finite number >= 0, naming it.
+    """
+    out = []
+    for name, value in (("prey_sensing_delay", delay), ("prey_sensing_noise_var", noise_var)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+                or not math.isfinite(value) or value < 0:
+            raise ValueError(f"invalid {name}={value!r}: must be a finite number >= 0")
+        out.append(float(value))
+    return out[0], out[1]
+
+
+class PreyView:
+    """The prey's delayed, noisy view of the chasers for G games of k chasers."""
+
+    def __init__(self, cfg: ChaseConfig, num_games: int, num_chasers: int, delay: float,
+                 noise_var: float) -> None:
+        delay, noise_var = check_sensing(delay, noise_var)
+        self.G, self.k = num_games, num_chasers
+        self.n = int(round(delay / cfg.dt))  # [steps]
+        self.std = math.sqrt(noise_var)  # [m]
+        self.dim = OWN + PER_CHASER * num_chasers
+        pb, vb = cfg.obs_pos_bound, cfg.obs_vel_bound
+        # The prey's own position lives inside the map (core.prey), the rest as the chaser's.
+        bound = float(cfg.scenario_options.get("bound", pb))
+        per_chaser = [pb, pb, pb, vb, vb, vb] * num_chasers
+        self.high = np.array([bound, bound, vb, vb] + per_chaser, dtype=np.float64)
+        self.low = -self.high
+        self.ring = np.zeros((num_games, self.n + 1, num_chasers, 6))  # slot s % (n + 1) = step s
+        self.step_index = np.zeros(num_games, dtype=np.int64)
+        self._keys = np.zeros(num_games, dtype=np.uint64)
+        self._gens: list[np.random.Generator | None] = [None] * num_games
+        self.noise = np.zeros((num_games, num_chasers, 3))  # this step's draws [unit variance]
+
+    def seed(self, keys: np.ndarray) -> None:
+        """The games' sensing keys (one ``uint64`` per game)."""
+        self._keys = np.asarray(keys, dtype=np.uint64).copy()
+
+    def reset(self, games: np.ndarray, episodes: np.ndarray, chasers: np.ndarray) -> None:
+        """New episodes of ``games``; ``chasers`` ``(G, k, 6)`` are the chasers' true states."""
+        for g, e in zip(games.tolist(), episodes.tolist(), strict=True):
+            self._gens[g] = np.random.default_rng([int(self._keys[g]), int(e)])
+        self.ring[games] = chasers[games, None]
+        self.step_index[games] = 0
+        for g in games.tolist():
+            self.noise[g] = self._gens[g].standard_normal((self.k, 3))
+
+    def push(self, chasers: np.ndarray) -> None:
+        """Record the chasers' true states ``(G, k, 6)`` after a step of every game."""
+        self.step_index += 1
+        self.ring[np.arange(self.G), self.step_index % (self.n + 1)] = chasers
+        # Drawn here, not in observe: an observation is a function of the state.
+        self.noise = np.stack([gen.standard_normal((self.k, 3)) for gen in self._gens])
+
+    def observe(self, prey: np.ndarray) -> np.ndarray:
+        """``(G, dim)`` float32 observations given the prey's true ``(G, 4)`` state."""
+        seen = self.ring[np.arange(self.G), np.maximum(self.step_index - self.n, 0) % (self.n + 1)].copy()
+        seen[..., :3] += self.std * self.noise
+        seen[..., :2] -= prey[:, None, :2]
+        out = np.concatenate([prey, seen.reshape(self.G, -1)], -1)
+        return np.clip(out, self.low, self.high).astype(np.float32)
