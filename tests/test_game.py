@@ -25,16 +25,19 @@ def _game(**kw):
 
 
 @pytest.mark.parametrize("airframe", AIRFRAMES)
+@pytest.mark.parametrize("dyn", pe.PREY_DYNAMICS)
 @pytest.mark.parametrize("k", [1, 2])
-def test_parallel_api_and_seed(airframe, k):
-    parallel_api_test(_game(airframe=airframe, num_chasers=k), num_cycles=60)
-    parallel_seed_test(lambda: _game(airframe=airframe, num_chasers=k), num_cycles=60)
+def test_parallel_api_and_seed(airframe, dyn, k):
+    parallel_api_test(_game(airframe=airframe, prey_dynamics=dyn, num_chasers=k), num_cycles=60)
+    parallel_seed_test(lambda: _game(airframe=airframe, prey_dynamics=dyn, num_chasers=k), num_cycles=60)
 
 
 @pytest.mark.parametrize("airframe", AIRFRAMES)
-def test_aec_api_and_seed(airframe):
-    api_test(pe.env(airframe=airframe, num_chasers=2, backend="numpy"), num_cycles=30)
-    seed_test(lambda: pe.env(airframe=airframe, num_chasers=2, backend="numpy"), num_cycles=30)
+@pytest.mark.parametrize("dyn", pe.PREY_DYNAMICS)
+def test_aec_api_and_seed(airframe, dyn):
+    api_test(pe.env(airframe=airframe, prey_dynamics=dyn, num_chasers=2, backend="numpy"), num_cycles=30)
+    seed_test(lambda: pe.env(airframe=airframe, prey_dynamics=dyn, num_chasers=2, backend="numpy"),
+              num_cycles=30)
 
 
 def _rollout(env, seed, steps, rs_seed=0):
@@ -181,6 +184,53 @@ def test_controlled_prey_limits_and_walls():
     assert wall.any() and (nvx[wall] <= 0).all()  # no motion into the wall
 
 
+def test_road_prey_stays_on_roads_and_turns_slowly():
+    env = _game(prey_dynamics="road", lost_time=1000.0, scenario_options={"bound": 70.0, "block": 20.0})
+    block, v_turn, edge = 20.0, 7.5, 60.0  # the outermost streets at +-60 m
+    env.reset(seed=0)
+    rs = np.random.default_rng(0)
+    turns, prev_heading, dists, speed = 0, (1.0, 0.0), [], 10.0
+    while env.agents:
+        # Random turn requests; the throttle keeps the speed around v_turn (some turns are
+        # taken, some refused).
+        throttle = rs.uniform(-1, 0.2) if speed > 6.0 else rs.uniform(-0.2, 1)
+        acts = {"chaser_0": [0, 0, 0], "prey_0": [throttle, rs.uniform(-1, 1)]}
+        obs, *_, info = env.step(acts)
+        (x, y), v = info["prey_0"]["prey_pos"], info["prey_0"]["prey_vel"]
+        on_x_street = abs(y / block - round(y / block)) < 1e-9
+        on_y_street = abs(x / block - round(x / block)) < 1e-9
+        assert on_x_street or on_y_street  # never off a road
+        assert abs(x) <= edge and abs(y) <= edge
+        speed = float(np.hypot(*v))
+        assert 0.0 < speed <= 25.0 + 1e-9
+        heading = (float(np.sign(np.round(v[0], 12))), float(np.sign(np.round(v[1], 12))))
+        assert 0 in heading  # along a street
+        if heading != prev_heading:
+            turns += 1
+            assert speed <= v_turn + 1e-9  # through turns at v_turn at most
+        prev_heading = heading
+        dists.append(obs["prey_0"][-1])
+    assert turns >= 3
+    assert 0.0 <= min(dists) and max(dists) <= block
+
+
+def test_road_prey_brakes_to_turn():
+    """At 25 m/s a right turn is refused (it goes straight); braked below v_turn it turns."""
+    env = _game(prey_dynamics="road", lost_time=1000.0)
+    env.reset(seed=0)
+    for _ in range(60):  # full throttle, asking to turn right: too fast, straight on along +x
+        _, *_, info = env.step({"chaser_0": [0, 0, 0], "prey_0": [1.0, 1.0]})
+    assert abs(info["prey_0"]["prey_pos"][1]) < 1e-9 and info["prey_0"]["prey_vel"][0] > 20.0
+    for _ in range(200):  # brake below v_turn, still asking right: it turns south (right of +x)
+        speed = np.hypot(*info["prey_0"]["prey_vel"])
+        _, *_, info = env.step({"chaser_0": [0, 0, 0], "prey_0": [-1.0 if speed > 7.0 else 0.0, 1.0]})
+        if info["prey_0"]["prey_vel"][1] != 0.0:
+            break
+    assert info["prey_0"]["prey_vel"][1] < 0.0 and abs(info["prey_0"]["prey_vel"][0]) < 1e-12
+    x, y = info["prey_0"]["prey_pos"]
+    assert x % 50.0 == 0.0 and x > 100.0  # turned at an intersection, down a north-south street
+
+
 def test_bad_input():
     with pytest.raises(ValueError, match="num_chasers"):
         pe.parallel_env(num_chasers=0)
@@ -190,6 +240,8 @@ def test_bad_input():
         pe.parallel_env(scenario="paper")
     with pytest.raises(ValueError, match="prey_sensing_noise_var"):
         pe.parallel_env(prey_sensing_noise_var=-1.0)
+    with pytest.raises(ValueError, match="road"):
+        pe.parallel_env(scenario_options={"road": True})
     with pytest.raises(ValueError, match="dt"):
         pe.parallel_env(dt=-0.1)
     env = _game(num_chasers=2)
@@ -204,3 +256,98 @@ def test_bad_input():
         env.step({"chaser_0": [0, 0, 0], "prey_0": [0, 0]})
     np.testing.assert_array_equal(env.state(), before)  # nothing half-changed
     env.step(good)
+
+
+# --------------------------------------------------------------------------- single-agent views
+def test_chaser_view_with_straight_prey_is_the_single_env():
+    from uav_chase_env.games.policies import StraightPrey
+
+    view = pe.as_chaser_env(StraightPrey(), backend="numpy", init_offset=15.0)
+    single = UAVChaseEnv(backend="numpy", scenario="controlled", init_offset=15.0)
+    for seed in (3, None):  # a seeded episode, then the next one of the same seeding
+        obs_v, _ = view.reset(seed=seed)
+        obs_s, _ = single.reset(seed=seed)
+        np.testing.assert_array_equal(obs_v, obs_s)
+        rs = np.random.default_rng(0)
+        done = False
+        while not done:
+            a = rs.uniform(-1, 1, 3)
+            obs_v, r_v, te_v, tr_v, _ = view.step(a)
+            obs_s, r_s, te_s, tr_s, _ = single.step(a)
+            np.testing.assert_array_equal(obs_v, obs_s)
+            assert (r_v, te_v, tr_v) == (r_s, te_s, tr_s)
+            done = te_s or tr_s
+    with pytest.raises(RuntimeError):
+        view.step(np.zeros(3))
+
+
+def test_prey_view_against_the_paper_controller():
+    from gymnasium.utils.env_checker import check_env
+
+    from baselines.policies import PaperController
+
+    cfg = ChaseConfig.from_kwargs("hover")
+    env = pe.as_prey_env(PaperController(cfg), backend="numpy")
+    check_env(env, skip_render_check=True)
+    env.reset(seed=0)
+    total, steps, in_view = 0.0, 0, 0
+    done = False
+    while not done:
+        _, r, te, tr, info = env.step(np.array([0.0, 0.0]))
+        total += r
+        steps += 1
+        in_view += info["in_view"]
+        assert r == (-1.0 if info["in_view"] else 0.0)
+        done = te or tr
+    assert total == -in_view and in_view > 0.5 * steps  # the paper's controller follows a straight drive
+
+
+def test_vector_views_autoreset_and_match_the_single_views():
+    from uav_chase_env.games.policies import EvasivePrey
+
+    venv = pe.as_chaser_env(EvasivePrey(), num_games=3, num_chasers=2, backend="numpy", episode_seconds=3.0)
+    assert venv.num_envs == 6 and venv.observation_space.shape[0] == 6
+    obs, _ = venv.reset(seed=10)
+    rs = np.random.default_rng(0)
+    ended = False
+    for _ in range(35):
+        obs, rew, term, trunc, infos = venv.step(rs.uniform(-1, 1, (6, 3)))
+        assert rew.shape == (6,) and obs.shape == venv.observation_space.shape
+        if (term | trunc).any():
+            ended = True
+            assert infos["_final_obs"].tolist() == (term | trunc).tolist()
+            assert (venv.batch.state.t[np.repeat(term | trunc, 1)] == 0).all()  # reset in the step
+    assert ended
+    # Game g of a vector view seeded s is the single view seeded s + g.
+    from baselines.policies import PaperController
+
+    cfg = ChaseConfig.from_kwargs("hover")
+    vp = pe.as_prey_env([PaperController(cfg)], num_games=2, backend="numpy")
+    sp = pe.as_prey_env(PaperController(cfg), backend="numpy")
+    ov, _ = vp.reset(seed=20)
+    os_, _ = sp.reset(seed=21)
+    np.testing.assert_array_equal(ov[1], os_)
+    for _ in range(30):
+        a = rs.uniform(-1, 1, (2, 2))
+        ov, rv, *_ = vp.step(a)
+        os_, rs_, *_ = sp.step(a[1])
+        np.testing.assert_array_equal(ov[1], os_)
+        assert rv[1] == rs_
+
+
+def test_view_bad_input():
+    from uav_chase_env.games.policies import StraightPrey
+
+    cfg = ChaseConfig.from_kwargs("hover")
+    from baselines.policies import PaperController
+
+    with pytest.raises(ValueError, match="chaser_policies"):
+        pe.as_prey_env([PaperController(cfg)], num_chasers=2, num_games=1, backend="numpy")
+    with pytest.raises(ValueError, match="num_chasers"):
+        pe.as_chaser_env(StraightPrey(), num_chasers=2, backend="numpy")
+    with pytest.raises(ValueError, match="policy"):
+        pe.as_chaser_env(42, backend="numpy")
+    env = pe.as_chaser_env(StraightPrey(), backend="numpy")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(2))

@@ -32,6 +32,7 @@ class _NumpyOps:
     cos = staticmethod(np.cos)
     sin = staticmethod(np.sin)
     mod = staticmethod(np.mod)
+    ceil = staticmethod(np.ceil)
 
     @staticmethod
     def clip(x, lo, hi):
@@ -90,6 +91,7 @@ class _ScalarOps:
     cos = staticmethod(math.cos)
     sin = staticmethod(math.sin)
     mod = staticmethod(lambda a, b: a % b)
+    ceil = staticmethod(lambda x: float(math.ceil(x)))
     to_float = staticmethod(float)
     sincos = staticmethod(_sincos)
 

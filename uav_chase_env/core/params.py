@@ -70,6 +70,10 @@ class Params(NamedTuple):
     pc_accel_max: float  # [m/s^2]
     pc_v_max: float  # [m/s]
     pc_bound: float  # half-width of the square map [m]
+    pc_road: bool  # on the road grid (core.prey.road_prey_cols)
+    pc_block: float  # road spacing [m]
+    pc_v_turn: float  # highest speed through a turn [m/s]
+    pc_edge: float  # the outermost streets, the largest multiple of pc_block <= pc_bound [m]
 
 
 _NUMPY_TYPES = {float: np.float64, int: np.int64, bool: np.bool_}
@@ -126,6 +130,10 @@ def from_config(cfg) -> Params:
         pc_accel_max=float(pc.get("accel_max", 0.0)),
         pc_v_max=float(pc.get("v_max", 0.0)),
         pc_bound=float(pc.get("bound", 0.0)),
+        pc_road=bool(pc.get("road", False)),
+        pc_block=float(pc.get("block", 1.0)),
+        pc_v_turn=float(pc.get("v_turn", 0.0)),
+        pc_edge=math.floor(pc.get("bound", 0.0) / pc.get("block", 1.0)) * float(pc.get("block", 1.0)),
     )
 
 

@@ -34,8 +34,10 @@ Scenarios and their options (defaults in brackets):
 ``controlled``: the prey is an agent (``uav_chase_env.games``, ``core.prey``): eq. (1) driven
     by the agent's action, limits ``accel_max`` [3 m/s^2] and ``v_max`` [25 m/s], inside the
     square map ``|x|, |y| <= bound`` [1000 m]; it starts at the origin heading +x at
-    ``cruise_speed`` [10 m/s] (a start every sub-env of a game shares). In the single env
-    the action is zero: a straight drive.
+    ``cruise_speed`` [10 m/s] (a start every sub-env of a game shares). With ``road``
+    [False] it drives a road grid of spacing ``block`` [50 m] and turns at ``v_turn``
+    [7.5 m/s] at most (``core.prey.road_prey_cols``). In the single env the action is zero:
+    a straight drive.
 ``replay``: a recorded ``(K, 2)`` track (array or CSV path) given as ``prey_trajectory=`` or
     ``reset(options={"prey_trajectory": ...})``; the prey is at ``track[k]`` after ``k`` steps.
 """
@@ -82,7 +84,8 @@ SCENARIO_DEFAULTS: dict[str, dict[str, Any]] = {
     },
     "replay": {},
     # The prey agent of uav_chase_env.games (core.prey): the paper's limits, a square map.
-    "controlled": {"v_max": 25.0, "accel_max": 3.0, "cruise_speed": 10.0, "bound": 1000.0},
+    "controlled": {"v_max": 25.0, "accel_max": 3.0, "cruise_speed": 10.0, "bound": 1000.0,
+                   "road": False, "block": 50.0, "v_turn": 7.5},
 }
 
 MIN_TRACK_LEN = 3
@@ -136,6 +139,10 @@ def validate_options(scenario: str, options: Mapping[str, Any]) -> dict[str, Any
         )
     if scenario in ("stop_and_go",) and out["v_min"] > out["v_max"]:
         raise ValueError("invalid scenario_options['v_min']: must be <= v_max")
+    if scenario == "controlled" and out["block"] > out["bound"]:
+        raise ValueError("invalid scenario_options['block']: must be <= bound (a street inside the map)")
+    if scenario == "controlled" and out["v_turn"] > out["v_max"]:
+        raise ValueError("invalid scenario_options['v_turn']: must be <= v_max")
     if scenario in ("evasive", "controlled") and out["cruise_speed"] > out["v_max"]:
         raise ValueError("invalid scenario_options['cruise_speed']: must be <= v_max")
     return out

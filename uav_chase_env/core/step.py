@@ -27,7 +27,7 @@ from uav_chase_env.core.chaser import (
     fixed_wing_velocity_cols,
     hover_cols,
 )
-from uav_chase_env.core.prey import controlled_prey_cols
+from uav_chase_env.core.prey import controlled_prey_cols, road_prey_cols
 from uav_chase_env.core.reward import combine_values, fov_cols, term_values_cols
 from uav_chase_env.core.scenarios import evasive_prey_cols
 
@@ -81,8 +81,12 @@ def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, we
             xp, prey_now[0], prey_now[1], prey_now[2], prey_now[3], cx, cy, t * p.dt, weave[0], weave[1],
             p.dt, (p.ev_accel_max, p.ev_cruise_speed, p.ev_react_radius, p.ev_brake_radius, p.ev_v_max))
     if p.controlled:  # the prey agent's action
-        prey_next = controlled_prey_cols(xp, p, prey_now[0], prey_now[1], prey_now[2], prey_now[3],
-                                         prey_a[0], prey_a[1])
+        if p.pc_road:
+            prey_next = road_prey_cols(xp, p, prey_now[0], prey_now[1], prey_now[2], prey_now[3],
+                                       prey_a[0], prey_a[1])
+        else:
+            prey_next = controlled_prey_cols(xp, p, prey_now[0], prey_now[1], prey_now[2], prey_now[3],
+                                             prey_a[0], prey_a[1])
     if p.fixed_wing:
         if p.wind_on:
             npx, npy, npz, spd, head, nvz = fixed_wing_cols(

@@ -12,8 +12,9 @@ from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core.sim import check_action
 from uav_chase_env.games.batch import GameBatch, check_prey_action
 
-#: The prey's dynamics: ``"free"`` (planar double integrator in the map).
-PREY_DYNAMICS = ("free",)
+#: The prey's dynamics: ``"road"`` (on the road grid, ``core.prey.road_prey_cols``) or
+#: ``"free"`` (a planar double integrator in the map).
+PREY_DYNAMICS = ("road", "free")
 
 
 def game_config(airframe: str, prey_dynamics: str, fields: dict[str, Any]) -> ChaseConfig:
@@ -30,7 +31,12 @@ def game_config(airframe: str, prey_dynamics: str, fields: dict[str, Any]) -> Ch
         if name in fields:
             raise ValueError(f"invalid {name}=...: the game's prey is an agent (its scenario is "
                              "'controlled'); set its limits with scenario_options")
-    return ChaseConfig.from_kwargs(airframe=airframe, scenario="controlled", **fields)
+    options = dict(fields.pop("scenario_options", None) or {})
+    if "road" in options:
+        raise ValueError("invalid scenario_options['road']: set by prey_dynamics")
+    options["road"] = prey_dynamics == "road"
+    return ChaseConfig.from_kwargs(airframe=airframe, scenario="controlled", scenario_options=options,
+                                   **fields)
 
 
 class PursuitEvasionParallelEnv(ParallelEnv):
@@ -38,20 +44,21 @@ class PursuitEvasionParallelEnv(ParallelEnv):
 
     Agents ``"chaser_0" ... "chaser_{k-1}"`` and ``"prey_0"``. A chaser acts, observes and is
     rewarded as in the single env (``UAVChaseEnv``), its observation followed by its teammates'
-    relative positions and velocities; the prey's action is its planar acceleration
-    ``Box(-1, 1, (2,))`` scaled by ``accel_max``, its observation
+    relative positions and velocities; the prey's action ``Box(-1, 1, (2,))`` is its planar
+    acceleration scaled by ``accel_max`` (``"free"``) or ``(throttle, turn at the next
+    intersection: left / straight / right by thirds)`` (``"road"``), its observation
     ``uav_chase_env.games.prey_view``, its reward ``-1`` per step in view of any chaser. Every
     agent's episode ends together: terminated when no chaser has seen the prey for
     ``lost_time`` (the prey wins), truncated at the horizon.
 
     Args:
         airframe: ``"hover"`` or ``"fixed_wing"``.
-        prey_dynamics: ``"free"``.
+        prey_dynamics: ``"road"`` or ``"free"``.
         num_chasers: k >= 1.
         render_mode: ``None`` (no rendering yet).
         prey_sensing_delay: [s]; prey_sensing_noise_var: [m^2] (``games.prey_view``).
         **fields: ``ChaseConfig`` fields (``scenario_options`` sets the prey's ``accel_max``,
-            ``v_max``, ``cruise_speed``, ``bound``: ``core.prey``).
+            ``v_max``, ``cruise_speed``, ``bound``, ``block``, ``v_turn``: ``core.prey``).
 
     Raises:
         ValueError: any invalid argument, naming it.

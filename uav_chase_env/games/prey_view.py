@@ -15,6 +15,7 @@ Observation of game ``g`` (float32, clipped to finite bounds):
 | 2-3 | the prey's own velocity (vx, vy) | m/s |
 | 4+6j .. 6+6j | chaser j's perceived position minus the prey's (dx, dy, and altitude z) | m |
 | 7+6j .. 9+6j | chaser j's perceived velocity (vx, vy, vz) | m/s |
+| 4+6k | road only: distance to the next intersection ahead | m |
 """
 
 from __future__ import annotations
@@ -24,6 +25,9 @@ import math
 import numpy as np
 
 from uav_chase_env.config import ChaseConfig
+from uav_chase_env.core import params
+from uav_chase_env.core.ops import NUMPY
+from uav_chase_env.core.prey import road_frame_cols
 
 #: Entries of the prey's own state and of each chaser in its observation.
 OWN, PER_CHASER = 4, 6
@@ -53,13 +57,18 @@ class PreyView:
         self.G, self.k = num_games, num_chasers
         self.n = int(round(delay / cfg.dt))  # [steps]
         self.std = math.sqrt(noise_var)  # [m]
-        self.dim = OWN + PER_CHASER * num_chasers
+        self.p = params.from_config(cfg)
+        self.road = self.p.pc_road
+        self.dim = OWN + PER_CHASER * num_chasers + int(self.road)
         pb, vb = cfg.obs_pos_bound, cfg.obs_vel_bound
         # The prey's own position lives inside the map (core.prey), the rest as the chaser's.
         bound = float(cfg.scenario_options.get("bound", pb))
         per_chaser = [pb, pb, pb, vb, vb, vb] * num_chasers
-        self.high = np.array([bound, bound, vb, vb] + per_chaser, dtype=np.float64)
+        road = [self.p.pc_block] if self.road else []
+        self.high = np.array([bound, bound, vb, vb] + per_chaser + road, dtype=np.float64)
         self.low = -self.high
+        if self.road:
+            self.low[-1] = 0.0
         self.ring = np.zeros((num_games, self.n + 1, num_chasers, 6))  # slot s % (n + 1) = step s
         self.step_index = np.zeros(num_games, dtype=np.int64)
         self._keys = np.zeros(num_games, dtype=np.uint64)
@@ -91,5 +100,9 @@ class PreyView:
         seen = self.ring[np.arange(self.G), np.maximum(self.step_index - self.n, 0) % (self.n + 1)].copy()
         seen[..., :3] += self.std * self.noise
         seen[..., :2] -= prey[:, None, :2]
-        out = np.concatenate([prey, seen.reshape(self.G, -1)], -1)
+        cols = [prey, seen.reshape(self.G, -1)]
+        if self.road:
+            _, _, s, node = road_frame_cols(NUMPY, self.p, prey[:, 0], prey[:, 1], prey[:, 2], prey[:, 3])
+            cols.append((node - s)[:, None])
+        out = np.concatenate(cols, -1)
         return np.clip(out, self.low, self.high).astype(np.float32)

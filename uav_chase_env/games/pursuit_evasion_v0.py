@@ -11,9 +11,11 @@ from typing import Any
 
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from uav_chase_env.games.parallel import PREY_DYNAMICS, PursuitEvasionParallelEnv
+from uav_chase_env.games.batch import GameBatch
+from uav_chase_env.games.parallel import PREY_DYNAMICS, PursuitEvasionParallelEnv, game_config
+from uav_chase_env.games.views import SideEnv, SideVectorEnv
 
-__all__ = ["PREY_DYNAMICS", "env", "parallel_env", "raw_env"]
+__all__ = ["PREY_DYNAMICS", "as_chaser_env", "as_prey_env", "batch", "env", "parallel_env", "raw_env"]
 
 
 def parallel_env(airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,
@@ -30,3 +32,30 @@ def env(**kwargs: Any):
     """The game as a PettingZoo ``AECEnv`` (agents act in turn: the chasers, then the prey;
     the step happens when the last one has acted)."""
     return parallel_to_aec(parallel_env(**kwargs))
+
+
+def batch(num_games: int, airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,
+          prey_sensing_delay: float = 0.5, prey_sensing_noise_var: float = 5.0, **fields: Any) -> GameBatch:
+    """The vector form of the game: ``num_games`` games stepped together as arrays
+    (:class:`~uav_chase_env.games.batch.GameBatch`; compiled where Numba imports, as the chase
+    is: ``backend=`` chooses)."""
+    cfg = game_config(airframe, prey_dynamics, fields)
+    return GameBatch(cfg, num_games, num_chasers, prey_sensing_delay, prey_sensing_noise_var)
+
+
+def as_chaser_env(prey_policy: Any, num_games: int | None = None, **kwargs: Any):
+    """The chasers' side with the prey fixed to ``prey_policy`` (``games.policies``): a
+    ``gym.Env`` of one chaser, or with ``num_games`` a ``VectorEnv`` of ``num_games * num_chasers``
+    sub-envs (every chaser driven by the learner). ``kwargs`` as for :func:`parallel_env`."""
+    if num_games is None:
+        return SideEnv("chaser", prey_policy, **kwargs)
+    return SideVectorEnv("chaser", prey_policy, num_games, **kwargs)
+
+
+def as_prey_env(chaser_policies: Any, num_games: int | None = None, **kwargs: Any):
+    """The prey's side with the chasers fixed to ``chaser_policies`` (one per chaser; a single
+    policy for one chaser): a ``gym.Env``, or with ``num_games`` a ``VectorEnv`` of
+    ``num_games`` sub-envs. ``kwargs`` as for :func:`parallel_env`."""
+    if num_games is None:
+        return SideEnv("prey", chaser_policies, **kwargs)
+    return SideVectorEnv("prey", chaser_policies, num_games, **kwargs)

@@ -80,6 +80,11 @@ def mod(a, b):
 
 
 @numba.njit(inline="always", cache=True)
+def ceil(x):
+    return float(math.ceil(x))
+
+
+@numba.njit(inline="always", cache=True)
 def to_float(flag):
     return 1.0 if flag else 0.0
 
