@@ -96,11 +96,15 @@ class GameBatch:
         self.prey_view.seed(np.array([row[self.k] for row in keys], dtype=np.uint64))
         self._episode[:] = 0
 
-    def reset(self, games: np.ndarray, seed: int | None = None) -> None:
+    def reset(self, games: np.ndarray, seed: int | list[int] | None = None) -> None:
         """Start new episodes of ``games`` (indices); ``seed`` re-seeds every game first
-        (game ``g`` from ``seed + g``, the vector env's convention)."""
+        (game ``g`` from ``seed + g``, the vector env's convention, or from ``seed[g]``)."""
         games = np.asarray(games, dtype=np.int64)
-        if seed is not None or self._base_keys is None:
+        if isinstance(seed, (list, tuple)):
+            if len(seed) != self.G:
+                raise ValueError(f"invalid seed: {len(seed)} seeds for {self.G} games")
+            self.seed(list(seed))
+        elif seed is not None or self._base_keys is None:
             self.seed([None if seed is None else int(seed) + g for g in range(self.G)])
         else:
             self._episode[games] += np.uint64(1)

@@ -15,7 +15,8 @@ from uav_chase_env.games.batch import GameBatch
 from uav_chase_env.games.parallel import PREY_DYNAMICS, PursuitEvasionParallelEnv, game_config
 from uav_chase_env.games.views import SideEnv, SideVectorEnv
 
-__all__ = ["PREY_DYNAMICS", "as_chaser_env", "as_prey_env", "batch", "env", "parallel_env", "raw_env"]
+__all__ = ["PREY_DYNAMICS", "as_chaser_env", "as_prey_env", "batch", "env", "game_config", "parallel_env",
+           "raw_env"]
 
 
 def parallel_env(airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,

@@ -1,0 +1,52 @@
+"""train.selfplay: a tiny smoke run, its resume and its bad input (no real training)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytest.importorskip("pettingzoo")
+pytest.importorskip("stable_baselines3")
+
+from train import selfplay  # noqa: E402
+
+TINY = ["--airframe", "hover", "--prey-dynamics", "free", "--timesteps-per-round", "32", "--n-envs", "2",
+        "--eval-episodes", "2", "--env-kwargs", "backend=numpy", "episode_seconds=2.0"]
+
+
+def test_smoke_run_resume_and_matrix(tmp_path, capsys):
+    out = tmp_path / "pe"
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out)]) == 0
+    r1 = out / "round_01"
+    for name in ("prey.zip", "prey_vecnormalize.pkl", "chaser.zip", "chaser_vecnormalize.pkl"):
+        assert (r1 / name).exists()
+    stamp = (r1 / "chaser.zip").stat().st_mtime_ns
+    res = json.loads((out / "results.json").read_text())
+    assert res["chasers"] == ["paper", "kalman", "chaser_r1"]
+    assert res["preys"] == ["straight", "evasive", "prey_r1"]
+    assert all(0.0 <= res["in_view"][c][p] <= 1.0 for c in res["chasers"] for p in res["preys"])
+    # Resume with one more round: round 1 is kept, round 2 trained, the matrix grown.
+    assert selfplay.main([*TINY, "--rounds", "2", "--out", str(out)]) == 0
+    assert (r1 / "chaser.zip").stat().st_mtime_ns == stamp
+    assert (out / "round_02" / "chaser.zip").exists()
+    res = json.loads((out / "results.json").read_text())
+    assert res["rounds"] == 2 and set(res["in_view"]["chaser_r2"]) == {"straight", "evasive", "prey_r1",
+                                                                       "prey_r2"}
+    assert "chaser_r2" in capsys.readouterr().out
+
+
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys):
+    out = tmp_path / "pe"
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--env-kwargs", "dt=-1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "dt" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()  # nothing written
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out)]) == 0
+    capsys.readouterr()
+    other = [a if a != "hover" else "fixed_wing" for a in TINY]
+    assert selfplay.main([*other, "--rounds", "1", "--out", str(out)]) == 2
+    assert "airframe" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        selfplay.main(["--airframe", "hover"])
+    assert e.value.code == 2

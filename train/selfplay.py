@@ -1,0 +1,215 @@
+"""Self-play on the pursuit-evasion game: alternating SB3 best responses.
+
+Usage::
+
+    python -m train.selfplay --airframe hover --prey-dynamics free --rounds R
+        --timesteps-per-round T --out runs/pe_hover [--seed S] [--n-envs N]
+        [--eval-episodes E] [--env-kwargs key=value ...]
+
+Round ``r`` trains a prey (PPO) against the frozen chaser of round ``r - 1`` (round 0's
+chaser is the paper's controller), then a chaser against that frozen prey. The run folder
+holds ``selfplay.yml`` (the settings), ``round_XX/{prey,chaser}.zip`` with their
+``*_vecnormalize.pkl`` statistics, and ``results.json``: the in-view fraction of every chaser
+(paper, kalman, orbit for the fixed wing, each round's learned chaser) against every prey (each
+scripted prey of ``uav_chase_env.games.policies``, each round's learned prey) on held-out seeds
+(``baselines.seeds.HELDOUT_SEED_START`` on). Running the same command again resumes: finished
+models are kept, missing ones trained, missing matrix entries evaluated (``--rounds`` may grow;
+the other settings must match).
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from baselines.cli import EXIT_BAD_INPUT, ArgumentParser, nonnegative_int, positive_int
+from baselines.seeds import HELDOUT_SEED_START
+from train.common import parse_env_kwargs, training_seeds
+
+#: Settings that must match when a run is resumed.
+FIXED_SETTINGS = ("airframe", "prey_dynamics", "timesteps_per_round", "seed", "n_envs", "eval_episodes",
+                  "env_kwargs")
+
+
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(prog="python -m train.selfplay", description=__doc__.split("\n\n")[0])
+    p.add_argument("--airframe", choices=("hover", "fixed_wing"), required=True)
+    p.add_argument("--prey-dynamics", choices=("road", "free"), required=True)
+    p.add_argument("--rounds", type=positive_int, required=True, help="best-response rounds R")
+    p.add_argument("--timesteps-per-round", type=positive_int, required=True,
+                   help="timesteps of each side's training per round")
+    p.add_argument("--out", required=True, help="run folder (resumed if it exists)")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="training seed (default 0)")
+    p.add_argument("--n-envs", type=positive_int, default=4, help="training sub-envs (default 4)")
+    p.add_argument("--eval-episodes", type=positive_int, default=20,
+                   help="held-out episodes per matrix entry (default 20)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="game arguments (ChaseConfig fields, prey_sensing_delay=...)")
+    return p
+
+
+# --------------------------------------------------------------------------- frozen policies
+class FrozenModel:
+    """A saved SB3 model and its ``VecNormalize`` statistics as a fixed game policy."""
+
+    def __init__(self, model_path: Path, stats_path: Path) -> None:
+        from stable_baselines3 import PPO
+
+        self.model = PPO.load(str(model_path), device="cpu")
+        with open(stats_path, "rb") as f:
+            self.norm = pickle.load(f)  # a VecNormalize without its venv: its statistics
+        self.observation_space = self.model.observation_space
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        del state, episode_start
+        return self.model.predict(self.norm.normalize_obs(observation), deterministic=deterministic)
+
+
+def classical_chasers(airframe: str) -> list[str]:
+    """The classical chasers of the matrix."""
+    return ["paper", "kalman"] + (["orbit"] if airframe == "fixed_wing" else [])
+
+
+def scripted_preys(prey_dynamics: str) -> list[str]:
+    """The scripted preys of the matrix (the evasive scenario ignores roads: free only)."""
+    return ["straight"] + (["evasive"] if prey_dynamics == "free" else [])
+
+
+def _policy(name: str, run: Path, cfg) -> Any:
+    """A policy of the matrix by name: classical, scripted, or ``chaser_rN`` / ``prey_rN``."""
+    from baselines.policies import KalmanController, OrbitController, PaperController
+    from uav_chase_env.games.policies import EvasivePrey, StraightPrey
+
+    fixed = {"paper": PaperController, "kalman": KalmanController, "orbit": OrbitController}
+    if name in fixed:
+        return fixed[name](cfg)
+    if name == "straight":
+        return StraightPrey()
+    if name == "evasive":
+        return EvasivePrey()
+    side, r = name.rsplit("_r", 1)
+    folder = run / f"round_{int(r):02d}"
+    return FrozenModel(folder / f"{side}.zip", folder / f"{side}_vecnormalize.pkl")
+
+
+# --------------------------------------------------------------------------- training
+def _train(side: str, opponent: str, run: Path, folder: Path, settings: dict, block: int) -> None:
+    """PPO for ``side`` against the frozen ``opponent``; saved into ``folder``."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from uav_chase_env.games import pursuit_evasion_v0 as pe
+
+    kw = _game_kwargs(settings)
+    cfg = pe.game_config(settings["airframe"], settings["prey_dynamics"], dict(settings["env_kwargs"]))
+    make = pe.as_prey_env if side == "prey" else pe.as_chaser_env
+
+    def factory():  # one opponent per sub-env: a classical controller keeps per-env state
+        return Monitor(make(_policy(opponent, run, cfg), **kw))
+
+    n_envs = settings["n_envs"]
+    venv = DummyVecEnv([factory] * n_envs)
+    seeds = training_seeds(settings["seed"], n_envs, block)
+    venv.seed(seeds[0])
+    venv = VecNormalize(venv)
+    steps = settings["timesteps_per_round"]
+    n_steps = max(8, min(512, steps // n_envs))
+    model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=min(64, n_steps * n_envs), seed=seeds[0],
+                device="cpu", verbose=0)
+    model.learn(steps)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f".{side}.zip"
+    model.save(str(tmp))
+    venv.save(str(folder / f"{side}_vecnormalize.pkl"))
+    tmp.rename(folder / f"{side}.zip")  # last: the model's presence marks the step done
+
+
+def _game_kwargs(settings: dict) -> dict:
+    return {"airframe": settings["airframe"], "prey_dynamics": settings["prey_dynamics"],
+            **settings["env_kwargs"]}
+
+
+# --------------------------------------------------------------------------- evaluation
+def _evaluate(run: Path, settings: dict, rounds: int, results: dict) -> dict:
+    """Fill the missing entries of the in-view matrix (``results["in_view"][chaser][prey]``)."""
+    from uav_chase_env.games import pursuit_evasion_v0 as pe
+    from uav_chase_env.games.evaluate import in_view_fraction
+
+    chasers = classical_chasers(settings["airframe"]) + [f"chaser_r{r}" for r in range(1, rounds + 1)]
+    preys = scripted_preys(settings["prey_dynamics"]) + [f"prey_r{r}" for r in range(1, rounds + 1)]
+    seeds = [HELDOUT_SEED_START + j for j in range(settings["eval_episodes"])]
+    batch = pe.batch(len(seeds), **_game_kwargs(settings))
+    matrix = results.setdefault("in_view", {})
+    for c in chasers:
+        row = matrix.setdefault(c, {})
+        for p in preys:
+            if p not in row:
+                chaser, prey = _policy(c, run, batch.cfg), _policy(p, run, batch.cfg)
+                row[p] = in_view_fraction(batch, [chaser], prey, seeds)
+                _write_json(run / "results.json", results)
+    results.update(chasers=chasers, preys=preys, seeds=[seeds[0], seeds[-1]], rounds=rounds)
+    return results
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
+
+
+# --------------------------------------------------------------------------- main
+def run(args) -> dict:
+    """Train the missing rounds of ``args`` into ``args.out`` and evaluate the matrix."""
+    from uav_chase_env.games import pursuit_evasion_v0 as pe
+
+    settings = {"airframe": args.airframe, "prey_dynamics": args.prey_dynamics,
+                "timesteps_per_round": args.timesteps_per_round, "seed": args.seed, "n_envs": args.n_envs,
+                "eval_episodes": args.eval_episodes, "env_kwargs": parse_env_kwargs(args.env_kwargs)}
+    out = Path(args.out)
+    saved = out / "selfplay.yml"
+    if saved.exists():
+        old = yaml.safe_load(saved.read_text())
+        diff = [k for k in FIXED_SETTINGS if old.get(k) != settings[k]]
+        if diff:
+            raise ValueError(f"invalid --out {out}: it is a run with other settings ({', '.join(diff)}); "
+                             "resume it with the same settings or pick another folder")
+    # Validate the game arguments before anything is written.
+    pe.batch(1, **_game_kwargs(settings))
+    out.mkdir(parents=True, exist_ok=True)
+    saved.write_text(yaml.safe_dump({**settings, "rounds": args.rounds}, sort_keys=False))
+    results_path = out / "results.json"
+    results = json.loads(results_path.read_text()) if results_path.exists() else {}
+    for r in range(1, args.rounds + 1):
+        folder = out / f"round_{r:02d}"
+        if not (folder / "prey.zip").exists():
+            prev = "paper" if r == 1 else f"chaser_r{r - 1}"
+            _train("prey", prev, out, folder, settings, 2 * (r - 1))
+        if not (folder / "chaser.zip").exists():
+            _train("chaser", f"prey_r{r}", out, folder, settings, 2 * (r - 1) + 1)
+    results = _evaluate(out, settings, args.rounds, results)
+    _write_json(results_path, results)
+    return results
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        results = run(args)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for c in results["chasers"]:
+        cells = "  ".join(f"{p}={results['in_view'][c][p]:.3f}" for p in results["preys"])
+        print(f"{c:>12}: {cells}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
