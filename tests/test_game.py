@@ -351,3 +351,13 @@ def test_view_bad_input():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="shape"):
         env.step(np.zeros(2))
+
+
+def test_docs_table_is_the_script_output():
+    import runpy
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    script = runpy.run_path(str(root / "scripts" / "game_numbers.py"))
+    table = script["table"](20, "numpy")
+    assert table in (root / "docs" / "game.md").read_text()

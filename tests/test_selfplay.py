@@ -24,15 +24,15 @@ def test_smoke_run_resume_and_matrix(tmp_path, capsys):
     stamp = (r1 / "chaser.zip").stat().st_mtime_ns
     res = json.loads((out / "results.json").read_text())
     assert res["chasers"] == ["paper", "kalman", "chaser_r1"]
-    assert res["preys"] == ["straight", "evasive", "prey_r1"]
+    assert res["preys"] == ["straight", "evasive", "flee", "prey_r1"]
     assert all(0.0 <= res["in_view"][c][p] <= 1.0 for c in res["chasers"] for p in res["preys"])
     # Resume with one more round: round 1 is kept, round 2 trained, the matrix grown.
     assert selfplay.main([*TINY, "--rounds", "2", "--out", str(out)]) == 0
     assert (r1 / "chaser.zip").stat().st_mtime_ns == stamp
     assert (out / "round_02" / "chaser.zip").exists()
     res = json.loads((out / "results.json").read_text())
-    assert res["rounds"] == 2 and set(res["in_view"]["chaser_r2"]) == {"straight", "evasive", "prey_r1",
-                                                                       "prey_r2"}
+    assert res["rounds"] == 2
+    assert set(res["in_view"]["chaser_r2"]) == {"straight", "evasive", "flee", "prey_r1", "prey_r2"}
     assert "chaser_r2" in capsys.readouterr().out
 
 

@@ -77,14 +77,14 @@ def classical_chasers(airframe: str) -> list[str]:
 
 
 def scripted_preys(prey_dynamics: str) -> list[str]:
-    """The scripted preys of the matrix (the evasive scenario ignores roads: free only)."""
-    return ["straight"] + (["evasive"] if prey_dynamics == "free" else [])
+    """The scripted preys of the matrix (the evasive and fleeing preys ignore roads: free only)."""
+    return ["straight"] + (["evasive", "flee"] if prey_dynamics == "free" else [])
 
 
 def _policy(name: str, run: Path, cfg) -> Any:
     """A policy of the matrix by name: classical, scripted, or ``chaser_rN`` / ``prey_rN``."""
     from baselines.policies import KalmanController, OrbitController, PaperController
-    from uav_chase_env.games.policies import EvasivePrey, StraightPrey
+    from uav_chase_env.games.policies import EvasivePrey, FleePrey, StraightPrey
 
     fixed = {"paper": PaperController, "kalman": KalmanController, "orbit": OrbitController}
     if name in fixed:
@@ -93,6 +93,8 @@ def _policy(name: str, run: Path, cfg) -> Any:
         return StraightPrey()
     if name == "evasive":
         return EvasivePrey()
+    if name == "flee":
+        return FleePrey()
     side, r = name.rsplit("_r", 1)
     folder = run / f"round_{int(r):02d}"
     return FrozenModel(folder / f"{side}.zip", folder / f"{side}_vecnormalize.pkl")

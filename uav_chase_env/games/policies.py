@@ -4,7 +4,8 @@ A game policy maps the batch's observations of its side to actions. What the sin
 views (``games.views``) accept as the fixed side:
 
 * a scripted policy with ``act_game(batch, obs, episode_start)``: it may read the game's true
-  state (:class:`StraightPrey`, :class:`EvasivePrey`, which replays the ``evasive`` scenario);
+  state (:class:`StraightPrey`, :class:`EvasivePrey`, which replays the ``evasive`` scenario)
+  or only its observation (:class:`FleePrey`);
 * anything with SB3's ``predict(obs, state, episode_start, deterministic)``: a saved SB3 model,
   or a classical controller of ``baselines.policies`` (built from the game's ``config``); a
   model sees as many leading observation entries as its ``observation_space`` holds (a
@@ -20,6 +21,7 @@ import numpy as np
 
 from uav_chase_env.core import scenarios
 from uav_chase_env.core.ops import NUMPY
+from uav_chase_env.games.prey_view import OWN, PER_CHASER
 
 
 class StraightPrey:
@@ -63,6 +65,22 @@ class EvasivePrey:
                                               c[:, 1], st.t[rows] * batch.cfg.dt, weave[:, 0], weave[:, 1],
                                               self.prm)
         return np.stack([ax, ay], -1) / batch.model.params.pc_accel_max
+
+
+class FleePrey:
+    """A reactive prey from its own observation (``games.prey_view``): full acceleration
+    straight away from the nearest chaser as it perceives it. For ``"free"`` dynamics."""
+
+    name = "flee"
+
+    def act_game(self, batch, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        del episode_start
+        k = batch.k
+        rel = obs[:, OWN:OWN + PER_CHASER * k].reshape(batch.G, k, PER_CHASER)[..., :2].astype(np.float64)
+        dist = np.hypot(rel[..., 0], rel[..., 1])
+        near = rel[np.arange(batch.G), np.argmin(dist, axis=1)]
+        norm = np.maximum(np.hypot(near[:, 0], near[:, 1]), 1e-6)
+        return -near / norm[:, None]
 
 
 class BatchPolicy:
