@@ -361,3 +361,62 @@ def test_docs_table_is_the_script_output():
     script = runpy.run_path(str(root / "scripts" / "game_numbers.py"))
     table = script["table"](20, "numpy")
     assert table in (root / "docs" / "game.md").read_text()
+
+
+def test_prey_sensing_delay_and_noise():
+    delay = 0.5
+    env = _game(num_chasers=2, init_offset=30.0, prey_sensing_delay=delay, prey_sensing_noise_var=0.0)
+    n = int(round(delay / env.config.dt))
+    obs, infos = env.reset(seed=3)
+    history = [[infos[c]["chaser_pos"].copy() for c in env.chasers]]
+    rs = np.random.default_rng(0)
+    for t in range(30):
+        obs, _, _, _, infos = env.step({a: rs.uniform(-1, 1, env.action_space(a).shape) for a in env.agents})
+        history.append([infos[c]["chaser_pos"].copy() for c in env.chasers])
+        prey = infos["prey_0"]["prey_pos"]
+        seen = history[max(0, t + 1 - n)]
+        for j in range(2):
+            got = obs["prey_0"][4 + 6 * j : 7 + 6 * j]
+            want = [seen[j][0] - prey[0], seen[j][1] - prey[1], seen[j][2]]
+            np.testing.assert_allclose(got, want, atol=1e-3)  # n steps late, exactly without noise
+    noisy = _game(prey_sensing_noise_var=5.0, init_offset=30.0)
+    quiet = _game(prey_sensing_noise_var=0.0, init_offset=30.0)
+    errs = []
+    for e in (noisy, quiet):
+        e.reset(seed=8)
+    for _ in range(200):
+        acts = {"chaser_0": [0.2, 0.1, 0.0], "prey_0": [0.0, 0.0]}
+        errs.append(noisy.step(acts)[0]["prey_0"][4:7] - quiet.step(acts)[0]["prey_0"][4:7])
+        if not noisy.agents:
+            break
+    assert np.std(errs) == pytest.approx(np.sqrt(5.0), rel=0.15)
+
+
+def test_game_goes_on_while_one_chaser_sees_the_prey():
+    from baselines.policies import PaperController
+
+    env = _game(num_chasers=2, lost_time=1.0, episode_seconds=10.0)
+    pol = PaperController(env.config)
+    obs, _ = env.reset(seed=1)
+    d = env.game.model.obs_dim
+    lost_1 = 0
+    while env.agents:
+        acts = {"chaser_0": pol.predict(obs["chaser_0"][:d])[0], "chaser_1": [1, 0, 1], "prey_0": [0, 0]}
+        obs, _, term, trunc, info = env.step(acts)
+        lost_1 = 0 if info["chaser_1"]["in_fov"] else lost_1 + 1
+    assert lost_1 > env.game.model.n_lost  # chaser 1 lost it long ago ...
+    assert trunc["prey_0"] and not term["prey_0"]  # ... but chaser 0 kept it: the horizon ended it
+
+
+def test_road_prey_stops_at_the_map_edge():
+    env = _game(prey_dynamics="road", lost_time=1000.0, scenario_options={"bound": 70.0, "block": 20.0})
+    env.reset(seed=0)
+    for _ in range(100):  # full throttle, straight on east: the street ends at x = 60 m
+        _, *_, info = env.step({"chaser_0": [0, 0, 0], "prey_0": [1.0, 0.0]})
+        assert info["prey_0"]["prey_pos"][0] <= 60.0
+    assert info["prey_0"]["prey_pos"][0] == 60.0 and np.hypot(*info["prey_0"]["prey_vel"]) < 0.1
+    for t in range(100):  # it waits there until it turns left (north), then drives straight on
+        _, *_, info = env.step({"chaser_0": [0, 0, 0], "prey_0": [0.5, -1.0 if 10 <= t < 12 else 0.0]})
+        if t < 10:
+            assert info["prey_0"]["prey_pos"].tolist() == [60.0, 0.0]
+    assert info["prey_0"]["prey_pos"][0] == 60.0 and info["prey_0"]["prey_pos"][1] > 20.0
