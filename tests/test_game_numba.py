@@ -28,3 +28,16 @@ def test_compiled_game_equals_numpy_game(airframe, dyn):
             assert r0[a] == pytest.approx(r1[a], abs=1e-9) and t0[a] == t1[a]
         np.testing.assert_allclose(i0["prey_0"]["prey_pos"], i1["prey_0"]["prey_pos"], atol=1e-9)
     assert not envs[1].agents
+
+
+def test_compiled_single_env_runs_the_controlled_scenario():
+    from uav_chase_env import UAVChaseEnv
+
+    envs = [UAVChaseEnv(scenario="controlled", init_offset=10.0, backend=b) for b in ("numpy", "numba")]
+    obs = [e.reset(seed=2)[0] for e in envs]
+    np.testing.assert_allclose(obs[0], obs[1], atol=1e-5)
+    for _ in range(50):
+        outs = [e.step([0.1, 0.2, -0.3]) for e in envs]
+        np.testing.assert_allclose(outs[0][0], outs[1][0], atol=1e-5)
+        np.testing.assert_allclose(outs[0][4]["prey_pos"], outs[1][4]["prey_pos"], atol=1e-9)
+    assert outs[1][4]["prey_pos"][0] > 40.0  # a straight drive at 10 m/s
