@@ -113,7 +113,7 @@ class GameBatch:
         sim.reset(self.state, self.model, sub, keys, None)
         self.state.prey_action[sub] = 0.0
         self._update(sim.reset_info(self.state, self.model, sub), sub)
-        self.prey_view.reset(games, self._episode[games], self._chasers())
+        self.prey_view.reset(games, self._episode[games], self.chaser_states())
 
     # ------------------------------------------------------------------ step
     def check_actions(self, chaser_actions: Any, prey_actions: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -144,7 +144,7 @@ class GameBatch:
         st.prey_action[:] = np.repeat(prey_actions, k, axis=0)
         rew, _, _, info = sim.step(st, self.model, np.ascontiguousarray(chaser_actions))
         self._update(info, slice(None))
-        self.prey_view.push(self._chasers())
+        self.prey_view.push(self.chaser_states())
         oov = st.oov.reshape(self.G, k).min(axis=1)
         terminated = oov >= self.model.n_lost
         truncated = st.t.reshape(self.G, k)[:, 0] >= st.ep_len.reshape(self.G, k)[:, 0]
@@ -163,7 +163,7 @@ class GameBatch:
         self.in_view = self.last_info["in_fov"].reshape(self.G, self.k).any(axis=1)
 
     # ------------------------------------------------------------------ observations
-    def _chasers(self) -> np.ndarray:
+    def chaser_states(self) -> np.ndarray:
         """True chaser states ``(G, k, 6)``: position [m] and velocity [m/s]."""
         st = self.state
         return np.concatenate([st.chaser_pos, st.chaser_vel], -1).reshape(self.G, self.k, 6)
@@ -180,7 +180,7 @@ class GameBatch:
         base = np.array(sim.observe(self.state, self.model), dtype=np.float32).reshape(self.G, self.k, -1)
         if self.k == 1:
             return base
-        ch = self._chasers()
+        ch = self.chaser_states()
         mates = []
         for j in range(self.k):
             others = [i for i in range(self.k) if i != j]

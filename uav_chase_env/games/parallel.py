@@ -169,7 +169,7 @@ class PursuitEvasionParallelEnv(ParallelEnv):
 
     def state(self) -> np.ndarray:
         """The true state: the prey's ``(x, y, vx, vy)`` and each chaser's position and velocity."""
-        return np.concatenate([self.game.prey_state()[0], self.game._chasers()[0].reshape(-1)])
+        return np.concatenate([self.game.prey_state()[0], self.game.chaser_states()[0].reshape(-1)])
 
     def close(self) -> None:
         pass

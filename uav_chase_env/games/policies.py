@@ -56,7 +56,7 @@ class EvasivePrey:
         del obs, episode_start
         st, k = batch.state, batch.k
         prey = batch.prey_state()
-        ch = batch._chasers()[..., :2]  # (G, k, 2)
+        ch = batch.chaser_states()[..., :2]  # (G, k, 2)
         near = np.argmin(np.hypot(ch[..., 0] - prey[:, None, 0], ch[..., 1] - prey[:, None, 1]), axis=1)
         c = ch[np.arange(batch.G), near]
         rows = np.arange(batch.G) * k

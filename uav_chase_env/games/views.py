@@ -78,11 +78,10 @@ class SideVectorEnv(gym.vector.VectorEnv):
         self.autoreset = True  # SideEnv turns it off (a gym.Env ends, the caller resets)
 
     # ------------------------------------------------------------------ API
-    def reset(self, *, seed: int | list | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        """Reset every game: game ``g`` seeded ``seed + g``, or ``seed[g]`` (one per game)."""
         if options is not None and not isinstance(options, dict):
             raise ValueError(f"invalid options={options!r}: must be a dict or None")
-        if isinstance(seed, list):
-            seed = seed[0]
         self.batch.reset(np.arange(self.batch.G), seed)
         self._start[:] = True
         self._ready = True
