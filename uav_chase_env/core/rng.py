@@ -118,3 +118,5 @@ class Stream:
     JITTER = 30
     INIT = 40
     WIND = 50
+    PREY_SENSE = 60  # the game's prey sensing noise (uav_chase_env.games.prey_view)
+    PREY_SENSE_B = 61

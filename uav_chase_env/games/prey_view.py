@@ -4,8 +4,8 @@ The prey's sensing mirrors the chaser's (eq. (8)): it sees each chaser's positio
 velocity ``prey_sensing_delay`` seconds late (rounded to whole steps, as ``delay`` is), with
 independent Gaussian noise of variance ``prey_sensing_noise_var`` [m^2] on each coordinate of
 the position (the velocity is delayed, not noisy). Before the episode's first step the chasers
-are seen where they start. The noise is drawn from a generator seeded by the game's key and
-episode, so a seeded game replays exactly.
+are seen where they start. The noise is a counter-based draw (``core.rng``) of the game's
+episode key and the step, so a seeded game replays exactly.
 
 Observation of game ``g`` (float32, clipped to finite bounds):
 
@@ -25,12 +25,15 @@ import math
 import numpy as np
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import params
+from uav_chase_env.core import params, rng
 from uav_chase_env.core.ops import NUMPY
 from uav_chase_env.core.prey import road_frame_cols
 
 #: Entries of the prey's own state and of each chaser in its observation.
 OWN, PER_CHASER = 4, 6
+
+#: Salts of the two uniform streams of the Box-Muller noise.
+_SALTS = np.array([rng.stream_salt(rng.Stream.PREY_SENSE), rng.stream_salt(rng.Stream.PREY_SENSE_B)])
 
 
 def check_sensing(delay: float, noise_var: float) -> tuple[float, float]:
@@ -71,29 +74,35 @@ class PreyView:
             self.low[-1] = 0.0
         self.ring = np.zeros((num_games, self.n + 1, num_chasers, 6))  # slot s % (n + 1) = step s
         self.step_index = np.zeros(num_games, dtype=np.int64)
-        self._keys = np.zeros(num_games, dtype=np.uint64)
-        self._gens: list[np.random.Generator | None] = [None] * num_games
+        self._keys = np.zeros(num_games, dtype=np.uint64)  # per game: the seeding's base key
+        self._ep_keys = np.zeros(num_games, dtype=np.uint64)  # ... and the episode's key
         self.noise = np.zeros((num_games, num_chasers, 3))  # this step's draws [unit variance]
 
     def seed(self, keys: np.ndarray) -> None:
-        """The games' sensing keys (one ``uint64`` per game)."""
+        """The games' sensing base keys (one ``uint64`` per game)."""
         self._keys = np.asarray(keys, dtype=np.uint64).copy()
 
     def reset(self, games: np.ndarray, episodes: np.ndarray, chasers: np.ndarray) -> None:
         """New episodes of ``games``; ``chasers`` ``(G, k, 6)`` are the chasers' true states."""
-        for g, e in zip(games.tolist(), episodes.tolist(), strict=True):
-            self._gens[g] = np.random.default_rng([int(self._keys[g]), int(e)])
+        self._ep_keys[games] = rng.episode_keys(self._keys[games], episodes)
         self.ring[games] = chasers[games, None]
         self.step_index[games] = 0
-        for g in games.tolist():
-            self.noise[g] = self._gens[g].standard_normal((self.k, 3))
+        self.noise[games] = self._draw(games)
 
     def push(self, chasers: np.ndarray) -> None:
         """Record the chasers' true states ``(G, k, 6)`` after a step of every game."""
         self.step_index += 1
         self.ring[np.arange(self.G), self.step_index % (self.n + 1)] = chasers
         # Drawn here, not in observe: an observation is a function of the state.
-        self.noise = np.stack([gen.standard_normal((self.k, 3)) for gen in self._gens])
+        self.noise = self._draw(np.arange(self.G))
+
+    def _draw(self, games: np.ndarray) -> np.ndarray:
+        """Standard normals ``(len(games), k, 3)`` of the games' current step (Box-Muller)."""
+        m = 3 * self.k
+        idx = self.step_index[games][:, None] * m + np.arange(m)
+        u = rng.uniform_at(self._ep_keys[games][None, :, None], _SALTS[:, None, None], idx[None])
+        z = np.sqrt(-2.0 * np.log1p(-u[0])) * np.cos(2.0 * np.pi * u[1])
+        return z.reshape(-1, self.k, 3)
 
     def observe(self, prey: np.ndarray) -> np.ndarray:
         """``(G, dim)`` float32 observations given the prey's true ``(G, 4)`` state."""
