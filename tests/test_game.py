@@ -34,9 +34,10 @@ def test_parallel_api_and_seed(airframe, dyn, k):
 
 @pytest.mark.parametrize("airframe", AIRFRAMES)
 @pytest.mark.parametrize("dyn", pe.PREY_DYNAMICS)
-def test_aec_api_and_seed(airframe, dyn):
-    api_test(pe.env(airframe=airframe, prey_dynamics=dyn, num_chasers=2, backend="numpy"), num_cycles=30)
-    seed_test(lambda: pe.env(airframe=airframe, prey_dynamics=dyn, num_chasers=2, backend="numpy"),
+@pytest.mark.parametrize("k", [1, 2])
+def test_aec_api_and_seed(airframe, dyn, k):
+    api_test(pe.env(airframe=airframe, prey_dynamics=dyn, num_chasers=k, backend="numpy"), num_cycles=30)
+    seed_test(lambda: pe.env(airframe=airframe, prey_dynamics=dyn, num_chasers=k, backend="numpy"),
               num_cycles=30)
 
 
@@ -262,7 +263,10 @@ def test_bad_input():
 def test_chaser_view_with_straight_prey_is_the_single_env():
     from uav_chase_env.games.policies import StraightPrey
 
+    from gymnasium.utils.env_checker import check_env
+
     view = pe.as_chaser_env(StraightPrey(), backend="numpy", init_offset=15.0)
+    check_env(view, skip_render_check=True)
     single = UAVChaseEnv(backend="numpy", scenario="controlled", init_offset=15.0)
     for seed in (3, None):  # a seeded episode, then the next one of the same seeding
         obs_v, _ = view.reset(seed=seed)
