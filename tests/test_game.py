@@ -261,9 +261,9 @@ def test_bad_input():
 
 # --------------------------------------------------------------------------- single-agent views
 def test_chaser_view_with_straight_prey_is_the_single_env():
-    from uav_chase_env.games.policies import StraightPrey
-
     from gymnasium.utils.env_checker import check_env
+
+    from uav_chase_env.games.policies import StraightPrey
 
     view = pe.as_chaser_env(StraightPrey(), backend="numpy", init_offset=15.0)
     check_env(view, skip_render_check=True)
