@@ -424,3 +424,16 @@ def test_road_prey_stops_at_the_map_edge():
         if t < 10:
             assert info["prey_0"]["prey_pos"].tolist() == [60.0, 0.0]
     assert info["prey_0"]["prey_pos"][0] == 60.0 and info["prey_0"]["prey_pos"][1] > 20.0
+
+
+def test_rgb_array_render():
+    pytest.importorskip("pygame")
+    env = _game(render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    env.step({"chaser_0": [1, 0, 0], "prey_0": [1, 0]})
+    frame = env.render()
+    assert frame.shape == (400, 640, 3) and frame.dtype == np.uint8 and not np.array_equal(first, frame)
+    env.close()
+    with pytest.raises(ValueError, match="render_mode"):
+        _game(render_mode="video")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
@@ -55,7 +56,8 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         airframe: ``"hover"`` or ``"fixed_wing"``.
         prey_dynamics: ``"road"`` or ``"free"``.
         num_chasers: k >= 1.
-        render_mode: ``None`` (no rendering yet).
+        render_mode: ``None``, ``"rgb_array"`` or ``"human"``: the chase renderer's view of
+            ``chaser_0`` and the prey (its teammates are not drawn); needs the ``render`` extra.
         prey_sensing_delay: [s]; prey_sensing_noise_var: [m^2] (``games.prey_view``).
         **fields: ``ChaseConfig`` fields (``scenario_options`` sets the prey's ``accel_max``,
             ``v_max``, ``cruise_speed``, ``bound``, ``block``, ``v_turn``: ``core.prey``).
@@ -64,20 +66,23 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         ValueError: any invalid argument, naming it.
     """
 
-    metadata = {"name": "pursuit_evasion_v0", "render_modes": [], "is_parallelizable": True}
+    metadata = {"name": "pursuit_evasion_v0", "render_modes": ["human", "rgb_array"],
+                "is_parallelizable": True, "render_fps": 10}
 
     def __init__(self, airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,
                  render_mode: str | None = None, prey_sensing_delay: float = 0.5,
                  prey_sensing_noise_var: float = 5.0, **fields: Any) -> None:
-        if render_mode is not None:
-            raise ValueError(f"invalid render_mode={render_mode!r}: the game has no rendering yet "
-                             "(use None)")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"invalid render_mode={render_mode!r}: must be one of "
+                             f"{self.metadata['render_modes']} or None")
         if isinstance(num_chasers, bool) or not isinstance(num_chasers, (int, np.integer)) or num_chasers < 1:
             raise ValueError(f"invalid num_chasers={num_chasers!r}: must be an integer >= 1")
         cfg = game_config(airframe, prey_dynamics, fields)
         self.config = cfg
         self.prey_dynamics = prey_dynamics
-        self.render_mode = None
+        self.render_mode = render_mode
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / cfg.dt)))
+        self._renderer = None
         self.game = GameBatch(cfg, 1, int(num_chasers), prey_sensing_delay, prey_sensing_noise_var)
         k = self.game.k
         self.chasers = [f"chaser_{j}" for j in range(k)]
@@ -114,6 +119,10 @@ class PursuitEvasionParallelEnv(ParallelEnv):
             raise ValueError(f"invalid options={options!r}: must be a dict or None")
         self.game.reset(np.zeros(1, dtype=np.int64), seed)
         self.agents = list(self.possible_agents)
+        if self._renderer is not None:
+            self._renderer.reset()
+        if self.render_mode == "human":
+            self.render()
         return self._observations(), self._infos()
 
     def step(self, actions: dict[str, Any]):
@@ -130,7 +139,27 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         obs, infos = self._observations(), self._infos()
         if done_t or done_tr:
             self.agents = []
+        if self.render_mode == "human":
+            self.render()
         return obs, rewards, terminations, truncations, infos
+
+    def render(self):
+        """The current step as the chase renderer draws it (chaser 0 and the prey)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        if not self.game.last_info:
+            raise gym.error.ResetNeeded("call reset() before render()")
+        if self._renderer is None:
+            from uav_chase_env.rendering import ChaseRenderer
+
+            self._renderer = ChaseRenderer(self.config, self.render_mode)
+        info = self.game.chaser_info(0, 0)
+        frame = {key: info[key] for key in ("chaser_pos", "chaser_vel", "prey_pos", "fov_radius", "in_fov",
+                                            "waypoint")}
+        frame["t"] = info["time"]
+        frame["step"] = int(self.game.state.t[0])
+        return self._renderer.render(frame)
 
     def _check(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
         """The validated, clipped actions as ``(k, 3)`` and ``(1, 2)`` arrays."""
@@ -172,4 +201,6 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         return np.concatenate([self.game.prey_state()[0], self.game.chaser_states()[0].reshape(-1)])
 
     def close(self) -> None:
-        pass
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
