@@ -437,3 +437,20 @@ def test_rgb_array_render():
     env.close()
     with pytest.raises(ValueError, match="render_mode"):
         _game(render_mode="video")
+
+
+def test_batch_refuses_to_step_an_ended_game():
+    b = pe.batch(2, backend="numpy", episode_seconds=0.5)
+    ca, pa = b.check_actions(np.zeros((2, 3)), np.zeros((2, 2)))
+    with pytest.raises(RuntimeError, match="reset"):
+        b.step(ca, pa)
+    b.reset(np.arange(2), seed=0)
+    for _ in range(5):
+        _, _, term, trunc = b.step(ca, pa)
+    assert trunc.all()
+    with pytest.raises(RuntimeError, match=r"games \[0, 1\]"):
+        b.step(ca, pa)
+    b.reset(np.array([0, 1]))
+    b.step(ca, pa)
+    with pytest.raises(ValueError, match="prey action"):
+        b.check_actions(np.zeros((2, 3)), np.zeros((2, 3)))

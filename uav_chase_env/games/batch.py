@@ -83,6 +83,7 @@ class GameBatch:
         self._base_keys: np.ndarray | None = None  # (G k,) chasers' seedings
         self._episode = np.zeros(self.G, dtype=np.uint64)
         self.in_view = np.zeros(self.G, dtype=bool)
+        self.ended = np.ones(self.G, dtype=bool)  # games to reset before the next step
         self.last_info: dict[str, np.ndarray] = {}
 
     # ------------------------------------------------------------------ seeding and reset
@@ -114,6 +115,7 @@ class GameBatch:
         self.state.prey_action[sub] = 0.0
         self._update(sim.reset_info(self.state, self.model, sub), sub)
         self.prey_view.reset(games, self._episode[games], self.chaser_states())
+        self.ended[games] = False
 
     # ------------------------------------------------------------------ step
     def check_actions(self, chaser_actions: Any, prey_actions: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -139,7 +141,14 @@ class GameBatch:
         Returns:
             chaser rewards ``(G, k)``, prey rewards ``(G,)``, terminated ``(G,)``, truncated
             ``(G,)`` (game flags: every agent of a game ends together).
+
+        Raises:
+            RuntimeError: a game ended (or never started) and was not reset: its state has no
+                room for another step.
         """
+        if self.ended.any():
+            raise RuntimeError(f"games {np.flatnonzero(self.ended).tolist()} are over (or never started): "
+                               "reset them first")
         st, k = self.state, self.k
         st.prey_action[:] = np.repeat(prey_actions, k, axis=0)
         rew, _, _, info = sim.step(st, self.model, np.ascontiguousarray(chaser_actions))
@@ -149,6 +158,7 @@ class GameBatch:
         terminated = oov >= self.model.n_lost
         truncated = st.t.reshape(self.G, k)[:, 0] >= st.ep_len.reshape(self.G, k)[:, 0]
         prey_rew = -self.in_view.astype(np.float64)
+        self.ended = terminated | truncated
         return np.asarray(rew, dtype=np.float64).reshape(self.G, k), prey_rew, terminated, truncated
 
     def _update(self, info: dict, sub: np.ndarray) -> None:
