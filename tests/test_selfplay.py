@@ -12,7 +12,8 @@ pytest.importorskip("stable_baselines3")
 from train import selfplay  # noqa: E402
 
 TINY = ["--airframe", "hover", "--prey-dynamics", "free", "--timesteps-per-round", "32", "--n-envs", "2",
-        "--eval-episodes", "2", "--env-kwargs", "backend=numpy", "episode_seconds=2.0"]
+        "--eval-episodes", "2", "--env-kwargs", "backend=numpy", "episode_seconds=2.0",
+        "prey_sensing_delay=0.3"]
 
 
 def test_smoke_run_resume_and_matrix(tmp_path, capsys):

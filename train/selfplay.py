@@ -110,7 +110,7 @@ def _train(side: str, opponent: str, run: Path, folder: Path, settings: dict, bl
     from uav_chase_env.games import pursuit_evasion_v0 as pe
 
     kw = _game_kwargs(settings)
-    cfg = pe.game_config(settings["airframe"], settings["prey_dynamics"], dict(settings["env_kwargs"]))
+    cfg = pe.batch(1, **kw).cfg  # the chase config the classical controllers are built from
     make = pe.as_prey_env if side == "prey" else pe.as_chaser_env
 
     def factory():  # one opponent per sub-env: a classical controller keeps per-env state
