@@ -19,6 +19,9 @@ from uav_chase_env.games.policies import EvasivePrey  # noqa: E402
 
 AIRFRAMES = ("hover", "fixed_wing")
 
+# PettingZoo's API test warns that the agents' spaces differ: they do, by design (chasers vs prey).
+pytestmark = pytest.mark.filterwarnings("ignore::UserWarning:pettingzoo.test.api_test")
+
 
 def _game(**kw):
     return pe.parallel_env(backend="numpy", **kw)
