@@ -220,24 +220,27 @@ def _fill_prey_one(i, k, first, count, S, tables, R, sopt, g, dt, scratch):
 
 
 # --------------------------------------------------------------------------- observation
-@numba.njit(cache=True)
+@numba.njit(inline="always", cache=True)  # (a call per sub-env would cost more than its body)
 def _observe_one(i, S, p, head, low, high):
-    """``sim.observe`` for sub-env ``i`` into ``S.obs_buf[i]`` (float64, clipped, rounded)."""
-    o = S.obs_buf[i]
+    """``sim.observe`` for sub-env ``i`` into ``S.obs_buf[i]`` (float64, clipped, rounded).
+
+    Elements are read and written one by one: a row view (``S.ring[i, q]``) would cost an
+    allocation and two atomic reference-count updates per slot."""
     own = _own_cols(ops, p, S.chaser_vel[i, 0], S.chaser_vel[i, 1], S.chaser_vel[i, 2], S.chaser_pos[i, 2],
                     S.last_action[i, 0], S.last_action[i, 1], S.last_action[i, 2], S.t[i],
                     S.last_valid_c[i], low, high)
     for e in range(N_OWN):
-        o[e] = own[e]
+        S.obs_buf[i, e] = own[e]
     cx, cy, H = S.chaser_pos[i, 0], S.chaser_pos[i, 1], p.H
+    ring = S.ring
     for s in range(H):
         hs = head + s
         q = hs - H if hs >= H else hs  # the ring slot delivered s steps ago
-        r = S.ring[i, q]
-        vals = _slot_cols(ops, p, r[0], r[1], r[2], r[3], r[4], r[5], cx, cy, s, low, high)
+        vals = _slot_cols(ops, p, ring[i, q, 0], ring[i, q, 1], ring[i, q, 2], ring[i, q, 3], ring[i, q, 4],
+                          ring[i, q, 5], cx, cy, s, low, high)
         e = N_OWN + SLOT * s
         for c in range(SLOT):
-            o[e + c] = vals[c]
+            S.obs_buf[i, e + c] = vals[c]
 
 
 # --------------------------------------------------------------------------- info
