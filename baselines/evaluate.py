@@ -103,7 +103,8 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
         action, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
         obs, rew, term, trunc, info = env.step(action)
         live = ~done
-        rec["in_fov"][k] = info["in_fov"]
+        # Visible: in the camera's cone and, with buildings, in line of sight (= in_fov otherwise).
+        rec["in_fov"][k] = info.get("visible", info["in_fov"])
         rec["nd"][k] = info["distance"] / info["fov_radius"]
         rec["z"][k] = info["chaser_pos"][:, 2]
         rec["rew"][k] = rew

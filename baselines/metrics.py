@@ -3,12 +3,15 @@
 Definitions (every per-step quantity is read from the ``info`` returned by ``step``, i.e. the
 state after each of the episode's steps; the reset state is not counted):
 
-* **in-view fraction** of an episode: fraction of its steps with ``info["in_fov"]`` True.
+* **in-view fraction** of an episode: fraction of its steps with the prey visible,
+  ``info["visible"]`` (in the camera's cone and, with buildings, in line of sight; envs
+  without it: ``info["in_fov"]``). Out-of-view spells below count steps without visibility.
   Aggregate: the mean over episodes, with a 95 % confidence interval from the normal
   approximation, ``mean +- 1.96 s / sqrt(n)`` (``s`` the sample standard deviation over the
   ``n`` episodes; clipped to [0, 1]; ``null`` for a single episode).
 * **normalised distance**: ``info["distance"] / info["fov_radius"]`` (planar distance over the
-  footprint radius ``z tan(alpha/2)``; <= 1 means in view). Per episode its mean and 95th
+  footprint radius ``z tan(alpha/2)``; for a tilted camera, ``tan`` of the off-axis angle over
+  ``tan(alpha/2)``; <= 1 means in the cone). Per episode its mean and 95th
   percentile over the steps; aggregate: the mean of the episode means, and the 95th percentile
   over all steps of all episodes pooled.
 * **loss of track**: the episode terminated, i.e. the prey stayed out of view for

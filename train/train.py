@@ -226,10 +226,11 @@ def _init_from_settings(args: argparse.Namespace) -> tuple[str, str, dict[str, A
     from uav_chase_env.config import ChaseConfig
     from uav_chase_env.core.observation import obs_size
 
-    dim = obs_size(ChaseConfig.from_kwargs(airframe_of(full), **env_kwargs).history_len)
+    env_cfg = ChaseConfig.from_kwargs(airframe_of(full), **env_kwargs)
+    dim = obs_size(env_cfg.history_len, env_cfg.camera)
     if dim != policy.obs_dim:
         raise ValueError(f"--init-from {src}: its model takes {policy.obs_dim}-dim observations, the env "
-                         f"kwargs give {dim} (history_len must stay that of the source)")
+                         f"kwargs give {dim} (history_len and camera must stay those of the source)")
     hp = dict(cfg.get("hyperparams") or {})
     hp.update(overrides)
     return cfg["algo"], full, env_kwargs, hp

@@ -25,6 +25,7 @@ from uav_chase_env.backends import BACKENDS
 
 AIRFRAMES = ("hover", "fixed_wing")
 SCENARIOS = ("paper", "random", "stop_and_go", "evasive", "replay")
+CAMERAS = ("nadir", "body", "gimbal")
 REWARD_TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 
 #: Default reward weights. ``in_view`` (+1 per step the prey is inside the footprint) is the
@@ -115,9 +116,19 @@ class ChaseConfig:
         vel_noise_var: variance of the velocity measurement noise nu_2 [m^2/s^2] (paper: 5).
         dropout_prob: per-step probability that a measurement dropout burst starts.
         dropout_burst_mean: mean length of a dropout burst [s] (geometric in steps, >= dt).
-        fov_gated: if True, no measurement is produced when the prey was outside the camera
-            footprint at capture time (a camera cannot see what it does not look at).
-        fov_deg: full cone angle alpha of the nadir camera [deg] (paper: 120).
+        fov_gated: if True, no measurement is produced when the prey was not visible at capture
+            time: outside the camera's cone or, with ``occlusion``, behind a building (a camera
+            cannot see what it does not look at).
+        fov_deg: full cone angle alpha of the camera [deg] (paper: 120).
+        camera: ``"nadir"`` (the paper's stabilised downward cone), ``"body"`` (fixed to the
+            airframe: tilts with the thrust/lift vector) or ``"gimbal"`` (a steerable pan/tilt
+            gimbal; the action grows to 5 entries). See ``uav_chase_env.core.camera``.
+        gimbal_tilt_max: the gimbal's pointing limit [deg from nadir], in (0, 90).
+        gimbal_rate_max: the gimbal's slew-rate limit per axis [deg/s], > 0.
+        max_range: the camera's slant range [m], > 0 (inf: unlimited).
+        occlusion: if True, buildings in the road grid's blocks hide the prey (``"paper"``
+            scenario; other scenarios have none). See ``uav_chase_env.core.buildings``.
+        building_height_range: ``(low, high)`` of the per-episode uniform building heights [m].
         speed_min: minimum horizontal airspeed [m/s] (0 hover, 25 fixed wing).
         speed_max: maximum horizontal speed [m/s] (25 hover, 40 fixed wing).
         accel_max: acceleration limit [m/s^2] (paper: 10).
@@ -169,6 +180,12 @@ class ChaseConfig:
     dropout_burst_mean: float = 0.1
     fov_gated: bool = False
     fov_deg: float = 120.0
+    camera: str = "nadir"
+    gimbal_tilt_max: float = 80.0
+    gimbal_rate_max: float = 90.0
+    max_range: float = math.inf
+    occlusion: bool = False
+    building_height_range: tuple[float, float] = (8.0, 30.0)
     speed_min: float = 0.0
     speed_max: float = 25.0
     accel_max: float = 10.0
@@ -239,6 +256,8 @@ class ChaseConfig:
                 v = dict(v)
             elif isinstance(v, np.ndarray):
                 v = v.tolist()
+            elif isinstance(v, tuple):
+                v = list(v)
             out[f.name] = v
         return out
 
@@ -255,10 +274,10 @@ class ChaseConfig:
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
                 raise bad(name, "must be a number")
             v = float(v)
-            if math.isnan(v) or (math.isinf(v) and name != "lost_time"):
+            if math.isnan(v) or (math.isinf(v) and name not in ("lost_time", "max_range")):
                 raise bad(name, "must be finite")
             object.__setattr__(self, name, v)
-        for name in ("fov_gated",):
+        for name in ("fov_gated", "occlusion"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise bad(name, "must be True or False")
             object.__setattr__(self, name, bool(getattr(self, name)))
@@ -274,6 +293,7 @@ class ChaseConfig:
             raise bad("scenario", f"must be one of {SCENARIOS}")
         if self.backend not in BACKENDS:
             raise bad("backend", f"must be one of {BACKENDS}")
+        self._validate_camera(bad)
         threads = self.threads
         if threads is not None:
             if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
@@ -383,6 +403,24 @@ class ChaseConfig:
         # backend="numba" that cannot).
         backend = backends.resolve_backend(self.backend, backends.compiled_unsupported(self))
         object.__setattr__(self, "_resolved_backend", backend)
+
+    def _validate_camera(self, bad) -> None:
+        """The camera and occlusion fields."""
+        if self.camera not in CAMERAS:
+            raise bad("camera", f"must be one of {CAMERAS}")
+        if not 0.0 < self.gimbal_tilt_max < 90.0:
+            raise bad("gimbal_tilt_max", "must be in (0, 90) degrees from nadir")
+        if self.gimbal_rate_max <= 0:
+            raise bad("gimbal_rate_max", "must be > 0 deg/s")
+        if self.max_range <= 0:
+            raise bad("max_range", "must be > 0 m (inf: unlimited)")
+        try:
+            lo, hi = (float(v) for v in self.building_height_range)
+        except (TypeError, ValueError):
+            raise bad("building_height_range", "must be a (low, high) pair of heights in m") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+            raise bad("building_height_range", "need 0 < low <= high, finite [m]")
+        object.__setattr__(self, "building_height_range", (lo, hi))
 
     # ------------------------------------------------------------------ derived constants
     @property

@@ -200,7 +200,7 @@ class ChasePolicy:
         self.config = cfg
         self.dt = cfg.dt
         self.history_len = cfg.history_len
-        self.obs_dim = observation.obs_size(cfg.history_len)
+        self.obs_dim = observation.obs_size(cfg.history_len, cfg.camera)
         self.cp = params.from_config(cfg)
         self.action_dim = action_size(env, cfg)
         self.last_prediction: np.ndarray | None = None

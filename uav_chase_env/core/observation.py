@@ -18,12 +18,29 @@ index    name                        meaning                                    
 13+6i    meas_age[i]                 now minus the capture time of slot i        s
 =======  ==========================  ==========================================  =========
 
+After the slots (``E = 8 + 6 H``), the camera's state, for the cameras that have one
+(``core.camera``; the default ``"nadir"`` camera adds nothing):
+
+=======  ==========================  ==========================================  =========
+index    name                        meaning                                     unit
+=======  ==========================  ==========================================  =========
+``camera="body"``
+E..E+2   camera_dir_x/y/z            world-frame unit boresight                  [-1, 1]
+``camera="gimbal"``
+E        gimbal_pan                  pan: boresight azimuth from +x (CCW)        rad
+E+1      gimbal_tilt                 tilt: boresight angle from nadir            rad
+E+2      gimbal_pan_rate             pan rate over the last step                 rad/s
+E+3      gimbal_tilt_rate            tilt rate over the last step                rad/s
+=======  ==========================  ==========================================  =========
+
 Slot ``i = 0 .. H-1`` is the measurement *delivered* ``i`` steps ago (newest first). A missing
 measurement has ``meas_valid = 0`` and zeros in its four values (never NaN); its age is still
 the age it would have had. Without jitter, ``meas_age[i] = delay + i dt``.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -34,20 +51,35 @@ OWN_NAMES = ("chaser_vx", "chaser_vy", "chaser_vz", "altitude", "last_ax", "last
 SLOT_NAMES = ("meas_rel_x", "meas_rel_y", "meas_vx", "meas_vy", "meas_valid", "meas_age")
 
 
-def obs_size(history_len: int) -> int:
-    return N_OWN + SLOT * history_len
+#: The camera-state entries appended after the slots, per camera (``ChaseConfig.camera``).
+CAMERA_NAMES = {
+    "nadir": (),
+    "body": ("camera_dir_x", "camera_dir_y", "camera_dir_z"),
+    "gimbal": ("gimbal_pan", "gimbal_tilt", "gimbal_pan_rate", "gimbal_tilt_rate"),
+}
 
 
-def obs_names(history_len: int) -> list[str]:
+def camera_names(camera: str) -> tuple[str, ...]:
+    """The observation entries of ``camera``'s state (after the slots)."""
+    return CAMERA_NAMES[camera]
+
+
+def obs_size(history_len: int, camera: str = "nadir") -> int:
+    """Length of the observation with ``history_len`` slots and ``camera``'s state."""
+    return N_OWN + SLOT * history_len + len(camera_names(camera))
+
+
+def obs_names(history_len: int, camera: str = "nadir") -> list[str]:
     """Names of the observation entries, in order."""
-    return list(OWN_NAMES) + [f"{n}[{i}]" for i in range(history_len) for n in SLOT_NAMES]
+    return (list(OWN_NAMES) + [f"{n}[{i}]" for i in range(history_len) for n in SLOT_NAMES]
+            + list(camera_names(camera)))
 
 
 def obs_bounds(cfg) -> tuple[np.ndarray, np.ndarray]:
     """Finite float32 (low, high) of the observation space."""
     h = cfg.history_len
     vb, pb, ab = cfg.obs_vel_bound, cfg.obs_pos_bound, cfg.obs_age_cap
-    low = np.empty(obs_size(h), dtype=np.float32)
+    low = np.empty(obs_size(h, cfg.camera), dtype=np.float32)
     high = np.empty_like(low)
     low[:3], high[:3] = -vb, vb
     low[3], high[3] = cfg.alt_min, cfg.alt_max
@@ -55,14 +87,21 @@ def obs_bounds(cfg) -> tuple[np.ndarray, np.ndarray]:
     low[7], high[7] = 0.0, ab
     slot_lo = np.array([-pb, -pb, -vb, -vb, 0.0, 0.0], dtype=np.float32)
     slot_hi = np.array([pb, pb, vb, vb, 1.0, ab], dtype=np.float32)
-    low[N_OWN:] = np.tile(slot_lo, h)
-    high[N_OWN:] = np.tile(slot_hi, h)
+    end = N_OWN + SLOT * h
+    low[N_OWN:end] = np.tile(slot_lo, h)
+    high[N_OWN:end] = np.tile(slot_hi, h)
+    if cfg.camera == "body":
+        low[end:], high[end:] = -1.0, 1.0
+    elif cfg.camera == "gimbal":
+        rate = math.radians(cfg.gimbal_rate_max)
+        low[end:] = (-math.pi, 0.0, -rate, -rate)
+        high[end:] = (math.pi, math.radians(cfg.gimbal_tilt_max), rate, rate)
     return low, high
 
 
 def slot_view(obs: np.ndarray, history_len: int) -> np.ndarray:
     """``(..., H, 6)`` view of the measurement slots of observations ``(..., D)``."""
-    return obs[..., N_OWN:].reshape(*obs.shape[:-1], history_len, SLOT)
+    return obs[..., N_OWN:N_OWN + SLOT * history_len].reshape(*obs.shape[:-1], history_len, SLOT)
 
 
 # --------------------------------------------------------------------------- layout
@@ -99,13 +138,28 @@ def slot_cols(xp, p, mx, my, mvx, mvy, valid, age, cx, cy, i, lo, hi) -> tuple:
             xp.clip(age + i * p.dt, lo[e + MEAS_AGE], hi[e + MEAS_AGE]))
 
 
+def camera_cols(xp, p, bore, gim, lo, hi) -> tuple:
+    """The camera's entries (from ``p.cam_obs`` on) in column form, clipped: the gimbal's
+    ``(pan, tilt, pan rate, tilt rate)``, or the body camera's boresight and a 0.0 (not an
+    entry: the body camera has three)."""
+    e = p.cam_obs
+    if p.cam_gimbal:
+        return (xp.clip(gim[0], lo[e], hi[e]), xp.clip(gim[1], lo[e + 1], hi[e + 1]),
+                xp.clip(gim[2], lo[e + 2], hi[e + 2]), xp.clip(gim[3], lo[e + 3], hi[e + 3]))
+    return (xp.clip(bore[0], lo[e], hi[e]), xp.clip(bore[1], lo[e + 1], hi[e + 1]),
+            xp.clip(bore[2], lo[e + 2], hi[e + 2]), 0.0)
+
+
 # --------------------------------------------------------------------------- info
 #: The float info entries, ``(key, width)``: width 0 is a scalar; ``reward_terms`` is a dict
 #: of the terms in ``reward.TERMS`` order, ``reward`` is not a key of the info dict.
 INFO_FLOAT = (("chaser_pos", 3), ("chaser_vel", 3), ("prey_pos", 2), ("prey_vel", 2), ("waypoint", 3),
-              ("fov_radius", 0), ("distance", 0), ("time", 0), ("reward_terms", 4), ("reward", 0))
+              ("fov_radius", 0), ("distance", 0), ("time", 0), ("reward_terms", 4), ("reward", 0),
+              ("camera_dir", 3))
 #: The bool info entries (``terminated`` and ``truncated`` are returned, not info keys).
-INFO_BOOL = ("in_fov", "measurement_valid", "terminated", "truncated")
+INFO_BOOL = ("in_fov", "measurement_valid", "line_of_sight_clear", "visible", "terminated", "truncated")
+#: The bool entries that are info keys.
+INFO_BOOL_KEYS = INFO_BOOL[:-2]
 
 
 def _offsets() -> dict[str, int]:
@@ -133,7 +187,7 @@ def info_dict(fout, bout, terms: tuple[str, ...]) -> dict:
             info[name] = {term: fout[:, k + q] for q, term in enumerate(terms)}
         elif name != "reward":
             info[name] = fout[:, k] if width == 0 else fout[:, k:k + width]
-    for name in INFO_BOOL[:2]:
+    for name in INFO_BOOL_KEYS:
         info[name] = bout[:, B[name]]
     return info
 
@@ -148,6 +202,6 @@ def info_single(f: list, b: list, terms: tuple[str, ...]) -> dict:
             info[name] = dict(zip(terms, f[k:k + width], strict=True))
         elif name != "reward":
             info[name] = f[k] if width == 0 else np.array(f[k:k + width])
-    for name in INFO_BOOL[:2]:
+    for name in INFO_BOOL_KEYS:
         info[name] = b[B[name]]
     return info

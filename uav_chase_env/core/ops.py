@@ -47,6 +47,12 @@ class _NumpyOps:
         """``(sin x, cos x)``."""
         return np.sin(x), np.cos(x)
 
+    @staticmethod
+    def span(lo, hi):
+        """``(floor(min lo), floor(max hi))`` as Python ints: an integer range covering every
+        column's ``[lo, hi]`` (the loop bounds of a search over grid cells)."""
+        return int(np.floor(np.min(lo))), int(np.floor(np.max(hi)))
+
 
 def _minimum(a, b):
     return b if b < a else a
@@ -67,6 +73,10 @@ def _clip(x, lo, hi):
 
 def _sincos(x):
     return math.sin(x), math.cos(x)
+
+
+def _span(lo, hi):
+    return math.floor(lo), math.floor(hi)
 
 
 def _hypot(a, b):
@@ -92,6 +102,7 @@ class _ScalarOps:
     mod = staticmethod(lambda a, b: a % b)
     to_float = staticmethod(float)
     sincos = staticmethod(_sincos)
+    span = staticmethod(_span)
 
 
 NUMPY = _NumpyOps()

@@ -15,6 +15,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from uav_chase_env.core.buildings import grid_of
+from uav_chase_env.core.observation import N_OWN, SLOT
+
 
 class Params(NamedTuple):
     """Constants of one configuration (SI units; derived in :func:`from_config`)."""
@@ -52,6 +55,23 @@ class Params(NamedTuple):
     w_fov_cost: float
     w_altitude: float
     w_smoothness: float
+    # Camera (core.camera): kind, cone, range, gimbal limits; observation entries it adds.
+    cam_body: bool
+    cam_gimbal: bool
+    cos_half: float  # cos(fov / 2)
+    limited_range: bool
+    range_sq: float  # max_range^2 [m^2]
+    tilt_max: float  # [rad]
+    gimbal_step: float  # largest slew per axis in one step [rad]
+    cam_obs: int  # index of the camera's first observation entry
+    # Buildings (core.buildings): the road grid's blocks, heights per episode.
+    occlusion: bool
+    bld_block: float  # block pitch [m]
+    bld_setback: float  # building setback from the street centre lines [m]
+    bld_rows: int  # rows of blocks (north)
+    bld_cols: int  # columns of blocks (east)
+    bld_h_lo: float  # height range [m]
+    bld_h_hi: float
     # Start state (core.step.start_chaser).
     alt_start: float  # [m]
     init_offset: float  # [m]
@@ -73,6 +93,7 @@ _NUMPY_TYPES = {float: np.float64, int: np.int64, bool: np.bool_}
 def from_config(cfg) -> Params:
     """The constants of ``cfg`` (a :class:`uav_chase_env.config.ChaseConfig`)."""
     w = cfg.reward_weights
+    grid = grid_of(cfg)
     ev = cfg.scenario_options if cfg.scenario == "evasive" else {}
     return Params(
         dt=cfg.dt,
@@ -104,6 +125,21 @@ def from_config(cfg) -> Params:
         w_fov_cost=w["fov_cost"],
         w_altitude=w["altitude"],
         w_smoothness=w["smoothness"],
+        cam_body=cfg.camera == "body",
+        cam_gimbal=cfg.camera == "gimbal",
+        cos_half=math.cos(math.radians(cfg.fov_deg) / 2.0),
+        limited_range=math.isfinite(cfg.max_range),
+        range_sq=cfg.max_range * cfg.max_range if math.isfinite(cfg.max_range) else math.inf,
+        tilt_max=math.radians(cfg.gimbal_tilt_max),
+        gimbal_step=math.radians(cfg.gimbal_rate_max) * cfg.dt,
+        cam_obs=N_OWN + SLOT * cfg.history_len,
+        occlusion=grid.rows * grid.cols > 0,
+        bld_block=grid.block,
+        bld_setback=grid.setback,
+        bld_rows=grid.rows,
+        bld_cols=grid.cols,
+        bld_h_lo=cfg.building_height_range[0],
+        bld_h_hi=cfg.building_height_range[1],
         alt_start=cfg.alt_start,
         init_offset=cfg.init_offset,
         init_heading=math.radians(cfg.init_heading_range),

@@ -118,3 +118,4 @@ class Stream:
     JITTER = 30
     INIT = 40
     WIND = 50
+    BUILDINGS = 60

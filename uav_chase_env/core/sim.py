@@ -11,7 +11,9 @@ runs the same functions compiled. The timeline of a step is in ``core.step``.
 
 Memory. Per sub-env the state holds a ring of ``W`` prey samples (position and velocity) and
 their FOV flags, the route's parameters, the last ``H`` delivered measurements (a ring), one
-block of pre-drawn sensing rows and, with wind, the episode's wind. Sensing rows
+block of pre-drawn sensing rows, the camera's boresight and the gimbal's angles
+(``core.camera``), the episode's building heights (``core.buildings``) and, with wind, the
+episode's wind. Sensing rows
 (``sensing.draw_rows``) and exogenous prey samples (``scenarios.route_block``) are evaluated in
 blocks as the episode reaches them, not all at reset; the evasive prey keeps its whole track.
 """
@@ -24,8 +26,9 @@ from typing import Any
 import numpy as np
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import observation, params, reward, rng, scenarios, sensing
+from uav_chase_env.core import buildings, observation, params, reward, rng, scenarios, sensing
 from uav_chase_env.core import step as model_step
+from uav_chase_env.core.camera import NADIR, sight_cols
 from uav_chase_env.core.chaser import waypoint_to_action_cols
 from uav_chase_env.core.observation import N_INFO_BOOL, N_INFO_FLOAT, B, F
 from uav_chase_env.core.ops import NUMPY, SCALAR
@@ -84,6 +87,14 @@ class Model:
         self.backend = cfg.resolved_backend  # "numba" or "numpy"
         self.numba = self.backend == "numba"
         self.evasive_prm = scenarios.evasive_params(cfg.scenario_options) if self.evasive else ()
+        # The camera: action entries (3, or 5 with the gimbal's set point) and observation
+        # entries of its state (core.observation.CAMERA_NAMES).
+        self.gimbal = cfg.camera == "gimbal"
+        self.act_dim = 5 if self.gimbal else 3
+        self.n_cam = len(observation.camera_names(cfg.camera))
+        # Buildings: footprints fixed by the config, heights drawn per episode.
+        self.footprints = buildings.footprints(buildings.grid_of(cfg))
+        self.n_boxes = self.footprints.shape[0]
 
 
 class ChaseState:
@@ -140,6 +151,11 @@ class ChaseState:
         self.waypoint = np.zeros((n, 3))
         self.oov = np.zeros(n, dtype=np.int64)
         self.weave = np.zeros((n, 2))
+        # The camera's world-frame unit boresight after the last step, the gimbal's state
+        # (pan, tilt [rad], their rates [rad/s]) and the episode's building heights [m].
+        self.camera_dir = np.tile(NADIR, (n, 1))
+        self.gimbal = np.zeros((n, 4))
+        self.heights = np.zeros((n, m.n_boxes))
         self.wind = np.zeros((n, m.K + 1, 2)) if m.wind_on else None
         self.ar = np.arange(n)
         # The compiled backend writes observations as it steps (core.numba_kernels.sim).
@@ -246,11 +262,18 @@ def reset(
     state.fw_trig[idx] = np.stack([ch, sh], -1)
     state.chaser_vel[idx] = np.stack([vx, vy, np.zeros(k)], -1)
 
+    # Camera at rest (steady flight, gimbal at nadir) and the episode's buildings.
+    state.camera_dir[idx] = NADIR
+    state.gimbal[idx] = 0.0
+    if m.n_boxes:
+        state.heights[idx] = buildings.height_cols(p, rng.uniform(keys, Stream.BUILDINGS, (m.n_boxes,)))
+
     # FOV history: the pre-roll counts as in view (the track is handed over established).
     state.in_fov_hist[idx] = True
-    d, r, inside = reward.fov_cols(NUMPY, cx, cy, cpos[:, 2], p0[:, 0], p0[:, 1], p.tan)
-    state.in_fov_hist[idx, m.P % state.W] = inside
-    state.oov[idx] = np.where(inside, 0, 1)
+    _, _, _, _, visible = sight_cols(NUMPY, p, NADIR, cx, cy, cpos[:, 2], p0[:, 0], p0[:, 1],
+                                     state.heights[idx].T)
+    state.in_fov_hist[idx, m.P % state.W] = visible
+    state.oov[idx] = np.where(visible, 0, 1)
 
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
     pre, carry = sensing.draw_rows(m.plan, keys, np.zeros(k, dtype=np.int64), m.H,
@@ -423,6 +446,10 @@ def observe(state: ChaseState, model: Model, out: np.ndarray | None = None) -> n
     view = observation.slot_view(out, m.H)  # (N, H, 6)
     for q, col in enumerate(slots):
         view[..., q] = col.T
+    if m.n_cam:
+        cam = observation.camera_cols(NUMPY, p, state.camera_dir.T, state.gimbal.T, lo, hi)
+        for q in range(m.n_cam):
+            out[:, p.cam_obs + q] = cam[q]
     return out
 
 
@@ -437,19 +464,23 @@ def _observe_one(state: ChaseState, m: Model) -> np.ndarray:
     window = state.ring[state.head : state.head + m.H, :, 0].tolist()  # newest first
     for i, (mx, my, mvx, mvy, valid, age) in enumerate(window):
         vals += observation.slot_cols(SCALAR, p, mx, my, mvx, mvy, valid, age, cx, cy, i, lo, hi)
+    if m.n_cam:
+        vals += observation.camera_cols(SCALAR, p, state.camera_dir[0].tolist(), state.gimbal[0].tolist(),
+                                        lo, hi)[:m.n_cam]
     return np.array(vals, dtype=np.float32)[None]
 
 
 # --------------------------------------------------------------------------- step
-def check_action(action: Any, n: int, batched: bool, compiled: bool = False) -> np.ndarray:
-    """Validate an action (``(3,)`` or ``(N, 3)``) before any state changes; clip to [-1, 1].
+def check_action(action: Any, n: int, batched: bool, compiled: bool = False, dim: int = 3) -> np.ndarray:
+    """Validate an action (``(dim,)`` or ``(N, dim)``) before any state changes; clip to [-1, 1].
 
-    ``compiled``: check and clip a float batch in one compiled pass (the numba backend)."""
-    if compiled and batched and isinstance(action, np.ndarray) and action.shape == (n, 3) \
+    ``compiled``: check and clip a float batch in one compiled pass (the numba backend).
+    ``dim``: entries per action (``Model.act_dim``: 3, or 5 with the gimbal camera)."""
+    if compiled and batched and isinstance(action, np.ndarray) and action.shape == (n, dim) \
             and action.dtype in (np.float32, np.float64):
         return _compiled().clip_actions(action)
     a = _real_array(action).astype(np.float64, copy=False)
-    want = (n, 3) if batched else (3,)
+    want = (n, dim) if batched else (dim,)
     if a.shape != want:
         raise ValueError(f"action has shape {a.shape}, expected {want}")
     # A few entries: Python's isfinite on a list beats two NumPy calls.
@@ -457,7 +488,7 @@ def check_action(action: Any, n: int, batched: bool, compiled: bool = False) -> 
     if not finite:
         raise ValueError("action contains NaN or inf")
     a = np.minimum(np.maximum(a, -1.0), 1.0)
-    return a.reshape(n, 3)
+    return a.reshape(n, dim)
 
 
 def _real_array(action: Any) -> np.ndarray:
@@ -480,11 +511,11 @@ def _real_array(action: Any) -> np.ndarray:
     return a
 
 
-def check_action_single(action: Any) -> list[float]:
-    """:func:`check_action` for a single ``(3,)`` action, returned as three Python floats."""
+def check_action_single(action: Any, dim: int = 3) -> list[float]:
+    """:func:`check_action` for a single ``(dim,)`` action, returned as ``dim`` Python floats."""
     a = _real_array(action)
-    if a.shape != (3,):
-        raise ValueError(f"action has shape {a.shape}, expected (3,)")
+    if a.shape != (dim,):
+        raise ValueError(f"action has shape {a.shape}, expected ({dim},)")
     vals = a.tolist()
     if not all(map(math.isfinite, vals)):
         raise ValueError("action contains NaN or inf")
@@ -494,7 +525,7 @@ def check_action_single(action: Any) -> list[float]:
 def step(
     state: ChaseState, model: Model, action: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-    """Advance all N sub-envs by one step with a validated, clipped ``(N, 3)`` action.
+    """Advance all N sub-envs by one step with a validated, clipped ``(N, act_dim)`` action.
 
     Returns:
         reward ``(N,)``, terminated ``(N,)``, truncated ``(N,)`` and the info arrays.
@@ -514,8 +545,11 @@ def step(
         prey_now = prey_next = state.prey[ar, (i_now + 1) % state.W].T
     fw = (state.fw_speed, state.fw_heading, state.fw_trig[:, 0], state.fw_trig[:, 1])
     wind = state.wind[ar, t].T if m.wind_on else None
-    o = model_step.advance(NUMPY, p, t, state.ep_len, action.T, state.last_action.T, state.chaser_pos.T,
-                           state.chaser_vel.T, fw, prey_now, prey_next, state.weave.T, wind, state.oov)
+    cols = action.T
+    aim = cols[3:5] if m.gimbal else (0.0, 0.0)
+    o = model_step.advance(NUMPY, p, t, state.ep_len, cols[:3], state.last_action.T, state.chaser_pos.T,
+                           state.chaser_vel.T, fw, prey_now, prey_next, state.weave.T, wind, state.oov,
+                           state.gimbal.T, aim, state.heights.T)
     state.waypoint = np.stack(o.wp, -1)
     state.chaser_pos = np.stack(o.pos, -1)
     state.chaser_vel = np.stack(o.vel, -1)
@@ -526,28 +560,41 @@ def step(
     if m.evasive:
         state.prey[ar, i_new] = np.stack(o.prey, -1)
     t += 1
-    state.in_fov_hist[ar, i_new % state.W] = o.inside
-    state.last_action = action
+    state.in_fov_hist[ar, i_new % state.W] = o.visible
+    state.last_action = action[:, :3]
     state.oov = o.oov
+    _store_camera(state, m, o.bore, o.gim)
     valid = _deliver(state, m, t)
     fout = np.empty((state.n, N_INFO_FLOAT))
     bout = np.empty((state.n, N_INFO_BOOL), dtype=bool)
     _info_columns(fout, bout, o.pos, o.vel, o.prey, o.wp, o.r, o.d, t * m.dt, o.terms, o.reward, o.inside,
-                  valid, o.terminated, o.truncated)
+                  valid, o.terminated, o.truncated, state.camera_dir.T, o.clear, o.visible)
     return (fout[:, F["reward"]], bout[:, B["terminated"]], bout[:, B["truncated"]],
             observation.info_dict(fout, bout, reward.TERMS))
 
 
-def _info_columns(fout, bout, pos, vel, prey, wp, r, d, time, terms, rew, inside, valid, term, trunc) -> None:
+def _store_camera(state: ChaseState, m: Model, bore: tuple, gim: tuple) -> None:
+    """Keep a step's boresight and gimbal state (the nadir boresight never moves)."""
+    if m.cfg.camera != "nadir":
+        for q in range(3):
+            state.camera_dir[:, q] = bore[q]
+    if m.gimbal:
+        for q in range(4):
+            state.gimbal[:, q] = gim[q]
+
+
+def _info_columns(fout, bout, pos, vel, prey, wp, r, d, time, terms, rew, inside, valid, term, trunc, bore,
+                  clear, visible) -> None:
     """Write a step's (or reset's) columns into the info blocks (``observation.INFO_FLOAT``)."""
     for name, cols in (("chaser_pos", pos), ("chaser_vel", vel), ("prey_pos", prey[:2]),
-                       ("prey_vel", prey[2:]), ("waypoint", wp), ("reward_terms", terms)):
+                       ("prey_vel", prey[2:]), ("waypoint", wp), ("reward_terms", terms),
+                       ("camera_dir", bore)):
         for q, col in enumerate(cols):
             fout[:, F[name] + q] = col
     for name, col in (("fov_radius", r), ("distance", d), ("time", time), ("reward", rew)):
         fout[:, F[name]] = col
-    for name, col in (("in_fov", inside), ("measurement_valid", valid), ("terminated", term),
-                      ("truncated", trunc)):
+    for name, col in (("in_fov", inside), ("measurement_valid", valid), ("line_of_sight_clear", clear),
+                      ("visible", visible), ("terminated", term), ("truncated", trunc)):
         bout[:, B[name]] = col
 
 
@@ -595,9 +642,12 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
         prey_now = prey_next = state.prey[0, (i_now + 1) % state.W].tolist()
     fw = (float(state.fw_speed[0]), float(state.fw_heading[0]), *state.fw_trig[0].tolist())
     wind = state.wind[0, t].tolist() if m.wind_on else None
-    o = model_step.advance(SCALAR, p, t, int(state.ep_len[0]), action, state.last_action[0].tolist(),
+    aim = action[3:5] if m.gimbal else (0.0, 0.0)
+    heights = state.heights[0].tolist() if m.n_boxes else ()
+    o = model_step.advance(SCALAR, p, t, int(state.ep_len[0]), action[:3], state.last_action[0].tolist(),
                            state.chaser_pos[0].tolist(), state.chaser_vel[0].tolist(), fw, prey_now,
-                           prey_next, state.weave[0].tolist(), wind, int(state.oov[0]))
+                           prey_next, state.weave[0].tolist(), wind, int(state.oov[0]),
+                           state.gimbal[0].tolist() if m.gimbal else (0.0, 0.0, 0.0, 0.0), aim, heights)
     state.waypoint[0] = o.wp
     state.chaser_pos[0] = o.pos
     state.chaser_vel[0] = o.vel
@@ -608,16 +658,20 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
     if m.evasive:
         state.prey[0, i_new] = o.prey
     state.t[0] = t
-    state.in_fov_hist[0, i_new % state.W] = o.inside
-    state.last_action[0] = action
+    state.in_fov_hist[0, i_new % state.W] = o.visible
+    state.last_action[0] = action[:3]
     state.oov[0] = o.oov
+    if m.cfg.camera != "nadir":
+        state.camera_dir[0] = o.bore
+    if m.gimbal:
+        state.gimbal[0] = o.gim
     valid = _deliver_single(state, m, t)
     f = [0.0] * N_INFO_FLOAT
     for name, cols in (("chaser_pos", o.pos), ("chaser_vel", o.vel), ("prey_pos", o.prey),
-                       ("waypoint", o.wp), ("reward_terms", o.terms)):
+                       ("waypoint", o.wp), ("reward_terms", o.terms), ("camera_dir", o.bore)):
         f[F[name] : F[name] + len(cols)] = cols  # prey_pos and prey_vel are adjacent
     f[F["fov_radius"]], f[F["distance"]], f[F["time"]] = o.r, o.d, t * m.dt
-    b = [o.inside, valid]
+    b = [o.inside, valid, bool(o.clear), o.visible]
     return o.reward, o.terminated, o.truncated, observation.info_single(f, b, reward.TERMS)
 
 
@@ -648,11 +702,13 @@ def reset_info(state: ChaseState, model: Model, idx: np.ndarray | None = None) -
     ar = state.ar if idx is None else idx
     prey = state.prey[ar, (m.P + state.t[ar]) % state.W].T
     cpos = state.chaser_pos[ar].T
-    d, r, inside = reward.fov_cols(NUMPY, cpos[0], cpos[1], cpos[2], prey[0], prey[1], m.params.tan)
+    bore = state.camera_dir[ar].T
+    d, r, inside, clear, visible = sight_cols(NUMPY, m.params, bore, cpos[0], cpos[1], cpos[2], prey[0],
+                                              prey[1], state.heights[ar].T)
     fout = np.empty((len(ar), N_INFO_FLOAT))
     bout = np.empty((len(ar), N_INFO_BOOL), dtype=bool)
     zeros = (0.0,) * len(reward.TERMS)
     valid = state.ring[state.head, observation.MEAS_VALID, ar] > 0
     _info_columns(fout, bout, cpos, state.chaser_vel[ar].T, prey, state.waypoint[ar].T, r, d,
-                  state.t[ar] * m.dt, zeros, 0.0, inside, valid, False, False)
+                  state.t[ar] * m.dt, zeros, 0.0, inside, valid, False, False, bore, clear, visible)
     return observation.info_dict(fout, bout, reward.TERMS)

@@ -12,7 +12,8 @@ Timeline of one sub-env (``t`` counts steps since reset). The prey track is inde
 ``P`` samples before t = 0 (sample ``P + t`` is time t), so the first observation already
 holds H delayed measurements. Within a step: the action becomes a waypoint, the prey moves
 (the evasive prey reacts to the chaser's current position), the chaser moves, ``t``
-advances, the FOV is evaluated on the new true state, the measurement of step ``t`` is
+advances, the camera turns (``core.camera``), what it sees is evaluated on the new true state
+(its cone and, with buildings, the line of sight: "visible"), the measurement of step ``t`` is
 delivered (captured at step ``t - n - jitter``), and the reward and episode end follow.
 """
 
@@ -21,13 +22,14 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from uav_chase_env.core.camera import look_cols, sight_cols
 from uav_chase_env.core.chaser import (
     action_to_waypoint_cols,
     fixed_wing_cols,
     fixed_wing_velocity_cols,
     hover_cols,
 )
-from uav_chase_env.core.reward import combine_values, fov_cols, term_values_cols
+from uav_chase_env.core.reward import combine_values, term_values_cols
 from uav_chase_env.core.scenarios import evasive_prey_cols
 
 _TWO_PI = 2.0 * math.pi
@@ -43,8 +45,12 @@ class Advance(NamedTuple):
     fw: tuple  # fixed wing (airspeed [m/s], heading [rad], cos, sin of the heading)
     prey: tuple  # prey (x, y, vx, vy) after the step [m, m/s]
     d: object  # planar chaser-prey distance [m]
-    r: object  # footprint radius [m]
-    inside: object  # prey inside the camera footprint
+    r: object  # footprint radius [m] (for a tilted camera: the cone's radius at the prey)
+    inside: object  # prey inside the camera's cone
+    bore: tuple  # the camera's world-frame unit boresight after the step
+    gim: tuple  # the gimbal's (pan, tilt, pan rate, tilt rate) after the step [rad, rad/s]
+    clear: object  # no building between the camera and the prey
+    visible: object  # inside and clear: what gates measurements, the reward and the loss rule
     terms: tuple  # raw reward terms in ``reward.TERMS`` order
     reward: object
     oov: object  # consecutive out-of-view steps
@@ -52,8 +58,9 @@ class Advance(NamedTuple):
     truncated: object
 
 
-def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, weave, wind, oov) -> Advance:
-    """One step of the chase: physics, FOV, reward and episode end.
+def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, weave, wind, oov, gim, aim,
+            heights) -> Advance:
+    """One step of the chase: physics, camera, FOV and line of sight, reward and episode end.
 
     Args:
         xp: the column namespace (``core.ops.NUMPY``, ``core.ops.SCALAR`` or the compiled one).
@@ -68,7 +75,11 @@ def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, we
             for the evasive prey, which is integrated here).
         weave: ``(frequency, phase)`` of the evasive prey; ``wind``: ``(wx, wy)`` [m/s] (read
             only if ``p.wind_on``).
-        oov: consecutive out-of-view steps so far.
+        oov: consecutive out-of-view (not visible) steps so far.
+        gim: the gimbal's ``(pan, tilt, pan rate, tilt rate)`` (read with ``camera="gimbal"``).
+        aim: the action's pointing entries ``(a3, a4)`` (read with ``camera="gimbal"``).
+        heights: the episode's building heights, ``heights[k]`` those of box ``k`` (read with
+            buildings).
     """
     cx, cy, cz = cpos
     wp = action_to_waypoint_cols(p, a[0], a[1], a[2], cx, cy)
@@ -97,12 +108,14 @@ def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, we
         pos = (npx, npy, npz)
         vel = (nvx, nvy, nvz)
     t = t + 1
-    d, r, inside = fov_cols(xp, pos[0], pos[1], pos[2], prey_next[0], prey_next[1], p.tan)
-    terms = term_values_cols(xp, d, r, inside, pos[2], a, last_a, p.alt_min, p.alt_band)
+    bore, gim = look_cols(xp, p, cvel, vel, pos[2], gim, aim)
+    d, r, inside, clear, visible = sight_cols(xp, p, bore, pos[0], pos[1], pos[2], prey_next[0],
+                                              prey_next[1], heights)
+    terms = term_values_cols(xp, d, r, visible, pos[2], a, last_a, p.alt_min, p.alt_band)
     rew = combine_values(terms, (p.w_in_view, p.w_fov_cost, p.w_altitude, p.w_smoothness))
-    oov = xp.where(inside, 0, oov + 1)
-    return Advance(t, wp, pos, vel, fw, prey_next, d, r, inside, terms, rew, oov, oov >= p.n_lost,
-                   t >= ep_len)
+    oov = xp.where(visible, 0, oov + 1)
+    return Advance(t, wp, pos, vel, fw, prey_next, d, r, inside, bore, gim, clear, visible, terms, rew, oov,
+                   oov >= p.n_lost, t >= ep_len)
 
 
 def start_chaser(xp, p, u0, u1, u2, u3, p0x, p0y, vpx, vpy):

@@ -146,7 +146,7 @@ class UAVChaseEnv(gym.Env):
         self._zero = np.zeros(1, dtype=np.int64)
         low, high = self._model.obs_low, self._model.obs_high
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self._model.act_dim,), dtype=np.float32)
         self._base_key: np.uint64 | None = None
         self._episode = 0
         self._track = config.prey_trajectory
@@ -177,7 +177,7 @@ class UAVChaseEnv(gym.Env):
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
-        a = sim.check_action_single(action)
+        a = sim.check_action_single(action, self._model.act_dim)
         rew, terminated, truncated, info = sim.step_single(self._state, self._model, a)
         self._needs_reset = terminated or truncated
         obs = sim.observe(self._state, self._model)[0]
@@ -208,8 +208,8 @@ class UAVChaseEnv(gym.Env):
     # ------------------------------------------------------------------ waypoints
     def action_to_waypoint(self, action) -> np.ndarray:
         """World waypoint ``(3,)`` [m] that ``action`` commands from the current state."""
-        a = sim.check_action(action, 1, batched=False)
-        return chaser.action_to_waypoint(a, self._state.chaser_pos[:, :2], self._model.params)[0]
+        a = sim.check_action(action, 1, batched=False, dim=self._model.act_dim)
+        return chaser.action_to_waypoint(a[:, :3], self._state.chaser_pos[:, :2], self._model.params)[0]
 
     def waypoint_to_action(self, waypoint_xyz, origin=None) -> np.ndarray:
         """Action ``(3,)`` float32 that commands world waypoint ``waypoint_xyz`` [m].
@@ -243,6 +243,14 @@ class UAVChaseEnv(gym.Env):
         """The (N = 1) simulator state; read-only use, for tools such as the renderer."""
         return self._state
 
+    @property
+    def buildings(self) -> np.ndarray:
+        """The episode's buildings ``(K, 5)`` ``[x_min, y_min, x_max, y_max, height]`` [m] (K = 0
+        without ``occlusion`` or outside the road grid)."""
+        from uav_chase_env.core.buildings import boxes
+
+        return boxes(self._model.footprints, self._state.heights[0])
+
     def prey_track(self) -> np.ndarray:
         """The prey's planar positions over this episode ``(K+1, 2)`` (ground truth)."""
         m = self._model
@@ -256,7 +264,7 @@ class UAVChaseEnv(gym.Env):
         *relative to the chaser*, ``(2,)`` or ``(k, 2)``, or ``None``; it is drawn in world
         coordinates (chaser planar position added). Non-finite rows are dropped.
         """
-        from uav_chase_env.rendering.frame import world_prediction
+        from uav_chase_env.rendering.frame import camera_frame, world_prediction
 
         s, m = self._state, self._model
         step = int(s.t[0])
@@ -276,6 +284,7 @@ class UAVChaseEnv(gym.Env):
             "in_fov": bool(s.in_fov_hist[0, i % s.W]),
             "waypoint": s.waypoint[0].copy(),
             "prediction": world_prediction(getattr(self, "policy_prediction", None), s.chaser_pos[0]),
+            **camera_frame(s, m, 0),
         }
 
     # ------------------------------------------------------------------ copying
@@ -307,4 +316,7 @@ def _scalar_info(info: dict[str, Any]) -> dict[str, Any]:
         "waypoint": info["waypoint"][0].copy(),
         "time": float(info["time"][0]),
         "reward_terms": {k: float(v[0]) for k, v in info["reward_terms"].items()},
+        "camera_dir": info["camera_dir"][0].copy(),
+        "line_of_sight_clear": bool(info["line_of_sight_clear"][0]),
+        "visible": bool(info["visible"][0]),
     }

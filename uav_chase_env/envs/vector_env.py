@@ -82,7 +82,7 @@ class UAVChaseVectorEnv(VectorEnv):
         self._state = sim.ChaseState(self._model, self.num_envs)
         m = self._model
         self.single_observation_space = spaces.Box(m.obs_low, m.obs_high, dtype=np.float32)
-        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(m.act_dim,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._base_keys: np.ndarray | None = None
@@ -151,7 +151,8 @@ class UAVChaseVectorEnv(VectorEnv):
     def step(self, actions):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = sim.check_action(actions, self.num_envs, batched=True, compiled=self._model.numba)
+        a = sim.check_action(actions, self.num_envs, batched=True, compiled=self._model.numba,
+                             dim=self._model.act_dim)
         st, m = self._state, self._model
         if self.autoreset_mode == AutoresetMode.DISABLED and (st.t >= st.ep_len).any():
             bad = np.flatnonzero(st.t >= st.ep_len).tolist()
@@ -215,8 +216,8 @@ class UAVChaseVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ waypoints
     def action_to_waypoint(self, actions) -> np.ndarray:
         """World waypoints ``(N, 3)`` that ``actions`` ``(N, 3)`` command now."""
-        a = sim.check_action(actions, self.num_envs, batched=True)
-        return chaser.action_to_waypoint(a, self._state.chaser_pos[:, :2], self._model.params)
+        a = sim.check_action(actions, self.num_envs, batched=True, dim=self._model.act_dim)
+        return chaser.action_to_waypoint(a[:, :3], self._state.chaser_pos[:, :2], self._model.params)
 
     def waypoint_to_action(self, waypoints, origin=None) -> np.ndarray:
         """Actions ``(N, 3)`` float32 commanding world waypoints ``(N, 3)`` (see the single env)."""
@@ -238,6 +239,13 @@ class UAVChaseVectorEnv(VectorEnv):
         return self._model
 
     @property
+    def buildings(self) -> np.ndarray:
+        """The sub-envs' buildings ``(N, K, 5)`` ``[x_min, y_min, x_max, y_max, height]`` [m]."""
+        from uav_chase_env.core.buildings import boxes
+
+        return boxes(self._model.footprints, self._state.heights)
+
+    @property
     def state(self) -> sim.ChaseState:
         return self._state
 
@@ -252,7 +260,7 @@ class UAVChaseVectorEnv(VectorEnv):
         if not self._started:
             raise RuntimeError("call reset() before render()")
         from uav_chase_env.core import observation
-        from uav_chase_env.rendering.frame import world_prediction
+        from uav_chase_env.rendering.frame import camera_frame, world_prediction
 
         if self._renderer is None:
             from uav_chase_env.rendering import ChaseRenderer
@@ -281,6 +289,7 @@ class UAVChaseVectorEnv(VectorEnv):
             "in_fov": bool(s.in_fov_hist[0, i % s.W]),
             "waypoint": s.waypoint[0].copy(),
             "prediction": world_prediction(pred, s.chaser_pos[0]),
+            **camera_frame(s, m, 0),
         })
 
     def close_extras(self, **kwargs: Any) -> None:

@@ -15,6 +15,11 @@ A frame describes one step of sub-env 0, every position in world metres:
 | ``in_fov`` | whether the prey is inside the footprint |
 | ``waypoint`` | ``(3,)`` the commanded waypoint |
 | ``prediction`` | ``(k, 2)`` the policy's predicted prey position(s) or ``None`` |
+| ``camera_dir`` | ``(3,)`` the camera's world-frame unit boresight |
+| ``fov_deg`` | the camera's full cone angle [deg] |
+| ``visible`` | whether the prey is in the cone and in line of sight |
+| ``line_of_sight_clear`` | whether no building stands between the camera and the prey |
+| ``buildings`` | ``(K, 5)`` boxes ``[x_min, y_min, x_max, y_max, height]`` [m] |
 
 Only ``chaser_pos``, ``prey_pos``, ``fov_radius`` and ``in_fov`` are required by
 :class:`~uav_chase_env.rendering.ChaseRenderer`; the others are drawn when present.
@@ -27,6 +32,28 @@ from typing import Any
 import numpy as np
 
 REQUIRED_KEYS = ("chaser_pos", "prey_pos", "fov_radius", "in_fov")
+
+
+def camera_frame(state, model, i: int) -> dict[str, Any]:
+    """The camera's frame entries of sub-env ``i`` of a simulator state (``core.sim``).
+
+    ``in_fov`` is the cone test alone (the FOV ring of the state records visibility)."""
+    from uav_chase_env.core import buildings
+    from uav_chase_env.core.camera import sight_cols
+    from uav_chase_env.core.ops import SCALAR
+
+    px, py = state.prey[i, (model.P + int(state.t[i])) % state.W, :2].tolist()
+    cx, cy, cz = state.chaser_pos[i].tolist()
+    _, _, inside, clear, visible = sight_cols(SCALAR, model.params, state.camera_dir[i].tolist(), cx, cy, cz,
+                                              px, py, state.heights[i].tolist())
+    return {
+        "camera_dir": state.camera_dir[i].copy(),
+        "fov_deg": model.cfg.fov_deg,
+        "in_fov": bool(inside),
+        "visible": bool(visible),
+        "line_of_sight_clear": bool(clear),
+        "buildings": buildings.boxes(model.footprints, state.heights[i]),
+    }
 
 
 def world_prediction(relative: Any, chaser_pos: np.ndarray) -> np.ndarray | None:

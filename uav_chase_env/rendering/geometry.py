@@ -12,10 +12,13 @@ from typing import Any
 
 import numpy as np
 
+from uav_chase_env.core.buildings import BUILDING_SETBACK, block_footprints, grid_setback
+
+__all__ = ["BUILDING_SETBACK", "ROAD_HALF_WIDTH", "RoadGrid", "View", "footprint_polygon", "grid_lines",
+           "nice_length"]
+
 #: Half the drawn width of a street [m] (a two-lane road).
 ROAD_HALF_WIDTH = 4.0
-#: Distance from a street's centre line to the buildings of a block [m].
-BUILDING_SETBACK = 9.0
 
 
 @dataclass(frozen=True)
@@ -109,11 +112,13 @@ class RoadGrid:
 
     block: float
     n_rows: int
+    setback: float = BUILDING_SETBACK
 
     @classmethod
     def from_options(cls, options: Mapping[str, Any]) -> RoadGrid:
-        """The grid of validated ``scenario_options`` of the ``paper`` scenario."""
-        return cls(float(options["block"]), int(options["n_rows"]))
+        """The grid of validated ``scenario_options`` of the ``paper`` scenario (its buildings
+        where ``core.buildings`` puts them)."""
+        return cls(float(options["block"]), int(options["n_rows"]), grid_setback(options))
 
     @property
     def top(self) -> float:
@@ -144,16 +149,42 @@ class RoadGrid:
     def blocks(self, bounds: tuple[float, float, float, float]) -> list[tuple[float, float, float, float]]:
         """Building footprints ``(x0, y0, x1, y1)`` between the streets, overlapping ``bounds``."""
         bx0, by0, bx1, by1 = bounds
-        s = BUILDING_SETBACK
-        out: list[tuple[float, float, float, float]] = []
-        if self.block <= 2 * s:
-            return out
-        j0 = max(0, math.floor(bx0 / self.block))
-        j1 = math.floor(bx1 / self.block)
-        i0 = max(0, math.floor(by0 / self.block))
-        i1 = min(self.n_rows - 2, math.floor(by1 / self.block))
-        for i in range(i0, i1 + 1):
-            for j in range(j0, j1 + 1):
-                out.append((j * self.block + s, i * self.block + s,
-                            (j + 1) * self.block - s, (i + 1) * self.block - s))
-        return out
+        fp = block_footprints(self.block, self.n_rows, self.setback, math.floor(bx0 / self.block),
+                              math.floor(bx1 / self.block), math.floor(by0 / self.block),
+                              math.floor(by1 / self.block))
+        return [tuple(row) for row in fp.tolist()]
+
+
+def footprint_polygon(camera_pos: np.ndarray, boresight: np.ndarray, fov_deg: float, far: float,
+                      n: int = 96) -> np.ndarray:
+    """The ground footprint of a camera cone as a polygon ``(n, 2)`` [m].
+
+    The cone's rim rays ``cos(a) b + sin(a) (cos(phi) e1 + sin(phi) e2)`` (``a = fov / 2``,
+    ``e1, e2`` orthonormal to the boresight ``b``) meet the ground on the cone's conic: a circle
+    for a nadir camera, an ellipse when tilted, an open parabola/hyperbola once the rim reaches
+    the horizon. Rays that meet the ground farther than ``far`` metres from the point beneath
+    the camera, or never, are clipped to ``far`` along their ground direction, which closes the
+    open conics.
+
+    Args:
+        camera_pos: ``(3,)`` camera position [m] (altitude > 0).
+        boresight: ``(3,)`` unit boresight.
+        fov_deg: full cone angle [deg].
+        far: clipping distance [m].
+        n: polygon vertices.
+    """
+    c = np.asarray(camera_pos, dtype=np.float64)
+    b = np.asarray(boresight, dtype=np.float64)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(b[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(b, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(b, e1)
+    half = math.radians(fov_deg) / 2.0
+    phi = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    rays = (math.cos(half) * b[None] + math.sin(half) * (np.cos(phi)[:, None] * e1[None]
+                                                        + np.sin(phi)[:, None] * e2[None]))
+    down = -rays[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        reach = np.where(down > 0, c[2] / down * np.hypot(rays[:, 0], rays[:, 1]), np.inf)
+    horiz = rays[:, :2] / np.maximum(np.hypot(rays[:, 0], rays[:, 1]), 1e-12)[:, None]
+    return c[None, :2] + horiz * np.minimum(reach, far)[:, None]

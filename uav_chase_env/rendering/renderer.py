@@ -16,7 +16,14 @@ import numpy as np
 from uav_chase_env.config import ChaseConfig
 from uav_chase_env.rendering._pygame import import_pygame
 from uav_chase_env.rendering.frame import check_frame
-from uav_chase_env.rendering.geometry import ROAD_HALF_WIDTH, RoadGrid, View, grid_lines, nice_length
+from uav_chase_env.rendering.geometry import (
+    ROAD_HALF_WIDTH,
+    RoadGrid,
+    View,
+    footprint_polygon,
+    grid_lines,
+    nice_length,
+)
 
 RENDER_MODES = ("rgb_array", "human")
 
@@ -27,6 +34,10 @@ GRID_MINOR = (212, 218, 208)
 GRID_MAJOR = (190, 197, 186)
 BUILDING = (208, 199, 184)
 BUILDING_EDGE = (186, 176, 160)
+#: Real buildings (``occlusion=True``) are shaded from LOW_BUILDING to TALL_BUILDING by height.
+LOW_BUILDING = (200, 190, 172)
+TALL_BUILDING = (104, 92, 80)
+BLOCKED_SIGHT = (210, 40, 40)
 ROAD = (160, 160, 158)
 ROAD_LINE = (236, 236, 230)
 PREY = (15, 15, 15)
@@ -183,16 +194,28 @@ class ChaseRenderer:
     def _draw_scene(self, canvas, view: View, f: dict[str, Any], chaser: np.ndarray, prey: np.ndarray,
                     prey_segments: list[np.ndarray]) -> None:
         pg, s = self._pg, self.ss
-        self._draw_ground(canvas, view)
+        self._draw_ground(canvas, view, f.get("buildings"))
 
         # Camera footprint (translucent fill, solid rim) under everything that moves. The
         # translucent layer only covers the disc's bounding box: a full-canvas alpha blit would
         # cost more than the rest of the frame.
         colour = IN_VIEW if f["in_fov"] else OUT_OF_VIEW
         centre = view.to_px(chaser[:2])
-        r_px = max(1.0, float(f["fov_radius"]) * view.px_per_m)
-        self._translucent_disc(canvas, centre, r_px, colour)
-        pg.draw.circle(canvas, colour, centre, r_px, max(1, 2 * s))
+        bore = f.get("camera_dir")
+        if bore is not None and tuple(np.asarray(bore, dtype=np.float64)) != (0.0, 0.0, -1.0):
+            # A tilted cone: its true ground conic, clipped a view's diagonal away.
+            x0, y0, x1, y1 = view.bounds
+            far = math.hypot(x1 - x0, y1 - y0)
+            poly = view.to_px(footprint_polygon(chaser, bore, float(f.get("fov_deg", self.config.fov_deg)),
+                                                far))
+            self._translucent_polygon(canvas, poly, colour)
+            pg.draw.polygon(canvas, colour, poly, max(1, 2 * s))
+        else:
+            r_px = max(1.0, float(f["fov_radius"]) * view.px_per_m)
+            self._translucent_disc(canvas, centre, r_px, colour)
+            pg.draw.circle(canvas, colour, centre, r_px, max(1, 2 * s))
+        if f.get("line_of_sight_clear") is False:  # a building hides the prey: the blocked ray
+            pg.draw.line(canvas, BLOCKED_SIGHT, centre, view.to_px(prey), max(1, s))
 
         # Trails: the prey's true path so far (thick black, as in the paper's figures), the
         # chaser's (thin blue).
@@ -246,7 +269,32 @@ class ChaseRenderer:
         pg.draw.circle(layer, (*colour, alpha), (centre[0] - x0, centre[1] - y0), r)
         surf.blit(layer, (x0, y0))
 
-    def _draw_ground(self, surf, view: View) -> None:
+    def _translucent_polygon(self, surf, pts: np.ndarray, colour, alpha: int = 46) -> None:
+        """A translucent polygon, its layer clipped to the canvas and the polygon's box."""
+        pg = self._pg
+        x0, y0 = max(0, math.floor(pts[:, 0].min())), max(0, math.floor(pts[:, 1].min()))
+        x1 = min(surf.get_width(), math.ceil(pts[:, 0].max()) + 1)
+        y1 = min(surf.get_height(), math.ceil(pts[:, 1].max()) + 1)
+        if x1 <= x0 or y1 <= y0:
+            return
+        layer = pg.Surface((x1 - x0, y1 - y0), pg.SRCALPHA, 32)
+        pg.draw.polygon(layer, (*colour, alpha), pts - [x0, y0])
+        surf.blit(layer, (x0, y0))
+
+    def _draw_buildings(self, surf, view: View, boxes: np.ndarray) -> None:
+        """The episode's buildings in view, darker the taller (relative to the height range)."""
+        pg, s = self._pg, self.ss
+        lo, hi = self.config.building_height_range
+        bx0, by0, bx1, by1 = view.bounds
+        seen = (boxes[:, 2] >= bx0) & (boxes[:, 0] <= bx1) & (boxes[:, 3] >= by0) & (boxes[:, 1] <= by1)
+        for x0, y0, x1, y1, h in boxes[seen].tolist():
+            w = 0.0 if hi <= lo else min(max((h - lo) / (hi - lo), 0.0), 1.0)
+            col = tuple(round(a + (b - a) * w) for a, b in zip(LOW_BUILDING, TALL_BUILDING, strict=True))
+            rect = self._rect(view, x0, y0, x1, y1)
+            pg.draw.rect(surf, col, rect)
+            pg.draw.rect(surf, BUILDING_EDGE, rect, max(1, s))
+
+    def _draw_ground(self, surf, view: View, boxes: np.ndarray | None = None) -> None:
         pg, s = self._pg, self.ss
         if self.road is None:
             surf.fill(NEUTRAL_GROUND)
@@ -261,10 +309,13 @@ class ChaseRenderer:
             return
         surf.fill(GROUND)
         b = view.bounds
-        for x0, y0, x1, y1 in self.road.blocks(b):
-            rect = self._rect(view, x0, y0, x1, y1)
-            pg.draw.rect(surf, BUILDING, rect)
-            pg.draw.rect(surf, BUILDING_EDGE, rect, max(1, s))
+        if boxes is not None and len(boxes):
+            self._draw_buildings(surf, view, np.asarray(boxes, dtype=np.float64))
+        else:  # the blocks without modelled buildings: decoration
+            for x0, y0, x1, y1 in self.road.blocks(b):
+                rect = self._rect(view, x0, y0, x1, y1)
+                pg.draw.rect(surf, BUILDING, rect)
+                pg.draw.rect(surf, BUILDING_EDGE, rect, max(1, s))
         streets = self.road.streets(b)
         half = ROAD_HALF_WIDTH
         for x0, y0, x1, y1 in streets:  # asphalt, widened by the half width at both ends
@@ -378,7 +429,10 @@ class ChaseRenderer:
         line = self._font.get_linesize()
         dist = float(np.hypot(*(chaser[:2] - prey)))
         t = float(f.get("t", 0.0))
-        status = ("in view", IN_VIEW) if f["in_fov"] else ("out of view", OUT_OF_VIEW)
+        if f["in_fov"] and f.get("line_of_sight_clear") is False:
+            status = ("hidden", OUT_OF_VIEW)  # in the cone, behind a building
+        else:
+            status = ("in view", IN_VIEW) if f["in_fov"] else ("out of view", OUT_OF_VIEW)
         rows = [
             (f"t {t:5.1f} s", TEXT),
             (f"altitude {chaser[2]:5.1f} m", TEXT),

@@ -88,3 +88,9 @@ def to_float(flag):
 def sincos(x):
     """``(sin x, cos x)`` within 2 ulp of libm, without library calls (``trig.sincos``)."""
     return trig.sincos(x)
+
+
+@numba.njit(inline="always", cache=True)
+def span(lo, hi):
+    """``(floor(lo), floor(hi))`` as integers (one column: ``core.ops`` spans all columns)."""
+    return int(math.floor(lo)), int(math.floor(hi))

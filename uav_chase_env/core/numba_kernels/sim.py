@@ -40,7 +40,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from uav_chase_env.core import observation, params, reward, scenarios, sensing, step
+from uav_chase_env.core import buildings, camera, observation, params, reward, scenarios, sensing, step
 from uav_chase_env.core import sim as ref
 from uav_chase_env.core.chaser import waypoint_to_action_cols
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, first_use, ops, routes
@@ -57,7 +57,9 @@ _capture_index = jit_model(step.capture_index)
 _measurement = jit_model(step.measurement)
 _own_cols = jit_model(observation.own_cols)
 _slot_cols = jit_model(observation.slot_cols)
-_fov_cols = jit_model(reward.fov_cols)
+_sight_cols = jit_model(camera.sight_cols)
+_camera_cols = jit_model(observation.camera_cols)
+_height_cols = jit_model(buildings.height_cols)
 _hold_action = jit_model(waypoint_to_action_cols)
 _evasive_start = jit_model(scenarios.evasive_start_cols)
 
@@ -68,13 +70,17 @@ _NEVER = ref._NEVER
 _I0, _I1 = np.int64(0), np.int64(1)
 _SALT_INIT = stream_salt(Stream.INIT)
 _SALT_ROUTE = stream_salt(Stream.ROUTE)
+_SALT_BUILDINGS = stream_salt(Stream.BUILDINGS)
+_NADIR = camera.NADIR
 _DROP, _JIT = sensing.DROP, sensing.JIT
 _VALID = observation.MEAS_VALID
 
 # Info block columns (observation.INFO_FLOAT / INFO_BOOL), as compile-time constants.
 F_POS, F_VEL, F_PREY, F_WP = F["chaser_pos"], F["chaser_vel"], F["prey_pos"], F["waypoint"]
 F_R, F_D, F_TIME, F_TERMS, F_REW = F["fov_radius"], F["distance"], F["time"], F["reward_terms"], F["reward"]
+F_CAM = F["camera_dir"]
 B_FOV, B_VALID, B_TERM, B_TRUNC = B["in_fov"], B["measurement_valid"], B["terminated"], B["truncated"]
+B_CLEAR, B_VISIBLE = B["line_of_sight_clear"], B["visible"]
 N_TERMS = len(reward.TERMS)
 
 #: Sub-envs per iteration of the kernels' (threaded) outer loop: each chunk allocates its
@@ -120,6 +126,9 @@ class Arrays(NamedTuple):
     waypoint: np.ndarray
     oov: np.ndarray
     weave: np.ndarray
+    camera_dir: np.ndarray
+    gimbal: np.ndarray
+    heights: np.ndarray
     obs_buf: np.ndarray
 
 
@@ -175,6 +184,12 @@ def _wrap(k, W):
 def _row4(a, i, s):
     """``a[i, s, 0:4]`` as a tuple."""
     return a[i, s, 0], a[i, s, 1], a[i, s, 2], a[i, s, 3]
+
+
+@numba.njit(inline="always", cache=True)
+def _row4g(a, i):
+    """``a[i, 0:4]`` as a tuple."""
+    return a[i, 0], a[i, 1], a[i, 2], a[i, 3]
 
 
 @numba.njit(inline="always", cache=True)
@@ -235,13 +250,19 @@ def _observe_one(i, S, p, head, low, high):
         e = N_OWN + SLOT * s
         for c in range(SLOT):
             o[e + c] = vals[c]
+    if p.cam_body or p.cam_gimbal:
+        cam = _camera_cols(ops, p, _row3(S.camera_dir, i), _row4g(S.gimbal, i), low, high)
+        for c in range(4 if p.cam_gimbal else 3):
+            o[p.cam_obs + c] = cam[c]
 
 
 # --------------------------------------------------------------------------- info
 @numba.njit(inline="always", cache=True)
-def _write_info(fout, bout, row, pos, vel, prey, wp, r, d, time, terms, rew, inside, valid, term, trunc):
+def _write_info(fout, bout, row, pos, vel, prey, wp, r, d, time, terms, rew, inside, valid, term, trunc, bore,
+                clear, visible):
     """One row of the info blocks (``observation.INFO_FLOAT`` / ``INFO_BOOL``)."""
     for q in range(3):
+        fout[row, F_CAM + q] = bore[q]
         fout[row, F_POS + q] = pos[q]
         fout[row, F_VEL + q] = vel[q]
         fout[row, F_WP + q] = wp[q]
@@ -257,6 +278,8 @@ def _write_info(fout, bout, row, pos, vel, prey, wp, r, d, time, terms, rew, ins
     bout[row, B_VALID] = valid
     bout[row, B_TERM] = term
     bout[row, B_TRUNC] = trunc
+    bout[row, B_CLEAR] = clear
+    bout[row, B_VISIBLE] = visible
 
 
 @numba.njit(cache=True)
@@ -265,10 +288,13 @@ def _reset_info_row(i, row, fout, bout, S, p, g, head):
     zero reward terms, reward and flags."""
     s = _wrap(p.P + S.t[i], g.W)
     pos = _row3(S.chaser_pos, i)
-    d, r, inside = _fov_cols(ops, pos[0], pos[1], pos[2], S.prey[i, s, 0], S.prey[i, s, 1], p.tan)
+    bore = _row3(S.camera_dir, i)
+    d, r, inside, clear, visible = _sight_cols(ops, p, bore, pos[0], pos[1], pos[2], S.prey[i, s, 0],
+                                               S.prey[i, s, 1], S.heights[i])
     zeros = (0.0, 0.0, 0.0, 0.0)
     _write_info(fout, bout, row, pos, _row3(S.chaser_vel, i), _row4(S.prey, i, s), _row3(S.waypoint, i),
-                r, d, S.t[i] * p.dt, zeros, 0.0, inside, S.ring[i, head, _VALID] > 0, False, False)
+                r, d, S.t[i] * p.dt, zeros, 0.0, inside, S.ring[i, head, _VALID] > 0, False, False, bore,
+                clear, visible)
 
 
 @numba.njit(cache=True)
@@ -328,12 +354,19 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     S.chaser_pos[i, 0], S.chaser_pos[i, 1], S.chaser_pos[i, 2] = cx, cy, cz
     S.chaser_vel[i, 0], S.chaser_vel[i, 1], S.chaser_vel[i, 2] = vx, vy, 0.0
     S.fw_speed[i], S.fw_heading[i], S.fw_trig[i, 0], S.fw_trig[i, 1] = speed, hd, ch, sh
+    # Camera at rest (steady flight, gimbal at nadir) and the episode's buildings.
+    for q in range(3):
+        S.camera_dir[i, q] = _NADIR[q]
+    for q in range(4):
+        S.gimbal[i, q] = 0.0
+    for q in range(S.heights.shape[1]):
+        S.heights[i, q] = _height_cols(p, uniform_at(k, _SALT_BUILDINGS, q))
     # FOV history: the pre-roll counts as in view.
     for s in range(W):
         S.in_fov_hist[i, s] = True
-    _, _, inside = _fov_cols(ops, cx, cy, cz, p0x, p0y, p.tan)
-    S.in_fov_hist[i, s0] = inside
-    S.oov[i] = 0 if inside else 1
+    _, _, _, _, visible = _sight_cols(ops, p, _NADIR, cx, cy, cz, p0x, p0y, S.heights[i])
+    S.in_fov_hist[i, s0] = visible
+    S.oov[i] = 0 if visible else 1
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
     S.drop_run[i] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, salts, mul, add, scale,
                                   c_start, c_len, c_jit, d_prob, log_stay, n_jit)
@@ -467,9 +500,11 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
             _fill_prey_one(i, S.key[i], S.prey_end[i], g.prey_block, S, tables, R, sopt, g, dt, prey_scratch)
         prey_now = _row4(S.prey, i, _wrap(i_now + 1, W))
     wnd = (wind[i, ti, 0], wind[i, ti, 1]) if p.wind_on else (0.0, 0.0)
+    aim = (action[i, 3], action[i, 4]) if p.cam_gimbal else (0.0, 0.0)
     o = _advance(ops, p, ti, S.ep_len[i], _row3(action, i), _row3(S.last_action, i), _row3(S.chaser_pos, i),
                  _row3(S.chaser_vel, i), (S.fw_speed[i], S.fw_heading[i], S.fw_trig[i, 0], S.fw_trig[i, 1]),
-                 prey_now, prey_now, (S.weave[i, 0], S.weave[i, 1]), wnd, S.oov[i])
+                 prey_now, prey_now, (S.weave[i, 0], S.weave[i, 1]), wnd, S.oov[i], _row4g(S.gimbal, i), aim,
+                 S.heights[i])
     # State.
     for q in range(3):
         S.waypoint[i, q] = o.wp[q]
@@ -482,8 +517,14 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
         for q in range(4):
             S.prey[i, i_new, q] = o.prey[q]
     S.t[i] = o.t
-    S.in_fov_hist[i, _wrap(i_new, W)] = o.inside
+    S.in_fov_hist[i, _wrap(i_new, W)] = o.visible
     S.oov[i] = o.oov
+    if p.cam_body or p.cam_gimbal:
+        for q in range(3):
+            S.camera_dir[i, q] = o.bore[q]
+    if p.cam_gimbal:
+        for q in range(4):
+            S.gimbal[i, q] = o.gim[q]
     # Deliver the measurement of step t (row t + H - 1 of the episode's sensing rows).
     jrow = o.t + (p.H - 1) - S.sense_start[i]
     if jrow >= g.block:
@@ -503,7 +544,7 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     if valid and cap > S.last_valid_c[i]:
         S.last_valid_c[i] = cap
     _write_info(fout, bout, i, o.pos, o.vel, o.prey, o.wp, o.r, o.d, o.t * dt, o.terms, o.reward,
-                o.inside, valid, o.terminated, o.truncated)
+                o.inside, valid, o.terminated, o.truncated, o.bore, o.clear, o.visible)
     _observe_one(i, S, p, h_new, low, high)
     return o.terminated or o.truncated
 
@@ -616,7 +657,7 @@ def _clip_actions(a, out):
 
 
 def clip_actions(a: np.ndarray) -> np.ndarray:
-    """``sim.check_action``'s finiteness check and clip of a float ``(N, 3)`` array, in one pass."""
+    """``sim.check_action``'s finiteness check and clip of a float ``(N, act_dim)`` array, in one pass."""
     out = np.empty(a.shape, dtype=np.float64)
     if not first_use(_clip_actions)(a, out):
         raise ValueError("action contains NaN or inf")
