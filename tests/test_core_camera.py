@@ -49,9 +49,16 @@ def test_cone_test_matches_the_camera_frame_projection(fov_deg, max_range):
     clear = (margin > 1e-6) & (np.abs(slant - max_range) > 1e-6)  # off the rims
     assert want[clear].any() and (~want[clear]).any()
     np.testing.assert_array_equal(inside[clear], want[clear])
-    front = r_want > 1e-3
+    v = np.concatenate([p - c[:, :2], -c[:, 2:3]], 1)
+    off_axis = np.degrees(np.arccos((v * b).sum(1) / np.linalg.norm(v, axis=1)))
+    front = off_axis < camera.MAX_OFF_AXIS_DEG - 1e-6
+    assert (~front).any()
     np.testing.assert_allclose(d[front], d_want[front], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(r[front], r_want[front], rtol=1e-9)
+    # Beside or behind the camera the ratio is that of the capped angle.
+    cap = math.tan(math.radians(camera.MAX_OFF_AXIS_DEG)) / math.tan(math.radians(fov_deg) / 2)
+    np.testing.assert_allclose((d / r)[~front], cap, rtol=1e-6)
+    assert (d / r)[front].max() <= cap * (1 + 1e-9)
     for i in range(0, n, 397):  # the scalar namespace gives the same bits
         assert camera.cone_cols(SCALAR, cp, *b[i], *c[i], *p[i]) == (d[i], r[i], inside[i])
 

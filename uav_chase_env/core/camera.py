@@ -36,8 +36,8 @@ angle between the boresight ``b`` and the camera-to-prey vector ``v`` is at most
 ``fov_deg / 2`` and the slant range ``|v|`` at most ``max_range``. Its two reward quantities
 generalise the footprint's: ``d`` is the prey's distance from the boresight axis and ``r`` the
 cone's radius at the prey's depth ``b . v`` (``r = (b . v) tan(alpha / 2)``), so ``d / r`` is
-``tan(off-axis angle) / tan(alpha / 2)``; for a nadir boresight they are the planar distance and
-the footprint radius.
+``tan(off-axis angle) / tan(alpha / 2)`` (the angle capped at ``MAX_OFF_AXIS_DEG``); for a nadir
+boresight they are the planar distance and the footprint radius.
 """
 
 from __future__ import annotations
@@ -53,9 +53,11 @@ G = 9.81
 #: Floor of the vertical specific force, in g (see the module docstring).
 MIN_LIFT_G = 0.05
 
-#: Depth floor of the cone radius [m]: keeps ``d / r`` finite for a prey beside or behind the
-#: camera (the reward caps the ratio anyway).
-_MIN_DEPTH = 1e-9
+#: Largest off-axis angle ``d / r`` measures [deg]: a prey beside or behind the camera counts
+#: as this far off the boresight, so that ``d / r`` stays finite (at most
+#: ``tan(89 deg) / tan(alpha / 2)``, 33 for the default 120 deg cone) and grows with the angle.
+MAX_OFF_AXIS_DEG = 89.0
+_MIN_COS = math.cos(math.radians(MAX_OFF_AXIS_DEG))
 
 #: The nadir boresight.
 NADIR = (0.0, 0.0, -1.0)
@@ -134,20 +136,22 @@ def cone_cols(xp, p, bx, by, bz, cx, cy, cz, px, py):
 
     Returns:
         ``d`` (the prey's distance from the boresight axis [m]), ``r`` (the cone's radius at
-        the prey's depth [m]) and the in-view flag (off-axis angle <= fov/2, slant range <=
-        max_range).
+        the prey's depth [m]), both with the off-axis angle capped at ``MAX_OFF_AXIS_DEG``, and
+        the in-view flag (off-axis angle <= fov/2, slant range <= max_range).
     """
     vx = px - cx
     vy = py - cy
     vz = -cz  # the prey is on the ground
     along = bx * vx + by * vy + bz * vz  # depth along the boresight [m]
     dist_sq = vx * vx + vy * vy + vz * vz
+    dist = xp.sqrt(dist_sq)
     # cos(angle) = along / |v| >= cos(fov / 2) > 0 (fov < 180 deg)
-    inside = along >= xp.sqrt(dist_sq) * p.cos_half
+    inside = along >= dist * p.cos_half
     if p.limited_range:
         inside = inside & (dist_sq <= p.range_sq)
+    along = xp.maximum(along, _MIN_COS * dist)  # the angle capped at MAX_OFF_AXIS_DEG
     d = xp.sqrt(xp.maximum(dist_sq - along * along, 0.0))
-    r = xp.maximum(along, _MIN_DEPTH) * p.tan
+    r = along * p.tan
     return d, r, inside
 
 

@@ -19,8 +19,11 @@ class UAVChaseEnv(gym.Env):
 
     ## Description
 
-    A chaser (hover-capable rotary wing, or fixed wing with a minimum airspeed) carries a nadir
-    camera with full cone angle alpha; it sees the ground disc of radius ``z tan(alpha/2)``.
+    A chaser (hover-capable rotary wing, or fixed wing with a minimum airspeed) carries a
+    camera with full cone angle alpha: by default the paper's nadir camera, which sees the
+    ground disc of radius ``z tan(alpha/2)``; ``camera="body"`` fixes it to the airframe,
+    ``camera="gimbal"`` makes it steerable, and ``occlusion=True`` puts buildings that hide the
+    prey in the road grid (docs/cameras.md).
     The prey (ground vehicle, eq. (1)) drives a scenario: by default a random route over a
     MOUT-like road grid, always accelerating or braking at 3 m/s^2, 25 m/s top speed, 7.5 m/s
     through turns. The chaser only receives the prey's position and velocity as they were
@@ -38,6 +41,10 @@ class UAVChaseEnv(gym.Env):
     | 1 | planar y offset | ``max_offset * a[1]`` m |
     | 2 | altitude set point | ``alt_min + (a[2] + 1) / 2 * (alt_max - alt_min)`` m |
 
+    With ``camera="gimbal"`` the action is ``Box(-1, 1, (5,))``: entries 3-4 are the gimbal's
+    pointing set point, a ground offset ``max_offset * a[3:5]`` m from the point beneath the
+    chaser, which the gimbal turns toward within ``gimbal_tilt_max`` and ``gimbal_rate_max``.
+
     Finite out-of-range actions are clipped to [-1, 1]; NaN, inf, a wrong shape or a dtype that
     is not real numbers (bool, complex, strings, objects) raise ``ValueError`` before any state
     changes. ``env.unwrapped.waypoint_to_action(wp)`` and
@@ -45,8 +52,8 @@ class UAVChaseEnv(gym.Env):
 
     ## Observation space
 
-    Flat ``Box(float32)`` of size ``8 + 6 H`` (H = ``history_len``, default 8 -> 56), finite
-    bounds, translation invariant:
+    Flat ``Box(float32)`` of size ``8 + 6 H + C`` (H = ``history_len``, default 8 -> 56; C the
+    camera's entries: 0 nadir, 3 body, 4 gimbal), finite bounds, translation invariant:
 
     | index | name | meaning | unit |
     |---|---|---|---|
@@ -58,6 +65,11 @@ class UAVChaseEnv(gym.Env):
     | 10+6i, 11+6i | meas_vx/vy[i] | measured prey velocity | m/s |
     | 12+6i | meas_valid[i] | 1 if slot i holds a measurement | - |
     | 13+6i | meas_age[i] | time since slot i was captured | s |
+    | E..E+2 | camera_dir_x/y/z (``camera="body"``) | world-frame unit boresight | - |
+    | E, E+1 | gimbal_pan, gimbal_tilt (gimbal) | azimuth from +x, angle from nadir | rad |
+    | E+2, E+3 | gimbal_pan_rate, gimbal_tilt_rate (gimbal) | rates over the last step | rad/s |
+
+    ``E = 8 + 6 H``; ``uav_chase_env.core.observation.obs_names`` lists the entries.
 
     Slot ``i`` is the measurement delivered ``i`` steps ago (newest first). A missing one
     (dropout, FOV-gated miss) has valid = 0 and zero values, never NaN. The history is enough to
@@ -67,7 +79,8 @@ class UAVChaseEnv(gym.Env):
     ## Rewards
 
     ``sum_k w_k term_k`` over named terms reported raw in ``info["reward_terms"]``: ``in_view``
-    (1 if the prey is inside the footprint), ``fov_cost`` (the paper's J = 2 (d/r)^2, capped at
+    (1 if the prey is visible: in the camera's cone and, with buildings, in line of sight),
+    ``fov_cost`` (the paper's J = 2 (d/r)^2, capped at
     4, negated), ``altitude`` (-(z - alt_min)/(alt_max - alt_min)) and ``smoothness``
     (-|a_k - a_{k-1}|^2 / 12). Default weights 1, 0.25, 0.1, 0.05 (``reward_weights=``); the
     reasons are in ``uav_chase_env.config``.
@@ -81,7 +94,7 @@ class UAVChaseEnv(gym.Env):
 
     ## Episode end
 
-    Terminated when the prey has been out of view for ``lost_time`` (3 s). Truncated at
+    Terminated when the prey has not been visible for ``lost_time`` (3 s). Truncated at
     ``episode_seconds`` (40 s; registered ``max_episode_steps=400`` at dt = 0.1 s: pass
     ``max_episode_steps`` to ``gym.make`` too if you change ``dt`` or the horizon) or at the end
     of a replayed track.
@@ -89,8 +102,13 @@ class UAVChaseEnv(gym.Env):
     ## Info (every step)
 
     ``chaser_pos`` (3,), ``chaser_vel`` (3,), ``prey_pos`` (2,), ``prey_vel`` (2,), ``in_fov``
-    (bool), ``fov_radius`` [m], ``distance`` (planar, m), ``measurement_valid`` (bool),
-    ``reward_terms`` (dict), ``waypoint`` (3,), ``time`` [s].
+    (bool: inside the camera's cone), ``fov_radius`` and ``distance`` [m] (the footprint
+    radius and the planar distance; for a tilted camera the cone's radius at the prey's depth
+    and the prey's distance from the boresight axis), ``measurement_valid`` (bool),
+    ``reward_terms`` (dict), ``waypoint`` (3,), ``time`` [s], ``camera_dir`` (3,) (world-frame
+    unit boresight), ``line_of_sight_clear`` (bool: no building between camera and prey),
+    ``visible`` (bool: ``in_fov`` and the line of sight clear). ``env.unwrapped.buildings``
+    is the episode's ``(K, 5)`` boxes ``[x_min, y_min, x_max, y_max, height]``.
 
     ## Arguments
 

@@ -36,6 +36,8 @@ class UAVChaseVectorEnv(VectorEnv):
             registered 400); never beyond ``episode_seconds``.
         config: a :class:`ChaseConfig`; or the same keyword arguments as the single env.
 
+    Spaces, ``info`` keys and cameras as in the single env (``camera="gimbal"``: actions
+    ``(N, 5)``); ``buildings`` is ``(N, K, 5)``, sub-env ``i``'s boxes at ``[i]``.
     ``info`` holds the single env's keys as ``(N, ...)`` arrays (with Gymnasium's ``_key``
     masks, all True). ``reset(options={"prey_trajectory": track})`` replays ``track`` in the
     reset sub-envs and in their later autoresets, whatever the scenario. Arguments,
