@@ -40,7 +40,8 @@ METRICS = (("in_view_fraction", "visible", ".2f"), ("loss_rate", "loss", ".2f"),
 
 def run_study(env: str, episodes: int, seed: int, progress: bool = False,
               policies: tuple[str, ...] | None = None) -> dict[str, Any]:
-    """Every camera x occlusion cell of ``env``: ``{"env", "episodes", "seed", "cells": [...]}``,
+    """Every camera x occlusion cell of ``env``: ``{"env", "episodes", "seed", "policies",
+    "cells": [...]}``,
     each cell ``{"camera", "occlusion", "result"}`` (``result`` from ``evaluate_policies``)."""
     if env not in CHASERS:
         raise ValueError(f"unknown env {env!r}: choose from {', '.join(CHASERS)}")
@@ -51,7 +52,7 @@ def run_study(env: str, episodes: int, seed: int, progress: bool = False,
             kwargs = {"camera": camera, "occlusion": occlusion}
             result = evaluate_policies(env, names, episodes, seed, kwargs, progress=progress)
             cells.append({"camera": camera, "occlusion": occlusion, "result": result})
-    return {"env": env, "episodes": int(episodes), "seed": int(seed), "cells": cells}
+    return {"env": env, "episodes": int(episodes), "seed": int(seed), "policies": names, "cells": cells}
 
 
 def to_markdown(study: dict[str, Any]) -> str:
@@ -61,7 +62,8 @@ def to_markdown(study: dict[str, Any]) -> str:
              f"{study['seed']}..{study['seed'] + study['episodes'] - 1})", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for cell in study["cells"]:
-        for name, m in cell["result"]["policies"].items():
+        for name in study["policies"]:
+            m = cell["result"]["policies"][name]
             vals = ["-" if m[key] is None else format(m[key], spec) for key, _, spec in METRICS]
             lines.append("| " + " | ".join([cell["camera"], "on" if cell["occlusion"] else "off", name, *vals])
                          + " |")
