@@ -65,8 +65,8 @@ def to_markdown(study: dict[str, Any]) -> str:
         for name in study["policies"]:
             m = cell["result"]["policies"][name]
             vals = ["-" if m[key] is None else format(m[key], spec) for key, _, spec in METRICS]
-            lines.append("| " + " | ".join([cell["camera"], "on" if cell["occlusion"] else "off", name, *vals])
-                         + " |")
+            row = [cell["camera"], "on" if cell["occlusion"] else "off", name, *vals]
+            lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -39,6 +39,12 @@ def test_a_body_camera_costs_the_fixed_wing():
         body = cameras_table.lookup(study, "body", False, policy)
         nadir = cameras_table.lookup(study, "nadir", False, policy)
         assert body["in_view_fraction"] < nadir["in_view_fraction"] - 0.05
+    hover = _study("HoverChase-v0")
+    for policy in cameras_table.CHASERS["HoverChase-v0"]:  # the hover chaser pays too, rarely a loss
+        body = cameras_table.lookup(hover, "body", False, policy)
+        nadir = cameras_table.lookup(hover, "nadir", False, policy)
+        assert body["in_view_fraction"] < nadir["in_view_fraction"]
+        assert body["loss_rate"] <= 0.1
 
 
 def test_buildings_cost_the_fixed_wing_but_not_the_hover_chaser():
