@@ -232,9 +232,14 @@ def _fill_prey_one(i, k, first, count, S, tables, R, sopt, g, dt, scratch):
 
 
 # --------------------------------------------------------------------------- observation
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _observe_one(i, S, p, head, low, high):
-    """``sim.observe`` for sub-env ``i`` into ``S.obs_buf[i]`` (float64, clipped, rounded)."""
+    """``sim.observe`` for sub-env ``i`` into ``S.obs_buf[i]`` (float64, clipped, rounded).
+
+    Inlined into its callers: a call passes the whole state tuple (every array's pointer,
+    shape and strides), and with the camera's arrays that copying cost the nadir step as much
+    as its camera work. (``_step_one`` stays a call: inlined into the threaded kernel's
+    ``prange`` loop, it lost the episode-end flags it returns.)"""
     o = S.obs_buf[i]
     own = _own_cols(ops, p, S.chaser_vel[i, 0], S.chaser_vel[i, 1], S.chaser_vel[i, 2], S.chaser_pos[i, 2],
                     S.last_action[i, 0], S.last_action[i, 1], S.last_action[i, 2], S.t[i],
