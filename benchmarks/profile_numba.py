@@ -124,13 +124,14 @@ def _observations(head, low, high, rec, *arrays):
 
 
 @numba.njit
-def _dynamics(cpos, cvel, a, rec, out):
+def _dynamics(cpos, cvel, a, rec, heights, out):
     p = rec[0]
     for i in range(cpos.shape[0]):
         o = compiled_sim._advance(ops, p, 0, 400, (a[i, 0], a[i, 1], a[i, 2]), (0.0, 0.0, 0.0),
                                   (cpos[i, 0], cpos[i, 1], cpos[i, 2]), (cvel[i, 0], cvel[i, 1], cvel[i, 2]),
                                   (0.0, 0.0, 1.0, 0.0), (cpos[i, 0], cpos[i, 1], 0.0, 0.0),
-                                  (cpos[i, 0], cpos[i, 1], 0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0, (0.0, 0.0))
+                                  (cpos[i, 0], cpos[i, 1], 0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0, (0.0, 0.0),
+                                  (0.0, 0.0, 0.0, 0.0), (0.0, 0.0), heights[i])
         out[i] = o.vel[0] + o.reward
 
 
@@ -151,7 +152,7 @@ def parts(n: int, repeats: int) -> dict[str, float]:
         "observation": lambda: _observations(st.head, m.obs_low64, m.obs_high64, cm.rec,
                                              *compiled_sim.state_arrays(st)),
         "chaser + FOV + reward (core.step.advance)": lambda: _dynamics(st.chaser_pos, st.chaser_vel, a,
-                                                                        cm.rec, out),
+                                                                        cm.rec, st.heights, out),
     }
     for run in calls.values():
         run()

@@ -139,3 +139,4 @@ class Stream:
     WIND = 50
     PREY_SENSE = 60  # the game's prey sensing noise (uav_chase_env.games.prey_view)
     PREY_SENSE_B = 61
+    BUILDINGS = 62  # the road grid's building heights (core.buildings)

@@ -129,3 +129,9 @@ def log_one_minus(u):
 def cos_turns(u):
     """``cos(2 pi u)`` for ``u`` in [0, 1), within a few 1e-16 (:func:`.trig.cos_2pi`)."""
     return cos_2pi(u)
+
+
+@numba.njit(inline="always", cache=True)
+def span(lo, hi):
+    """``(floor(lo), floor(hi))`` as integers (one column: ``core.ops`` spans all columns)."""
+    return int(math.floor(lo)), int(math.floor(hi))
