@@ -132,7 +132,10 @@ def load_run(run_dir: str | Path, env=None) -> LearnedPolicy:
         vn_path = d / rundir.VECNORM
         if not vn_path.is_file():
             raise ValueError(f"{vn_path} does not exist (the run was trained with VecNormalize)")
-    return _policy(model_path, vn_path, cfg, d, env)
+    from train.residual import wrap_loaded
+
+    # A residual run's network only corrects a controller: the policy is the composition.
+    return wrap_loaded(_policy(model_path, vn_path, cfg, d, env), env, cfg)
 
 
 def load_agent(path: str | Path, env=None, env_id: str | None = None) -> LearnedPolicy:

@@ -47,7 +47,7 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 #: Top-level section of project-only keys per env id (ignored by rl-baselines3-zoo).
 EXTENSIONS = "extensions"
 #: Keys only ``train.train`` knows; allowed in :data:`EXTENSIONS` (and in ``--params``).
-PROJECT_KEYS = ("env_mix",)
+PROJECT_KEYS = ("env_mix", "residual")
 #: Keys consumed by the trainer, never passed to the algorithm.
 META_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "callback", "noise_type",
              "noise_std", *PROJECT_KEYS)

@@ -57,6 +57,8 @@ from train.hyperparams import (
     normalize_kwargs,
     yaml_env_kwargs,
 )
+from train.residual import KEY as RESIDUAL
+from train.residual import ResidualVecEnv, parse_residual
 from train.vec_adapter import mix_groups
 
 EXIT_INTERRUPTED = 130
@@ -167,6 +169,7 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     build_algo_kwargs(hp)
     normalize_kwargs(hp)
     build_callbacks(hp)
+    parse_residual(hp.get(RESIDUAL))
     groups = mix_groups(env_kwargs, hp.get("env_mix"))
     for g in groups:
         check_env_kwargs(full, g)
@@ -242,11 +245,15 @@ def _make_envs(s: dict[str, Any], vec_kind: str):
 
     hp = s["hyperparams"]
     seeds = training_seeds(s["seed"], s["n_envs"], s["block"])
-    venv = VecMonitor(make_vec_env(s["env"], s["n_envs"], seed=seeds, env_kwargs=s["env_kwargs"],
-                                   kind=vec_kind, mix=s["mix"]))
-    ev = VecMonitor(make_vec_env(s["env"], s["eval_episodes"], env_kwargs=s["env_kwargs"], kind="native",
-                                 info_keys=("in_fov", "norm_distance"),
-                                 fixed_seeds=eval_seeds(s["eval_episodes"]), mix=s["mix"]))
+    venv = make_vec_env(s["env"], s["n_envs"], seed=seeds, env_kwargs=s["env_kwargs"], kind=vec_kind,
+                        mix=s["mix"])
+    ev = make_vec_env(s["env"], s["eval_episodes"], env_kwargs=s["env_kwargs"], kind="native",
+                      info_keys=("in_fov", "norm_distance"), fixed_seeds=eval_seeds(s["eval_episodes"]),
+                      mix=s["mix"])
+    res = parse_residual(hp.get(RESIDUAL))
+    if res is not None:  # below VecNormalize: the controller sees raw observations
+        venv, ev = (ResidualVecEnv(v, res["base"], res["scale"]) for v in (venv, ev))
+    venv, ev = VecMonitor(venv), VecMonitor(ev)
     nk = normalize_kwargs(hp)
     if nk is not None:
         nk.setdefault("gamma", hp.get("gamma", 0.99))
