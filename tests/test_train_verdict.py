@@ -1,0 +1,49 @@
+"""The agent-versus-best-classical verdict of a comparison JSON."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from train.verdict import main, verdict
+
+
+def _pol(fov, half=0.01, loss=1.0, nd=0.8):
+    return {"in_view_fraction": fov, "in_view_ci95": [fov - half, fov + half], "loss_rate": loss,
+            "mean_norm_distance": nd}
+
+
+def _result(agent, **classical):
+    pols = {"learned:a": agent, "learned:other": _pol(0.99), "bound": _pol(0.95), **classical}
+    return {"agent": "runs/a", "settings": {"stop_and_go": {"policies": pols},
+                                            "default": {"policies": dict(pols)}}}
+
+
+@pytest.mark.parametrize("agent,word", [
+    (_pol(0.80), "win"), (_pol(0.71), "ahead"), (_pol(0.70), "even"), (_pol(0.69), "behind"),
+    (_pol(0.60), "loss"), (_pol(0.80, nd=0.9), "behind"), (_pol(0.80, loss=1.0), "win")])
+def test_verdict_against_the_best_classical(agent, word):
+    rows = verdict(_result(agent, orbit=_pol(0.70), paper=_pol(0.5)))
+    assert [r["setting"] for r in rows] == ["default", "stop_and_go"]  # the table's order
+    assert {r["best"] for r in rows} == {"orbit"}  # learned entries and the bound are not classical
+    assert {r["verdict"] for r in rows} == {word}
+
+
+def test_equal_in_view_picks_the_closer_controller_and_a_worse_loss_rate_is_behind():
+    res = _result(_pol(1.0, 0.0, loss=0.2, nd=0.1), kalman=_pol(1.0, 0.0, loss=0.1, nd=0.2),
+                  paper=_pol(1.0, 0.0, loss=0.0, nd=0.3))
+    rows = verdict(res)
+    assert rows[0]["best"] == "kalman" and rows[0]["verdict"] == "behind"
+
+
+def test_cli_writes_markdown_and_refuses_bad_files(tmp_path, capsys):
+    f = tmp_path / "c.json"
+    f.write_text(json.dumps(_result(_pol(0.8), orbit=_pol(0.7))))
+    assert main([str(f), "--markdown", str(tmp_path / "v.md")]) == 0
+    assert "| default | 0.800" in (tmp_path / "v.md").read_text()
+    capsys.readouterr()
+    f.write_text(json.dumps({"agent": "runs/b", "settings": {"default": {"policies": {"orbit": _pol(0.7)}}}}))
+    assert main([str(f)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "learned:b" in err[0]
