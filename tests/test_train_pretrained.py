@@ -11,19 +11,21 @@ from train.agent import load_run
 
 PRETRAINED = Path(__file__).resolve().parents[1] / "train" / "pretrained"
 IDS = ["HoverChase-v0", "FixedWingChase-v0"]
+#: Agent folders beside the env ids' own, with the env they fly.
+ENTRIES = [(env, env) for env in IDS] + [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0")]
 ALLOWED = {"model.zip", "vecnormalize.pkl", "config.yml", "eval.json", "README.md"}
 
 
-def _folder(env: str) -> Path:
-    d = PRETRAINED / env
+def _folder(name: str) -> Path:
+    d = PRETRAINED / name
     if not (d / "model.zip").is_file():
         pytest.skip(f"no pretrained agent in {d} yet (train it with the command in docs/training.md)")
     return d
 
 
-@pytest.mark.parametrize("env", IDS)
-def test_pretrained_folder_is_small_and_complete(env):
-    d = _folder(env)
+@pytest.mark.parametrize("name,env", ENTRIES)
+def test_pretrained_folder_is_small_and_complete(name, env):
+    d = _folder(name)
     names = {p.name for p in d.iterdir()}
     assert {"model.zip", "vecnormalize.pkl", "config.yml"} <= names <= ALLOWED
     assert sum(p.stat().st_size for p in d.iterdir()) < 1_500_000
@@ -32,12 +34,33 @@ def test_pretrained_folder_is_small_and_complete(env):
     assert "command" in pol.config and pol.config["timesteps_done"] > 0
 
 
-@pytest.mark.parametrize("env", IDS)
-def test_pretrained_beats_naive(env):
+@pytest.mark.parametrize("name,env", ENTRIES)
+def test_pretrained_beats_naive(name, env):
     from baselines.evaluate import evaluate_policies
 
-    d = _folder(env)
+    d = _folder(name)
     res = evaluate_policies(env, [str(d), "naive"], episodes=4, seed=1000, progress=False)
-    learned, naive = res["policies"][f"learned:{env}"], res["policies"]["naive"]
+    learned, naive = res["policies"][f"learned:{name}"], res["policies"]["naive"]
     assert learned["in_view_fraction"] >= naive["in_view_fraction"]
     assert learned["mean_norm_distance"] < naive["mean_norm_distance"]
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_residual_agent_is_the_composition_and_acts_in_both_backends(backend):
+    import numpy as np
+
+    from train.residual import ResidualPolicy
+
+    d = _folder("FixedWingChase-v0-residual-standoff")
+    env = gym.make_vec("uav_chase_env/FixedWingChase-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                       backend=backend)
+    assert env.unwrapped.config.backend == backend
+    pol = load_run(d, env)
+    assert isinstance(pol, ResidualPolicy) and pol.config["hyperparams"]["residual"]["base"] == "standoff"
+    obs, _ = env.reset(seed=[1000, 1001, 1002])
+    start = np.ones(3, dtype=bool)
+    for _ in range(20):
+        action, _ = pol.predict(obs, episode_start=start)
+        assert action.shape == (3, 3) and np.all(np.abs(action) <= 1)
+        obs, *_ = env.step(action)
+        start[:] = False
