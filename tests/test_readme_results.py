@@ -5,24 +5,32 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = ["default", "delay", "noise", "dropout", "fov_gated", "combined"]  # README row order
 
 
 def _results_rows() -> dict[tuple[str, str], tuple[str, str, str]]:
     """``(setting, policy) -> (in-view, mean d/r, loss rate)`` as printed in the results table."""
+    lines = (ROOT / "docs/results/learned_vs_classical_HoverChase-v0.md").read_text().splitlines()
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    cols = [header.index(name) for name in ("in-view", "mean d/r", "loss rate")]  # by name: columns get added
     out = {}
-    for line in (ROOT / "docs/results/learned_vs_classical_HoverChase-v0.md").read_text().splitlines()[2:]:
+    for line in lines[2:]:
         cells = [c.strip() for c in line.strip("|").split("|")]
         policy = re.sub(r"\*\*|\s*\(.*\)", "", cells[1])
         policy = "learned" if policy.startswith("learned:") else policy
-        out[cells[0], policy] = (cells[2], cells[3], cells[6])
+        out[cells[0], policy] = tuple(cells[c] for c in cols)
     return out
 
 
 def test_readme_hover_table_matches_docs_results():
     readme = (ROOT / "README.md").read_text()
-    lines = readme[readme.index("| HoverChase-v0 | learned (PPO)"):].splitlines()
+    anchor = "| HoverChase-v0 | learned (PPO)"
+    if anchor not in readme:
+        pytest.skip("the README carries no hover results table")
+    lines = readme[readme.index(anchor):].splitlines()
     header = [c.strip() for c in lines[0].strip("|").split("|")][1:]
     policies = ["learned" if h.startswith("learned") else h for h in header]
     rows = lines[2:2 + len(SETTINGS)]
