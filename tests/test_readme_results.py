@@ -12,10 +12,10 @@ SETTINGS = ["default", "delay", "noise", "dropout", "fov_gated", "combined", "lo
 
 def _results_rows() -> dict[tuple[str, str], tuple[str, str, str]]:
     """``(setting, policy) -> (in-view, mean d/r, loss rate)`` as printed in the results table."""
-    out = {}
     lines = (ROOT / "docs/results/learned_vs_classical_HoverChase-v0.md").read_text().splitlines()
     header = [c.strip() for c in lines[0].strip("|").split("|")]
-    cols = [header.index(name) for name in ("in-view", "mean d/r", "loss rate")]
+    cols = [header.index(name) for name in ("in-view", "mean d/r", "loss rate")]  # by name
+    out = {}
     for line in lines[2:]:
         cells = [c.strip() for c in line.strip("|").split("|")]
         policy = re.sub(r"\*\*|\s*\(.*\)", "", cells[1])
@@ -26,7 +26,9 @@ def _results_rows() -> dict[tuple[str, str], tuple[str, str, str]]:
 
 def test_readme_hover_table_matches_docs_results():
     readme = (ROOT / "README.md").read_text()
-    lines = readme[readme.index("| HoverChase-v0 | learned (PPO)"):].splitlines()
+    anchor = "| HoverChase-v0 | learned (PPO)"
+    assert anchor in readme, "the README's front page carries the hover results table"
+    lines = readme[readme.index(anchor):].splitlines()
     header = [c.strip() for c in lines[0].strip("|").split("|")][1:]
     policies = ["learned" if h.startswith("learned") else h for h in header]
     rows = lines[2:2 + len(SETTINGS)]
