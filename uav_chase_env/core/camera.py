@@ -2,7 +2,7 @@
 
 Written once over columns (one value per sub-env: ``(N,)`` arrays, Python floats, or compiled
 scalars) and an ``xp`` namespace (``core.ops``), like ``core.chaser``: the NumPy driver runs
-them as they are and the compiled driver compiles them (``core.numba_kernels.compile``). The
+them as they are and the compiled driver compiles them (``core.numba_kernels.columns``). The
 constants come from ``core.params.Params``. All vectors are world-frame (x east, y north, z up).
 
 Cameras (``ChaseConfig.camera``):
