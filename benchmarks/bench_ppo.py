@@ -4,7 +4,7 @@ Usage::
 
     python benchmarks/bench_ppo.py [--env HoverChase-v0] [--n-envs 32] [--timesteps 65536]
         [--vec-env native|dummy|subproc] [--net 64 64] [--threads 1] [--init RUN_DIR]
-        [--backend numpy|numba]
+        [--backend auto|numpy|numba]
 
 Trains PPO with the hover hyperparameters of ``train/hyperparams/ppo.yml`` (network from
 ``--net``) behind ``VecMonitor`` + ``VecNormalize`` exactly as ``train.train`` does, and times
@@ -16,8 +16,8 @@ The env share depends on how often episodes end: a reset costs about as much as 
 steps, and a fresh policy loses the prey within a few seconds. ``--init RUN_DIR`` continues
 training a trained agent (its model, network and VecNormalize statistics) so the measurement is
 that of a training run in its steady state (episodes of the full 400 steps). The mean episode
-length is reported with the fraction. ``--backend`` picks the env's backend (``numba``: the
-compiled kernels of the ``fast`` extra).
+length is reported with the fraction. ``--backend`` picks the env's backend (default ``auto``,
+what users get: the compiled path where Numba imports).
 """
 
 from __future__ import annotations
@@ -54,9 +54,8 @@ class _Timed(VecEnvWrapper):
 
 
 def bench(env: str, n_envs: int, timesteps: int, kind: str, net: list[int], seed: int = 0,
-          init: str | None = None, backend: str = "numpy") -> dict:
+          init: str | None = None, backend: str = "auto") -> dict:
     hp = load_hyperparams("ppo", env)
-    hp["policy_kwargs"] = dict(hp.get("policy_kwargs") or {}, net_arch=net)
     hp.pop("env_mix", None)  # one setting: the default env
     inner = make_vec_env(env, n_envs, seed=seed, kind=kind, env_kwargs={"backend": backend})
     timed = inner if kind == "native" else _Timed(inner)
@@ -67,7 +66,9 @@ def bench(env: str, n_envs: int, timesteps: int, kind: str, net: list[int], seed
         net = list(model.policy_kwargs.get("net_arch", net))
     else:
         venv = VecNormalize(monitor, gamma=hp.get("gamma", 0.99))
-        model = PPO(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu", **build_algo_kwargs(hp))
+        kwargs = build_algo_kwargs(hp)
+        kwargs["policy_kwargs"] = dict(kwargs.get("policy_kwargs") or {}, net_arch=net)
+        model = PPO(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu", **kwargs)
     t0 = time.perf_counter()
     model.learn(total_timesteps=timesteps, reset_num_timesteps=True)
     wall = time.perf_counter() - t0
@@ -91,7 +92,8 @@ def main() -> None:
     p.add_argument("--net", type=int, nargs="+", default=[64, 64])
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--init", help="continue training this run folder's agent (steady-state measurement)")
-    p.add_argument("--backend", default="numpy", choices=["numpy", "numba"], help="the env's backend")
+    p.add_argument("--backend", default="auto", choices=["auto", "numpy", "numba"],
+                   help="the env's backend (default auto: what users get)")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     results = []

@@ -73,3 +73,11 @@ def test_numba_profile_runs():
     for what in ("vector step, 2 thread(s)", "step kernel alone, 1 thread(s)", "reset:",
                  "sensing row", "observation"):
         assert what in proc.stdout
+
+
+def test_ppo_share_benchmark_runs():
+    script = SCRIPT.parent / "bench_ppo.py"
+    proc = subprocess.run([sys.executable, str(script), "--n-envs", "4", "--timesteps", "512"],
+                          capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr
+    assert "% of training time" in proc.stdout and "auto" in proc.stdout

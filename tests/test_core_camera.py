@@ -295,9 +295,8 @@ def test_the_column_functions_compile_with_numba_as_written():
     """The compiled backend compiles these very functions (``jit_model``): with Numba's scalar
     namespace and the constants as a record they give the NumPy path's values."""
     numba = pytest.importorskip("numba")
-    from uav_chase_env.core.numba_kernels.columns import jit_model
-
     from uav_chase_env.core.numba_kernels import ops
+    from uav_chase_env.core.numba_kernels.columns import jit_model
 
     cp = _params(camera="gimbal", max_range=80.0, occlusion=True)
     rec = params.as_record(cp)
