@@ -19,10 +19,6 @@ Terms (each reported raw in ``info["reward_terms"]``; the reward is ``sum_k w_k 
 
 from __future__ import annotations
 
-import numpy as np
-
-from uav_chase_env.core.ops import NUMPY
-
 J_CAP = 4.0
 TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 
@@ -32,12 +28,6 @@ def fov_cols(xp, cx, cy, cz, px, py, tan_half_fov):
     d = xp.hypot(cx - px, cy - py)
     r = cz * tan_half_fov
     return d, r, d <= r
-
-
-def fov_geometry(chaser_pos: np.ndarray, prey_pos: np.ndarray, tan_half_fov: float):
-    """Planar distance ``d``, footprint radius ``r`` and the in-view flag, each ``(N,)``."""
-    return fov_cols(NUMPY, chaser_pos[:, 0], chaser_pos[:, 1], chaser_pos[:, 2], prey_pos[:, 0],
-                    prey_pos[:, 1], tan_half_fov)
 
 
 def term_values_cols(xp, d, r, in_fov, z, a, last_a, alt_min, alt_band) -> tuple:
@@ -60,11 +50,6 @@ def terms_cols(xp, d, r, in_fov, z, a, last_a, alt_min, alt_band) -> dict:
                     strict=True))
 
 
-def reward_terms(d, r, in_fov, z, action, last_action, alt_min, alt_band) -> dict[str, np.ndarray]:
-    """The raw reward terms, each ``(N,)`` float64."""
-    return terms_cols(NUMPY, d, r, in_fov, z, action.T, last_action.T, alt_min, alt_band)
-
-
 def combine_values(values: tuple, weights: tuple):
     """Weighted sum of the terms in ``TERMS`` order (columns or scalars, compiled alike); terms
     of weight 0 are skipped, so a NaN there cannot leak into the reward."""
@@ -73,8 +58,3 @@ def combine_values(values: tuple, weights: tuple):
         if weights[q] != 0.0:
             total = total + weights[q] * values[q]
     return total
-
-
-def combine(terms: dict, weights) -> object:
-    """:func:`combine_values` of a ``{name: term}`` dict with a ``{name: weight}`` mapping."""
-    return combine_values(tuple(terms[k] for k in TERMS), tuple(weights[k] for k in TERMS))

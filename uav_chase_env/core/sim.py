@@ -71,8 +71,6 @@ class Model:
         self.integrated = self.evasive or cfg.scenario == "controlled"
         self.gated = cfg.fov_gated
         self.tan = cfg.tan_half_fov
-        self.alt_band = cfg.alt_max - cfg.alt_min
-        self.weights = dict(cfg.reward_weights)
         self.n_lost = cfg.n_lost
         self.obs_low, self.obs_high = observation.obs_bounds(cfg)
         self.obs_dim = self.obs_low.shape[0]
@@ -90,7 +88,6 @@ class Model:
         self.numba = self.backend == "numba"
         if self.numba:  # a gap of the compiled driver is an error at construction, not later
             _compiled().check_supported(cfg)
-        self.evasive_prm = scenarios.evasive_params(cfg.scenario_options) if self.evasive else ()
         # The camera: action entries (3, or 5 with the gimbal's set point) and observation
         # entries of its state (core.observation.CAMERA_NAMES).
         self.gimbal = cfg.camera == "gimbal"
