@@ -44,6 +44,7 @@ from uav_chase_env.core import buildings, camera, observation, params, reward, s
 from uav_chase_env.core import sim as ref
 from uav_chase_env.core.chaser import waypoint_to_action_cols
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, first_use, ops, routes
+from uav_chase_env.core.numba_kernels.borrow import borrowed
 from uav_chase_env.core.numba_kernels.columns import jit_model
 from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
@@ -83,11 +84,12 @@ B_FOV, B_VALID, B_TERM, B_TRUNC = B["in_fov"], B["measurement_valid"], B["termin
 B_CLEAR, B_VISIBLE = B["line_of_sight_clear"], B["visible"]
 N_TERMS = len(reward.TERMS)
 
-#: Sub-envs per iteration of the kernels' (threaded) outer loop: each chunk allocates its
-#: scratch once. Small enough that PARALLEL_MIN_ENVS sub-envs and PARALLEL_MIN_RESETS resets
-#: still make several chunks per thread.
+#: Sub-envs per iteration of the kernels' (threaded) outer loop, each with its own rows of
+#: scratch (``Compiled.scratch``). Small enough that PARALLEL_MIN_ENVS sub-envs and
+#: PARALLEL_MIN_RESETS resets still make several chunks per thread.
 STEP_CHUNK = 32
 RESET_CHUNK = 4
+
 
 
 class Layout(NamedTuple):
@@ -158,6 +160,12 @@ class Compiled:
         self.sopt = routes.pack_options(cfg.scenario, cfg.scenario_options) if exogenous else np.zeros(1)
         self.no_wind = np.zeros((1, 1, 2))
         self.threads = cfg.resolved_threads
+        # Scratch per chunk of the kernels' loop: a prey block, a sensing block's noise and the
+        # reset's pre-roll rows (a kernel argument, so that it can be borrowed).
+        chunks = max(-(-state.n // STEP_CHUNK), -(-state.n // RESET_CHUNK))
+        H = model.params.H
+        self.scratch = (np.empty((chunks, max(state.prey_block, state.first_fill) + 1, 2)),
+                        np.empty((chunks, 4 * max(state.block, H))), np.empty((chunks, 1, H, 6)))
         self._route_key: object = ()
         self._route: tuple = ()
 
@@ -305,7 +313,8 @@ def _reset_info_row(i, row, fout, bout, S, p, g, head):
 
 @numba.njit(cache=True)
 def _reset_info_kernel(idx, fout, bout, head, rec, lay, *arrays):
-    S = Arrays(*arrays)
+    S = Arrays(*borrowed(arrays))
+    idx, fout, bout, rec, lay = borrowed((idx, fout, bout, rec, lay))
     p, g = rec[0], lay[0]
     for j in range(idx.shape[0]):
         _reset_info_row(idx[j], j, fout, bout, S, p, g, head)
@@ -395,15 +404,15 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
 
 
 def _reset_kernel(idx, keys, ep_len_new, replay_new, head, rec, lay, tables, R, sopt, plan, low, high,
-                  *arrays):
-    """Reset sub-envs ``idx`` with episode keys ``keys``."""
-    S = Arrays(*arrays)
+                  scratch, *arrays):
+    """Reset sub-envs ``idx`` with episode keys ``keys`` (``scratch``: ``Compiled.scratch``)."""
+    S = Arrays(*borrowed(arrays))
+    idx, keys, rec, lay, tables, R, sopt, plan, low, high, scratch = borrowed(
+        (idx, keys, rec, lay, tables, R, sopt, plan, low, high, scratch))
     n_idx = idx.shape[0]
     for chunk in numba.prange((n_idx + RESET_CHUNK - 1) // RESET_CHUNK):  # independent: any thread
         p, g = rec[0], lay[0]
-        prey_scratch = np.empty((g.first_fill + 1, 2))
-        pre = np.empty((1, p.H, 6))
-        noise_scratch = np.empty(4 * p.H)
+        prey_scratch, noise_scratch, pre = scratch[0][chunk], scratch[1][chunk], scratch[2][chunk]
         for j in range(chunk * RESET_CHUNK, min(n_idx, (chunk + 1) * RESET_CHUNK)):
             _reset_one(idx[j], keys[j], ep_len_new, replay_new, S, p, g, head, tables, R, sopt, plan, low,
                        high, prey_scratch, pre, noise_scratch)
@@ -453,7 +462,7 @@ def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | N
     _own_obs_buffer(state)
     _pick(cm, _RESET, idx.shape[0], PARALLEL_MIN_RESETS)(
         idx, keys, ep_len_new, replay_new, state.head, cm.rec, cm.lay, cm_tables(state), cm.route(state),
-        cm.sopt, cm.plan, m.obs_low64, m.obs_high64, *state_arrays(state))
+        cm.sopt, cm.plan, m.obs_low64, m.obs_high64, cm.scratch, *state_arrays(state))
     if m.wind_on:
         state.wind[idx] = ref._draw_wind(state.key[idx], model)
 
@@ -552,23 +561,22 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
 
 
 def _step_kernel(action, head, fout, bout, done, pending, base_keys, episode, ep_len_new, replay_new,
-                 rec, lay, wind, tables, R, sopt, plan, low, high, *arrays):
+                 rec, lay, wind, tables, R, sopt, plan, low, high, scratch, *arrays):
     """Step every sub-env; or, where ``pending`` (if not empty) is set, reset it instead as
     ``_reset_kernel``'s next-step autoreset does (advance its episode counter, derive its key,
     write its reset info). ``done``: terminated or truncated, per sub-env. Returns the ring's
     new head."""
-    S = Arrays(*arrays)
+    S = Arrays(*borrowed(arrays))
+    (action, fout, bout, done, pending, base_keys, episode, rec, lay, wind, tables, R, sopt, plan, low, high,
+     scratch) = borrowed((action, fout, bout, done, pending, base_keys, episode, rec, lay, wind, tables, R, sopt,
+                          plan, low, high, scratch))
     H = rec[0].H
     h_new = (head - 1) % H
     n_env = S.t.shape[0]
     autoreset = pending.shape[0] > 0
     for chunk in numba.prange((n_env + STEP_CHUNK - 1) // STEP_CHUNK):  # independent: any thread
-        # Per chunk: the scratch of a prey block and of a sensing block's noise (an allocation
-        # per sub-env would cost as much as the block's arithmetic).
         p, g = rec[0], lay[0]
-        prey_scratch = np.empty((max(g.prey_block, g.first_fill) + 1, 2))
-        noise_scratch = np.empty(4 * max(g.block, H))
-        pre = np.empty((1, H, 6))
+        prey_scratch, noise_scratch, pre = scratch[0][chunk], scratch[1][chunk], scratch[2][chunk]
         for i in range(chunk * STEP_CHUNK, min(n_env, (chunk + 1) * STEP_CHUNK)):
             if autoreset and pending[i]:
                 episode[i] += np.uint64(1)
@@ -613,7 +621,7 @@ def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
     state.head = _pick(cm, _STEP, n)(
         action, state.head, fout, bout, done, pending, base, episode, ep_len_new, replay_new, cm.rec,
         cm.lay, wind, cm_tables(state), cm.route(state), cm.sopt, cm.plan, m.obs_low64, m.obs_high64,
-        *state_arrays(state))
+        cm.scratch, *state_arrays(state))
     return fout, bout, done
 
 
