@@ -117,9 +117,9 @@ def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
 # inline (see numba_kernels.cache), and they compile in seconds.
 @numba.njit
 def _observations(head, low, high, rec, *arrays):
-    S = compiled_sim.Arrays(*arrays)
+    S = compiled_sim.Arrays(*compiled_sim.borrowed(arrays))
     p = rec[0]
-    for i in range(S.t.shape[0]):
+    for i in range(S.istate.shape[0]):
         compiled_sim._observe_one(i, S, p, head, low, high)
 
 

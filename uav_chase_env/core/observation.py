@@ -192,16 +192,25 @@ def info_dict(fout, bout, terms: tuple[str, ...]) -> dict:
     return info
 
 
-def info_single(f: list, b: list, terms: tuple[str, ...]) -> dict:
+#: ``(key, column, width)`` of the float entries that are info keys.
+_INFO_SINGLE = tuple((name, F[name], width) for name, width in INFO_FLOAT if name != "reward")
+_BOOL_AT = tuple((name, B[name]) for name in INFO_BOOL_KEYS)
+
+
+def info_single(f: list, b: list, terms: tuple[str, ...], row: np.ndarray | None = None) -> dict:
     """The single env's info dict of one row of the blocks (``f``, ``b`` as lists): Python
-    scalars, and small arrays for the vectors."""
+    scalars, and small arrays for the vectors (views of ``row``, the float row as an array,
+    made from ``f`` if not given: one array, not one per vector)."""
+    if row is None:
+        row = np.array(f)
     info: dict = {}
-    for name, width in INFO_FLOAT:
-        k = F[name]
-        if name == "reward_terms":
+    for name, k, width in _INFO_SINGLE:
+        if width == 0:
+            info[name] = f[k]
+        elif name == "reward_terms":
             info[name] = dict(zip(terms, f[k:k + width], strict=True))
-        elif name != "reward":
-            info[name] = f[k] if width == 0 else np.array(f[k:k + width])
-    for name in INFO_BOOL_KEYS:
-        info[name] = b[B[name]]
+        else:
+            info[name] = row[k:k + width]
+    for name, q in _BOOL_AT:
+        info[name] = b[q]
     return info

@@ -36,6 +36,35 @@ from uav_chase_env.core.rng import Stream
 
 _NEVER = -(10**9)
 
+#: The compiled backend's per-sub-env scalars and short vectors, packed: the float ones in the
+#: columns of one ``(N, N_FSTATE)`` array ``ChaseState.fstate``, the integer ones in
+#: ``ChaseState.istate``, ``(name, width)`` with width 0 for a scalar. The attributes of these
+#: names are then views of the packed columns: a kernel call takes two arrays, not nineteen
+#: (Numba unboxes each array argument at every call), and one sub-env's state is a few
+#: contiguous cache lines. The NumPy driver keeps one array per name (it rebinds them, and
+#: works along contiguous columns).
+PACKED_FLOAT = (("chaser_pos", 3), ("chaser_vel", 3), ("last_action", 3), ("waypoint", 3), ("fw_speed", 0),
+                ("fw_heading", 0), ("fw_trig", 2), ("weave", 2), ("prey_action", 2), ("camera_dir", 3),
+                ("gimbal", 4))
+PACKED_INT = (("t", 0), ("ep_len", 0), ("prey_end", 0), ("replay_id", 0), ("sense_start", 0), ("drop_run", 0),
+              ("last_valid_c", 0), ("oov", 0))
+
+
+def _columns(layout) -> dict[str, int]:
+    out, k = {}, 0
+    for name, width in layout:
+        out[name] = k
+        k += max(width, 1)
+    return out
+
+
+#: First column of each packed name in ``fstate`` / ``istate``.
+FSTATE, ISTATE = _columns(PACKED_FLOAT), _columns(PACKED_INT)
+N_FSTATE, N_ISTATE = sum(max(w, 1) for _, w in PACKED_FLOAT), sum(max(w, 1) for _, w in PACKED_INT)
+_PACKED = tuple((name, w, "fstate", FSTATE[name]) for name, w in PACKED_FLOAT) + tuple(
+    (name, w, "istate", ISTATE[name]) for name, w in PACKED_INT)
+_PACKED_NAMES = {name for name, *_ in _PACKED}
+
 
 
 #: Sensing rows drawn per refill: amortises the refill's NumPy calls over this many steps (the
@@ -167,11 +196,28 @@ class ChaseState:
         if m.numba:  # ... and sub-env by sub-env, so one sub-env's ring and block are contiguous
             self.ring = np.zeros((n, m.H, 6))  # a plain ring: slot (head + i) % H is i steps old
             self.sense = np.zeros((n, self.block, sensing.BLOCK_COLS))
+            self.fstate = np.zeros((n, N_FSTATE))
+            self.istate = np.zeros((n, N_ISTATE), dtype=np.int64)
+            for name, width, packed, col in _PACKED:  # the initial values, into the columns
+                getattr(self, packed)[:, col:col + max(width, 1)] = getattr(self, name).reshape(n, -1)
+            self._bind_packed()
+
+    def _bind_packed(self) -> None:
+        """Make the packed names views of their columns (``PACKED_FLOAT`` / ``PACKED_INT``)."""
+        for name, width, packed, col in _PACKED:
+            a = getattr(self, packed)
+            setattr(self, name, a[:, col] if width == 0 else a[:, col:col + width])
 
     def __getstate__(self) -> dict[str, Any]:
-        # Compiled-call caches are rebuilt on demand (a Numba typed dict cannot be pickled).
-        return {k: v for k, v in vars(self).items()
-                if k not in ("_compiled", "_tables_cache")}
+        # Compiled-call caches are rebuilt on demand (a Numba typed dict cannot be pickled),
+        # and views of the packed columns are bound again after unpickling.
+        skip = {"_compiled", "_tables_cache"} | (_PACKED_NAMES if "fstate" in vars(self) else set())
+        return {k: v for k, v in vars(self).items() if k not in skip}
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        self.__dict__.update(d)
+        if "fstate" in d:
+            self._bind_packed()
 
     @property
     def prey_pos(self) -> np.ndarray:
@@ -185,7 +231,7 @@ class ChaseState:
 
     def nbytes(self) -> int:
         """Bytes held by the state arrays (route parameters and replay tables included)."""
-        arrays = [v for v in vars(self).values() if isinstance(v, np.ndarray)]
+        arrays = [v for k, v in self.__getstate__().items() if isinstance(v, np.ndarray)]
         arrays += list((self.route or {}).values()) + [t for t in self.replay_tables if t is not None]
         return sum(v.nbytes for v in arrays)
 
@@ -201,11 +247,18 @@ def step_autoreset(state: ChaseState, model: Model, action: np.ndarray, pending:
                                       max_episode_steps, track)
 
 
-def _compiled():
-    """The compiled backend's module (imports Numba on first use)."""
-    from uav_chase_env.core.numba_kernels import sim as compiled_sim
+_COMPILED_SIM = None
 
-    return compiled_sim
+
+def _compiled():
+    """The compiled backend's module (imports Numba on first use; then a global lookup, as the
+    single env's step calls this every step)."""
+    global _COMPILED_SIM
+    if _COMPILED_SIM is None:
+        from uav_chase_env.core.numba_kernels import sim as compiled_sim
+
+        _COMPILED_SIM = compiled_sim
+    return _COMPILED_SIM
 
 
 # --------------------------------------------------------------------------- reset

@@ -34,6 +34,7 @@ way bit for bit, whatever the thread count.
 
 from __future__ import annotations
 
+import operator
 import types
 from typing import NamedTuple
 
@@ -83,6 +84,26 @@ F_CAM = F["camera_dir"]
 B_FOV, B_VALID, B_TERM, B_TRUNC = B["in_fov"], B["measurement_valid"], B["terminated"], B["truncated"]
 B_CLEAR, B_VISIBLE = B["line_of_sight_clear"], B["visible"]
 N_TERMS = len(reward.TERMS)
+# Columns of the packed per-sub-env state (core.sim.PACKED_FLOAT / PACKED_INT).
+C_CHASER_POS = ref.FSTATE['chaser_pos']
+C_CHASER_VEL = ref.FSTATE['chaser_vel']
+C_LAST_ACTION = ref.FSTATE['last_action']
+C_WAYPOINT = ref.FSTATE['waypoint']
+C_FW_SPEED = ref.FSTATE['fw_speed']
+C_FW_HEADING = ref.FSTATE['fw_heading']
+C_FW_TRIG = ref.FSTATE['fw_trig']
+C_WEAVE = ref.FSTATE['weave']
+C_PREY_ACTION = ref.FSTATE['prey_action']
+C_CAMERA_DIR = ref.FSTATE['camera_dir']
+C_GIMBAL = ref.FSTATE['gimbal']
+C_T = ref.ISTATE['t']
+C_EP_LEN = ref.ISTATE['ep_len']
+C_PREY_END = ref.ISTATE['prey_end']
+C_REPLAY_ID = ref.ISTATE['replay_id']
+C_SENSE_START = ref.ISTATE['sense_start']
+C_DROP_RUN = ref.ISTATE['drop_run']
+C_LAST_VALID_C = ref.ISTATE['last_valid_c']
+C_OOV = ref.ISTATE['oov']
 
 #: Sub-envs per iteration of the kernels' (threaded) outer loop, each with its own rows of
 #: scratch (``Compiled.scratch``). Small enough that PARALLEL_MIN_ENVS sub-envs and
@@ -105,39 +126,23 @@ class Layout(NamedTuple):
 
 
 class Arrays(NamedTuple):
-    """The state arrays the kernels read and write (``ChaseState`` attributes, same names)."""
+    """The state arrays the kernels read and write (``ChaseState`` attributes, same names; the
+    per-sub-env scalars and short vectors are columns of ``fstate`` and ``istate``, at the
+    ``C_*`` columns below)."""
 
-    t: np.ndarray
-    ep_len: np.ndarray
     key: np.ndarray
-    chaser_pos: np.ndarray
-    chaser_vel: np.ndarray
-    fw_speed: np.ndarray
-    fw_heading: np.ndarray
-    fw_trig: np.ndarray
+    fstate: np.ndarray
+    istate: np.ndarray
     prey: np.ndarray
-    prey_end: np.ndarray
     in_fov_hist: np.ndarray
-    replay_id: np.ndarray
     ring: np.ndarray
     sense: np.ndarray
-    sense_start: np.ndarray
-    drop_run: np.ndarray
-    last_valid_c: np.ndarray
-    last_action: np.ndarray
-    waypoint: np.ndarray
-    oov: np.ndarray
-    weave: np.ndarray
-    prey_action: np.ndarray
-    camera_dir: np.ndarray
-    gimbal: np.ndarray
     heights: np.ndarray
     obs_buf: np.ndarray
 
 
-def state_arrays(state) -> list:
-    """The state's arrays in :class:`Arrays` order."""
-    return [getattr(state, name) for name in Arrays._fields]
+#: The state's arrays in :class:`Arrays` order, as a tuple.
+state_arrays = operator.attrgetter(*Arrays._fields)
 
 
 def check_supported(cfg) -> None:
@@ -198,15 +203,21 @@ def _row4(a, i, s):
 
 
 @numba.njit(inline="always", cache=True)
-def _row4g(a, i):
-    """``a[i, 0:4]`` as a tuple."""
-    return a[i, 0], a[i, 1], a[i, 2], a[i, 3]
-
-
-@numba.njit(inline="always", cache=True)
 def _row3(a, i):
     """``a[i, 0:3]`` as a tuple."""
     return a[i, 0], a[i, 1], a[i, 2]
+
+
+@numba.njit(inline="always", cache=True)
+def _at3(a, c):
+    """``a[c:c + 3]`` as a tuple."""
+    return a[c], a[c + 1], a[c + 2]
+
+
+@numba.njit(inline="always", cache=True)
+def _at4(a, c):
+    """``a[c:c + 4]`` as a tuple."""
+    return a[c], a[c + 1], a[c + 2], a[c + 3]
 
 
 # --------------------------------------------------------------------------- prey samples
@@ -214,8 +225,9 @@ def _row3(a, i):
 def _fill_prey_one(i, k, first, count, S, tables, R, sopt, g, dt, scratch):
     """``sim._fill_prey`` for sub-env ``i`` (episode key ``k``): samples ``first .. first +
     count - 1`` (``scratch``: at least ``count + 1`` rows of 2)."""
+    ist = S.istate[i]  # sub-env i's packed state
     W, L = g.W, g.L
-    rep = S.replay_id[i]
+    rep = ist[C_REPLAY_ID]
     if rep >= 0:
         tab = tables[rep]
         for j in range(count):
@@ -239,22 +251,21 @@ def _fill_prey_one(i, k, first, count, S, tables, R, sopt, g, dt, scratch):
             S.prey[i, s, 2] = vx
             S.prey[i, s, 3] = vy
             pvx, pvy = vx, vy
-    S.prey_end[i] = first + count
+    ist[C_PREY_END] = first + count
 
 
 # --------------------------------------------------------------------------- observation
 @numba.njit(inline="always", cache=True)  # (a call per sub-env would cost more than its body)
 def _observe_one(i, S, p, head, low, high):
-    """``sim.observe`` for sub-env ``i`` into ``S.obs_buf[i]`` (float64, clipped, rounded).
-
-    Elements are read and written one by one: a row view (``S.ring[i, q]``) would cost an
-    allocation and two atomic reference-count updates per slot."""
-    own = _own_cols(ops, p, S.chaser_vel[i, 0], S.chaser_vel[i, 1], S.chaser_vel[i, 2], S.chaser_pos[i, 2],
-                    S.last_action[i, 0], S.last_action[i, 1], S.last_action[i, 2], S.t[i],
-                    S.last_valid_c[i], low, high)
+    """``sim.observe`` for sub-env ``i`` into ``S.obs_buf[i]`` (float64, clipped, rounded)."""
+    fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
+    vx, vy, vz = _at3(fs, C_CHASER_VEL)
+    own = _own_cols(ops, p, vx, vy, vz, fs[C_CHASER_POS + 2],
+                    fs[C_LAST_ACTION], fs[C_LAST_ACTION + 1], fs[C_LAST_ACTION + 2], ist[C_T],
+                    ist[C_LAST_VALID_C], low, high)
     for e in range(N_OWN):
         S.obs_buf[i, e] = own[e]
-    cx, cy, H = S.chaser_pos[i, 0], S.chaser_pos[i, 1], p.H
+    cx, cy, H = fs[C_CHASER_POS], fs[C_CHASER_POS + 1], p.H
     ring = S.ring
     for s in range(H):
         hs = head + s
@@ -265,7 +276,7 @@ def _observe_one(i, S, p, head, low, high):
         for c in range(SLOT):
             S.obs_buf[i, e + c] = vals[c]
     if p.cam_body or p.cam_gimbal:
-        cam = _camera_cols(ops, p, _row3(S.camera_dir, i), _row4g(S.gimbal, i), low, high)
+        cam = _camera_cols(ops, p, _at3(fs, C_CAMERA_DIR), _at4(fs, C_GIMBAL), low, high)
         for c in range(4 if p.cam_gimbal else 3):
             S.obs_buf[i, p.cam_obs + c] = cam[c]
 
@@ -300,14 +311,15 @@ def _write_info(fout, bout, row, pos, vel, prey, wp, r, d, time, terms, rew, ins
 def _reset_info_row(i, row, fout, bout, S, p, g, head):
     """``sim.reset_info`` of sub-env ``i`` into row ``row``: the state right after a reset,
     zero reward terms, reward and flags."""
-    s = _wrap(p.P + S.t[i], g.W)
-    pos = _row3(S.chaser_pos, i)
-    bore = _row3(S.camera_dir, i)
+    fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
+    s = _wrap(p.P + ist[C_T], g.W)
+    pos = _at3(fs, C_CHASER_POS)
+    bore = _at3(fs, C_CAMERA_DIR)
     d, r, inside, clear, visible = _sight_cols(ops, p, bore, pos[0], pos[1], pos[2], S.prey[i, s, 0],
                                                S.prey[i, s, 1], S.heights[i])
     zeros = (0.0, 0.0, 0.0, 0.0)
-    _write_info(fout, bout, row, pos, _row3(S.chaser_vel, i), _row4(S.prey, i, s), _row3(S.waypoint, i),
-                r, d, S.t[i] * p.dt, zeros, 0.0, inside, S.ring[i, head, _VALID] > 0, False, False, bore,
+    _write_info(fout, bout, row, pos, _at3(fs, C_CHASER_VEL), _row4(S.prey, i, s), _at3(fs, C_WAYPOINT),
+                r, d, ist[C_T] * p.dt, zeros, 0.0, inside, S.ring[i, head, _VALID] > 0, False, False, bore,
                 clear, visible)
 
 
@@ -337,13 +349,14 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     """``sim.reset`` of sub-env ``i`` with episode key ``k`` (``head``: the ring's head after
     the call; scratch as the kernels allocate it per chunk: ``prey_scratch`` at least
     ``first_fill + 1`` rows, ``pre`` ``(1, H, 6)``, ``noise_scratch`` at least ``4 H``)."""
+    fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
     H, P, W, dt = p.H, p.P, g.W, p.dt
     S.key[i] = k
-    S.t[i] = 0
-    S.ep_len[i] = ep_len_new
+    ist[C_T] = 0
+    ist[C_EP_LEN] = ep_len_new
     # Prey.
     if p.integrated:
-        v0x, v0y, S.weave[i, 0], S.weave[i, 1] = _evasive_start(
+        v0x, v0y, fs[C_WEAVE], fs[C_WEAVE + 1] = _evasive_start(
             ops, uniform_at(k, _SALT_ROUTE, 0), uniform_at(k, _SALT_ROUTE, 1), uniform_at(k, _SALT_ROUTE, 2),
             p.ev_heading_random, p.ev_cruise_speed)
         for s in range(g.L):  # driven at constant velocity up to t = 0
@@ -352,9 +365,9 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
             S.prey[i, s, 1] = v0y * tau
             S.prey[i, s, 2] = v0x
             S.prey[i, s, 3] = v0y
-        S.prey_end[i] = g.L
+        ist[C_PREY_END] = g.L
     else:
-        S.replay_id[i] = replay_new
+        ist[C_REPLAY_ID] = replay_new
         if replay_new < 0:
             routes.params_one(g.code, k, i, R, sopt, g.n_route, dt)
         _fill_prey_one(i, k, _I0, g.first_fill, S, tables, R, sopt, g, dt, prey_scratch)
@@ -365,14 +378,14 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
         ops, p, uniform_at(k, _SALT_INIT, 0), uniform_at(k, _SALT_INIT, 1), uniform_at(k, _SALT_INIT, 2),
         uniform_at(k, _SALT_INIT, 3), p0x, p0y, vpx, vpy)
     cz = p.alt_start
-    S.chaser_pos[i, 0], S.chaser_pos[i, 1], S.chaser_pos[i, 2] = cx, cy, cz
-    S.chaser_vel[i, 0], S.chaser_vel[i, 1], S.chaser_vel[i, 2] = vx, vy, 0.0
-    S.fw_speed[i], S.fw_heading[i], S.fw_trig[i, 0], S.fw_trig[i, 1] = speed, hd, ch, sh
+    fs[C_CHASER_POS], fs[C_CHASER_POS + 1], fs[C_CHASER_POS + 2] = cx, cy, cz
+    fs[C_CHASER_VEL], fs[C_CHASER_VEL + 1], fs[C_CHASER_VEL + 2] = vx, vy, 0.0
+    fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1] = speed, hd, ch, sh
     # Camera at rest (steady flight, gimbal at nadir) and the episode's buildings.
     for q in range(3):
-        S.camera_dir[i, q] = _NADIR[q]
+        fs[C_CAMERA_DIR + q] = _NADIR[q]
     for q in range(4):
-        S.gimbal[i, q] = 0.0
+        fs[C_GIMBAL + q] = 0.0
     for q in range(S.heights.shape[1]):
         S.heights[i, q] = _height_cols(p, uniform_at(k, _SALT_BUILDINGS, q))
     # FOV history: the pre-roll counts as in view.
@@ -380,10 +393,10 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
         S.in_fov_hist[i, s] = True
     _, _, _, _, visible = _sight_cols(ops, p, _NADIR, cx, cy, cz, p0x, p0y, S.heights[i])
     S.in_fov_hist[i, s0] = visible
-    S.oov[i] = 0 if visible else 1
+    ist[C_OOV] = 0 if visible else 1
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
-    S.drop_run[i] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, plan)
-    S.sense_start[i] = H - g.block
+    ist[C_DROP_RUN] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, plan)
+    ist[C_SENSE_START] = H - g.block
     best = _NEVER
     for row in range(H):
         jit = np.int64(pre[0, row, _JIT])
@@ -396,10 +409,10 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
             S.ring[i, q, c] = slot[c]
         if valid and cap > best:
             best = cap
-    S.last_valid_c[i] = best
+    ist[C_LAST_VALID_C] = best
     # Hold-position action as the "previous" action.
-    S.waypoint[i, 0], S.waypoint[i, 1], S.waypoint[i, 2] = cx, cy, cz
-    S.last_action[i, 0], S.last_action[i, 1], S.last_action[i, 2] = _hold_action(ops, p, cx, cy, cz, cx, cy)
+    fs[C_WAYPOINT], fs[C_WAYPOINT + 1], fs[C_WAYPOINT + 2] = cx, cy, cz
+    fs[C_LAST_ACTION], fs[C_LAST_ACTION + 1], fs[C_LAST_ACTION + 2] = _hold_action(ops, p, cx, cy, cz, cx, cy)
     _observe_one(i, S, p, head, low, high)
 
 
@@ -502,48 +515,50 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     """Step sub-env ``i``: ``core.step.advance``, the state written back, the measurement of
     the new step delivered into ring slot ``h_new``, the info row and the observation.
     Returns whether its episode ended."""
+    fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
     W, dt = g.W, p.dt
-    ti = S.t[i]
+    ti = ist[C_T]
     i_now = p.P + ti
     if p.integrated:
         prey_now = _row4(S.prey, i, _wrap(i_now, W))
     else:
-        if i_now + 1 >= S.prey_end[i]:
-            _fill_prey_one(i, S.key[i], S.prey_end[i], g.prey_block, S, tables, R, sopt, g, dt, prey_scratch)
+        if i_now + 1 >= ist[C_PREY_END]:
+            _fill_prey_one(i, S.key[i], ist[C_PREY_END], g.prey_block, S, tables, R, sopt, g, dt,
+                           prey_scratch)
         prey_now = _row4(S.prey, i, _wrap(i_now + 1, W))
     wnd = (wind[i, ti, 0], wind[i, ti, 1]) if p.wind_on else (0.0, 0.0)
     aim = (action[i, 3], action[i, 4]) if p.cam_gimbal else (0.0, 0.0)
-    o = _advance(ops, p, ti, S.ep_len[i], _row3(action, i), _row3(S.last_action, i), _row3(S.chaser_pos, i),
-                 _row3(S.chaser_vel, i), (S.fw_speed[i], S.fw_heading[i], S.fw_trig[i, 0], S.fw_trig[i, 1]),
-                 prey_now, prey_now, (S.weave[i, 0], S.weave[i, 1]), wnd, S.oov[i],
-                 (S.prey_action[i, 0], S.prey_action[i, 1]), _row4g(S.gimbal, i), aim, S.heights[i])
+    o = _advance(ops, p, ti, ist[C_EP_LEN], _row3(action, i), _at3(fs, C_LAST_ACTION), _at3(fs, C_CHASER_POS),
+                 _at3(fs, C_CHASER_VEL), (fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1]),
+                 prey_now, prey_now, (fs[C_WEAVE], fs[C_WEAVE + 1]), wnd, ist[C_OOV],
+                 (fs[C_PREY_ACTION], fs[C_PREY_ACTION + 1]), _at4(fs, C_GIMBAL), aim, S.heights[i])
     # State.
     for q in range(3):
-        S.waypoint[i, q] = o.wp[q]
-        S.chaser_pos[i, q] = o.pos[q]
-        S.chaser_vel[i, q] = o.vel[q]
-        S.last_action[i, q] = action[i, q]
-    S.fw_speed[i], S.fw_heading[i], S.fw_trig[i, 0], S.fw_trig[i, 1] = o.fw
+        fs[C_WAYPOINT + q] = o.wp[q]
+        fs[C_CHASER_POS + q] = o.pos[q]
+        fs[C_CHASER_VEL + q] = o.vel[q]
+        fs[C_LAST_ACTION + q] = action[i, q]
+    fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1] = o.fw
     i_new = i_now + 1
     if p.integrated:
         for q in range(4):
             S.prey[i, i_new, q] = o.prey[q]
-    S.t[i] = o.t
+    ist[C_T] = o.t
     S.in_fov_hist[i, _wrap(i_new, W)] = o.visible
-    S.oov[i] = o.oov
+    ist[C_OOV] = o.oov
     if p.cam_body or p.cam_gimbal:
         for q in range(3):
-            S.camera_dir[i, q] = o.bore[q]
+            fs[C_CAMERA_DIR + q] = o.bore[q]
     if p.cam_gimbal:
         for q in range(4):
-            S.gimbal[i, q] = o.gim[q]
+            fs[C_GIMBAL + q] = o.gim[q]
     # Deliver the measurement of step t (row t + H - 1 of the episode's sensing rows).
-    jrow = o.t + (p.H - 1) - S.sense_start[i]
+    jrow = o.t + (p.H - 1) - ist[C_SENSE_START]
     if jrow >= g.block:
-        first_row = S.sense_start[i] + jrow
-        S.drop_run[i] = draw_rows_one(S.key[i], first_row, g.block, S.drop_run[i], S.sense, i,
+        first_row = ist[C_SENSE_START] + jrow
+        ist[C_DROP_RUN] = draw_rows_one(S.key[i], first_row, g.block, ist[C_DROP_RUN], S.sense, i,
                                       noise_scratch, plan)
-        S.sense_start[i] = first_row
+        ist[C_SENSE_START] = first_row
         jrow = 0
     jit = np.int64(S.sense[i, jrow, _JIT])
     cap = _capture_index(p, o.t, jit)
@@ -552,8 +567,8 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
                                _row4(S.prey, i, cs), S.in_fov_hist[i, cs])
     for c in range(SLOT):
         S.ring[i, h_new, c] = slot[c]
-    if valid and cap > S.last_valid_c[i]:
-        S.last_valid_c[i] = cap
+    if valid and cap > ist[C_LAST_VALID_C]:
+        ist[C_LAST_VALID_C] = cap
     _write_info(fout, bout, i, o.pos, o.vel, o.prey, o.wp, o.r, o.d, o.t * dt, o.terms, o.reward,
                 o.inside, valid, o.terminated, o.truncated, o.bore, o.clear, o.visible)
     _observe_one(i, S, p, h_new, low, high)
@@ -568,11 +583,11 @@ def _step_kernel(action, head, fout, bout, done, pending, base_keys, episode, ep
     new head."""
     S = Arrays(*borrowed(arrays))
     (action, fout, bout, done, pending, base_keys, episode, rec, lay, wind, tables, R, sopt, plan, low, high,
-     scratch) = borrowed((action, fout, bout, done, pending, base_keys, episode, rec, lay, wind, tables, R, sopt,
-                          plan, low, high, scratch))
+     scratch) = borrowed((action, fout, bout, done, pending, base_keys, episode, rec, lay, wind, tables, R,
+                          sopt, plan, low, high, scratch))
     H = rec[0].H
     h_new = (head - 1) % H
-    n_env = S.t.shape[0]
+    n_env = S.istate.shape[0]
     autoreset = pending.shape[0] > 0
     for chunk in numba.prange((n_env + STEP_CHUNK - 1) // STEP_CHUNK):  # independent: any thread
         p, g = rec[0], lay[0]
@@ -707,7 +722,7 @@ def step_single(state, model, action: list[float]):
     fout, bout, _ = step_arrays(state, model, np.array([action], dtype=np.float64))
     f = fout[0].tolist()
     b = bout[0].tolist()
-    return f[F_REW], b[B_TERM], b[B_TRUNC], observation.info_single(f, b, reward.TERMS)
+    return f[F_REW], b[B_TERM], b[B_TRUNC], observation.info_single(f, b, reward.TERMS, fout[0])
 
 
 def observe(state, model, out: np.ndarray | None = None) -> np.ndarray:
