@@ -445,9 +445,10 @@ def _variants(kernel):
 
 _RESET = _variants(_reset_kernel)
 
-#: A reset costs tens of steps of one sub-env, so a handful of them already pay for waking the
-#: thread pool.
-PARALLEL_MIN_RESETS = 16
+#: Explicit resets of many sub-envs happen once per vector env ``reset`` (the autoresets run in
+#: the step kernel), so threading them pays only for large vector envs; below this count they
+#: run serially, which also spares smaller vector envs compiling the threaded reset kernel.
+PARALLEL_MIN_RESETS = PARALLEL_MIN_ENVS
 
 
 def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
