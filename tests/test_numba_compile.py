@@ -11,7 +11,7 @@ from uav_chase_env.core.numba_kernels import sim as ks
 from uav_chase_env.core.numba_kernels import warmup
 warmup.first_use()
 # The entry kernels (a cached kernel brings the model functions it calls along, compiled).
-kernels = [ks._STEP[False], ks._RESET[False], ks._reset_info_kernel]
+kernels = [ks._KERNEL[False]]
 print(sum(k.stats.cache_misses.total() for k in kernels), sum(k.stats.cache_hits.total() for k in kernels))
 """
 
@@ -27,10 +27,10 @@ def test_a_second_process_loads_the_kernels_from_the_cache(tmp_path):
     # An empty cache directory, as on a fresh clone (the first run compiles: about 20-50 s).
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
     misses, _, _ = _run(env)
-    assert misses >= 3
+    assert misses >= 1
     misses, hits, err = _run(env)
     assert misses == 0, f"{misses} kernels were compiled again"
-    assert hits >= 3  # each entry kernel was loaded from the cache
+    assert hits >= 1  # the kernel was loaded from the cache
     assert "compiling the Numba kernels" not in err  # loading is quick: no notice
 
 

@@ -13,16 +13,19 @@ backend the measurement ring and the sensing block are sub-env major, the ring i
 of H slots, the prey ring a power of two long and a prey block fills the rest of it, the paper
 route's leg table is stored leg by leg (``routes.route_tuple``), and sensing blocks are
 ``sim.COMPILED_BLOCK`` rows), so pickling, copying, ``full_track`` and the renderer do not care
-which backend stepped it. The arrays enter the kernels as one positional list in the order of
-:class:`Arrays` (:func:`state_arrays`) and are named inside.
+which backend stepped it (the per-sub-env scalars and short vectors are packed, see
+``sim.PACKED_FLOAT``). The arrays enter the kernel as one positional list in the order of
+:class:`Arrays` (:func:`state_arrays`), are named inside, and are borrowed (:mod:`.borrow`).
 
-Beyond ``core.sim``, the step kernel also writes the observation of every sub-env (while its
-data are in cache) into ``state.obs_buf``, and the reset kernel writes the reset sub-envs'
-observations there. ``observe`` hands that buffer out once without a copy (a copy afterwards);
-a reset after the hand-out first copies it, so an array given to the caller is never written
-again. For the vector env's next-step autoreset the step kernel resets the sub-envs whose
-episodes ended at the last step instead of stepping them (:func:`step_autoreset`): one
-compiled call per step, with the resets spread over the threads with the steps.
+One compiled function, :func:`_kernel`, does all the work: a step, the resets and the reset
+info are calls of it in different modes, so the model is compiled once (per serial and
+threaded variant). Beyond ``core.sim``, a step also writes the observation of every sub-env
+(while its data are in cache) into ``state.obs_buf``, and a reset the reset sub-envs'
+observations. ``observe`` hands that buffer out once without a copy (a copy afterwards); a
+reset after the hand-out first copies it, so an array given to the caller is never written
+again. For the vector env's next-step autoreset a step resets the sub-envs whose episodes
+ended at the last step instead of stepping them (:func:`step_autoreset`): one compiled call
+per step, with the resets spread over the threads with the steps.
 
 Agreement with the NumPy driver: the same functions, so the same arithmetic, except where the
 compiled namespace uses its own primitives (``ops.sincos`` and the sensing log/cos, within an
@@ -105,11 +108,10 @@ C_DROP_RUN = ref.ISTATE['drop_run']
 C_LAST_VALID_C = ref.ISTATE['last_valid_c']
 C_OOV = ref.ISTATE['oov']
 
-#: Sub-envs per iteration of the kernels' (threaded) outer loop, each with its own rows of
-#: scratch (``Compiled.scratch``). Small enough that PARALLEL_MIN_ENVS sub-envs and
-#: PARALLEL_MIN_RESETS resets still make several chunks per thread.
+#: Sub-envs per iteration of the kernel's (threaded) outer loop, each with its own rows of
+#: scratch (``Compiled.scratch``). Small enough that PARALLEL_MIN_ENVS sub-envs still make
+#: several chunks per thread.
 STEP_CHUNK = 32
-RESET_CHUNK = 4
 
 
 
@@ -167,7 +169,7 @@ class Compiled:
         self.threads = cfg.resolved_threads
         # Scratch per chunk of the kernels' loop: a prey block, a sensing block's noise and the
         # reset's pre-roll rows (a kernel argument, so that it can be borrowed).
-        chunks = max(-(-state.n // STEP_CHUNK), -(-state.n // RESET_CHUNK))
+        chunks = -(-state.n // STEP_CHUNK)
         H = model.params.H
         self.scratch = (np.empty((chunks, max(state.prey_block, state.first_fill) + 1, 2)),
                         np.empty((chunks, 4 * max(state.block, H))), np.empty((chunks, 1, H, 6)))
@@ -323,25 +325,6 @@ def _reset_info_row(i, row, fout, bout, S, p, g, head):
                 clear, visible)
 
 
-@numba.njit(cache=True)
-def _reset_info_kernel(idx, fout, bout, head, rec, lay, *arrays):
-    S = Arrays(*borrowed(arrays))
-    idx, fout, bout, rec, lay = borrowed((idx, fout, bout, rec, lay))
-    p, g = rec[0], lay[0]
-    for j in range(idx.shape[0]):
-        _reset_info_row(idx[j], j, fout, bout, S, p, g, head)
-
-
-def reset_info(state, model, idx: np.ndarray | None = None) -> dict:
-    """``sim.reset_info`` computed by the kernels (the same values the autoreset writes)."""
-    cm = compiled(model, state)
-    idx = state.ar if idx is None else np.ascontiguousarray(idx, dtype=np.int64)
-    fout = np.empty((idx.shape[0], N_INFO_FLOAT))
-    bout = np.empty((idx.shape[0], N_INFO_BOOL), dtype=np.bool_)
-    first_use(_reset_info_kernel)(idx, fout, bout, state.head, cm.rec, cm.lay, *state_arrays(state))
-    return observation.info_dict(fout, bout, reward.TERMS)
-
-
 # --------------------------------------------------------------------------- reset
 @numba.njit(cache=True)
 def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, plan, low, high,
@@ -416,21 +399,6 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     _observe_one(i, S, p, head, low, high)
 
 
-def _reset_kernel(idx, keys, ep_len_new, replay_new, head, rec, lay, tables, R, sopt, plan, low, high,
-                  scratch, *arrays):
-    """Reset sub-envs ``idx`` with episode keys ``keys`` (``scratch``: ``Compiled.scratch``)."""
-    S = Arrays(*borrowed(arrays))
-    idx, keys, rec, lay, tables, R, sopt, plan, low, high, scratch = borrowed(
-        (idx, keys, rec, lay, tables, R, sopt, plan, low, high, scratch))
-    n_idx = idx.shape[0]
-    for chunk in numba.prange((n_idx + RESET_CHUNK - 1) // RESET_CHUNK):  # independent: any thread
-        p, g = rec[0], lay[0]
-        prey_scratch, noise_scratch, pre = scratch[0][chunk], scratch[1][chunk], scratch[2][chunk]
-        for j in range(chunk * RESET_CHUNK, min(n_idx, (chunk + 1) * RESET_CHUNK)):
-            _reset_one(idx[j], keys[j], ep_len_new, replay_new, S, p, g, head, tables, R, sopt, plan, low,
-                       high, prey_scratch, pre, noise_scratch)
-
-
 def _variants(kernel):
     """The kernel compiled serially and for Numba's thread pool (``prange`` runs serially in
     the first), under distinct names so that their cache entries do not collide."""
@@ -442,8 +410,6 @@ def _variants(kernel):
         out[parallel] = numba.njit(cache=True, parallel=parallel)(clone)
     return out
 
-
-_RESET = _variants(_reset_kernel)
 
 #: Explicit resets of many sub-envs happen once per vector env ``reset`` (the autoresets run in
 #: the step kernel), so threading them pays only for large vector envs; below this count they
@@ -459,26 +425,6 @@ def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
             numba.set_num_threads(want)
         return first_use(kernels[True])
     return first_use(kernels[False])
-
-
-def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | None) -> None:
-    """``sim.reset`` through the compiled kernel (same arguments, same resulting state)."""
-    m = model
-    idx = np.ascontiguousarray(idx, dtype=np.int64)
-    keys = np.ascontiguousarray(keys, dtype=np.uint64)
-    cm = compiled(m, state)
-    if track is None and m.cfg.scenario == "replay":
-        raise ValueError(
-            "scenario 'replay' needs a prey_trajectory: pass prey_trajectory=... to the env or "
-            "reset(options={'prey_trajectory': ...})"
-        )
-    ep_len_new, replay_new = _episode_setup(state, m, track, None)
-    _own_obs_buffer(state)
-    _pick(cm, _RESET, idx.shape[0], PARALLEL_MIN_RESETS)(
-        idx, keys, ep_len_new, replay_new, state.head, cm.rec, cm.lay, cm_tables(state), cm.route(state),
-        cm.sopt, cm.plan, m.obs_low64, m.obs_high64, cm.scratch, *state_arrays(state))
-    if m.wind_on:
-        state.wind[idx] = ref._draw_wind(state.key[idx], model)
 
 
 def _episode_setup(state, m, track: np.ndarray | None, cap: int | None) -> tuple[int, int]:
@@ -576,52 +522,122 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     return o.terminated or o.truncated
 
 
-def _step_kernel(action, head, fout, bout, done, pending, base_keys, episode, ep_len_new, replay_new,
-                 rec, lay, wind, tables, R, sopt, plan, low, high, scratch, *arrays):
-    """Step every sub-env; or, where ``pending`` (if not empty) is set, reset it instead as
-    ``_reset_kernel``'s next-step autoreset does (advance its episode counter, derive its key,
-    write its reset info). ``done``: terminated or truncated, per sub-env. Returns the ring's
-    new head."""
+#: What a call of :func:`_kernel` does.
+STEP, RESET, INFO = 0, 1, 2
+
+
+def _kernel(mode, action, head, fout, bout, done, pending, keys, base_keys, episode, ep_len_new, replay_new,
+            rec, lay, wind, tables, R, sopt, plan, low, high, scratch, *arrays):
+    """The one kernel: every entry point of the driver is a call of it (one compiled function
+    for the step, the resets and the reset info, so the model is compiled once).
+
+    * ``STEP``: step every sub-env, except those ``pending`` (if not empty) marks, which are
+      reset instead as the vector env's next-step autoreset does: advance its episode counter,
+      derive its key (``rng.episode_keys``), write its reset info row. ``done``: terminated or
+      truncated, per sub-env.
+    * ``RESET``: reset the sub-envs ``pending`` marks with the episode keys ``keys``.
+    * ``INFO``: write the reset info rows of the sub-envs ``pending`` marks.
+
+    Returns the ring's head after the call."""
     S = Arrays(*borrowed(arrays))
-    (action, fout, bout, done, pending, base_keys, episode, rec, lay, wind, tables, R, sopt, plan, low, high,
-     scratch) = borrowed((action, fout, bout, done, pending, base_keys, episode, rec, lay, wind, tables, R,
-                          sopt, plan, low, high, scratch))
+    (action, fout, bout, done, pending, keys, base_keys, episode, rec, lay, wind, tables, R, sopt, plan, low,
+     high, scratch) = borrowed((action, fout, bout, done, pending, keys, base_keys, episode, rec, lay, wind,
+                                tables, R, sopt, plan, low, high, scratch))
     H = rec[0].H
-    h_new = (head - 1) % H
+    h = (head - 1) % H if mode == STEP else head
     n_env = S.istate.shape[0]
-    autoreset = pending.shape[0] > 0
+    marked = pending.shape[0] > 0
     for chunk in numba.prange((n_env + STEP_CHUNK - 1) // STEP_CHUNK):  # independent: any thread
         p, g = rec[0], lay[0]
         prey_scratch, noise_scratch, pre = scratch[0][chunk], scratch[1][chunk], scratch[2][chunk]
         for i in range(chunk * STEP_CHUNK, min(n_env, (chunk + 1) * STEP_CHUNK)):
-            if autoreset and pending[i]:
-                episode[i] += np.uint64(1)
-                _reset_one(i, episode_key(base_keys[i], episode[i]), ep_len_new, replay_new, S, p, g, h_new,
-                           tables, R, sopt, plan, low, high, prey_scratch, pre, noise_scratch)
-                _reset_info_row(i, i, fout, bout, S, p, g, h_new)
+            if marked and pending[i]:
+                if mode != INFO:
+                    if mode == STEP:
+                        episode[i] += np.uint64(1)
+                        k = episode_key(base_keys[i], episode[i])
+                    else:
+                        k = keys[i]
+                    _reset_one(i, k, ep_len_new, replay_new, S, p, g, h, tables, R, sopt, plan, low, high,
+                               prey_scratch, pre, noise_scratch)
+                if mode != RESET:
+                    _reset_info_row(i, i, fout, bout, S, p, g, h)
                 done[i] = False
-            else:
-                done[i] = _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high, fout,
+            elif mode == STEP:
+                done[i] = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
                                     bout, prey_scratch, noise_scratch)
-    return h_new
+    return h
 
 
-_STEP = _variants(_step_kernel)
+_KERNEL = _variants(_kernel)
 
 _NO_PENDING = np.zeros(0, dtype=np.bool_)
 _NO_KEYS = np.zeros(0, dtype=np.uint64)
 _NO_TABLES = np.zeros((1, 1, 4))
 
 
+_NO_ACTION = np.zeros((1, 1))
+_NO_BLOCKS = (np.zeros((0, N_INFO_FLOAT)), np.zeros((0, N_INFO_BOOL), dtype=np.bool_))
+
+
+def _run(state, m, mode: int, n_work: int, action, fout, bout, done, pending, keys, base, episode,
+         ep_len_new: int = 0, replay_new: int = -1, min_parallel: int = PARALLEL_MIN_ENVS) -> int:
+    """Call :func:`_kernel` on the state (serial or threaded for ``n_work`` sub-envs of work);
+    returns the ring's new head."""
+    cm = compiled(m, state)
+    wind = state.wind if m.wind_on else cm.no_wind
+    return _pick(cm, _KERNEL, n_work, min_parallel)(
+        mode, action, state.head, fout, bout, done, pending, keys, base, episode, ep_len_new, replay_new,
+        cm.rec, cm.lay, wind, cm_tables(state), cm.route(state), cm.sopt, cm.plan, m.obs_low64,
+        m.obs_high64, cm.scratch, *state_arrays(state))
+
+
+def _mask(n: int, idx: np.ndarray) -> np.ndarray:
+    out = np.zeros(n, dtype=np.bool_)
+    out[idx] = True
+    return out
+
+
+def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | None) -> None:
+    """``sim.reset`` through the kernel (same arguments, same resulting state)."""
+    m = model
+    idx = np.asarray(idx, dtype=np.int64)
+    if track is None and m.cfg.scenario == "replay":
+        raise ValueError(
+            "scenario 'replay' needs a prey_trajectory: pass prey_trajectory=... to the env or "
+            "reset(options={'prey_trajectory': ...})"
+        )
+    all_keys = np.zeros(state.n, dtype=np.uint64)
+    all_keys[idx] = keys
+    ep_len_new, replay_new = _episode_setup(state, m, track, None)
+    _own_obs_buffer(state)
+    _run(state, m, RESET, idx.shape[0], _NO_ACTION, *_NO_BLOCKS, np.empty(state.n, dtype=np.bool_),
+         _mask(state.n, idx), all_keys, _NO_KEYS, _NO_KEYS, ep_len_new, replay_new, PARALLEL_MIN_RESETS)
+    if m.wind_on:
+        state.wind[idx] = ref._draw_wind(state.key[idx], model)
+
+
+def reset_info(state, model, idx: np.ndarray | None = None) -> dict:
+    """``sim.reset_info`` computed by the kernel (the same values the autoreset writes)."""
+    n = state.n
+    fout = np.empty((n, N_INFO_FLOAT))
+    bout = np.empty((n, N_INFO_BOOL), dtype=np.bool_)
+    pending = np.ones(n, dtype=np.bool_) if idx is None else _mask(n, idx)
+    _run(state, model, INFO, 1, _NO_ACTION, fout, bout, np.empty(n, dtype=np.bool_), pending, _NO_KEYS,
+         _NO_KEYS, _NO_KEYS)
+    if idx is not None:
+        fout, bout = fout[idx], bout[idx]
+    return observation.info_dict(fout, bout, reward.TERMS)
+
+
 def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Run the step kernel: the float and bool info blocks ``(N, N_INFO_FLOAT)``,
-    ``(N, N_INFO_BOOL)`` and whether each sub-env's episode ended.
+    """Run the step: the float and bool info blocks ``(N, N_INFO_FLOAT)``, ``(N, N_INFO_BOOL)``
+    and whether each sub-env's episode ended.
 
     ``autoreset``: ``(pending, base_keys, episode, max_episode_steps, track)`` resets the
     sub-envs ``pending`` marks instead of stepping them (see :func:`step_autoreset`)."""
     m = model
-    cm = compiled(m, state)
     n = state.n
     if autoreset is None:
         pending, base, episode, ep_len_new, replay_new = _NO_PENDING, _NO_KEYS, _NO_KEYS, 0, -1
@@ -633,11 +649,8 @@ def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
     done = np.empty(n, dtype=np.bool_)
     state.obs_buf = np.empty_like(state.obs_buf)  # every row is written by the kernel
     state.obs_given = False
-    wind = state.wind if m.wind_on else cm.no_wind
-    state.head = _pick(cm, _STEP, n)(
-        action, state.head, fout, bout, done, pending, base, episode, ep_len_new, replay_new, cm.rec,
-        cm.lay, wind, cm_tables(state), cm.route(state), cm.sopt, cm.plan, m.obs_low64, m.obs_high64,
-        cm.scratch, *state_arrays(state))
+    state.head = _run(state, m, STEP, n, action, fout, bout, done, pending, _NO_KEYS, base, episode,
+                      ep_len_new, replay_new)
     return fout, bout, done
 
 
