@@ -19,6 +19,8 @@ ENTRIES = [(env, env) for env in IDS] + [("FixedWingChase-v0-residual-standoff",
 #: Agents of the steerable cameras: folder, env, the env kwargs they were trained with.
 CAMERA_ENTRIES = [
     ("FixedWingChase-v0-gimbal", "FixedWingChase-v0", {"camera": "gimbal"}),
+    ("FixedWingChase-v0-gimbal-occlusion-residual-standoff", "FixedWingChase-v0",
+     {"camera": "gimbal", "occlusion": True}),
 ]
 ALLOWED = {"model.zip", "vecnormalize.pkl", "config.yml", "eval.json", "README.md"}
 
