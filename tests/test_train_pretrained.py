@@ -19,6 +19,7 @@ ENTRIES = [(env, env) for env in IDS] + [("FixedWingChase-v0-residual-standoff",
 #: Agents of the steerable cameras: folder, env, the env kwargs they were trained with.
 CAMERA_ENTRIES = [
     ("FixedWingChase-v0-gimbal", "FixedWingChase-v0", {"camera": "gimbal"}),
+    ("FixedWingChase-v0-gimbal-residual-standoff", "FixedWingChase-v0", {"camera": "gimbal"}),
     ("FixedWingChase-v0-gimbal-occlusion-residual-standoff", "FixedWingChase-v0",
      {"camera": "gimbal", "occlusion": True}),
 ]
@@ -86,6 +87,11 @@ def test_camera_agent_config_records_its_env(name, env, kwargs):
     assert pol.config["env"] == "uav_chase_env/" + env and pol.config["env_kwargs"] == kwargs
     assert "command" in pol.config and pol.config["timesteps_done"] > 0
     assert trained_on(read_agent(d), env, kwargs)
+    from train.residual import ResidualPolicy
+
+    residual = (pol.config.get("hyperparams") or {}).get("residual")
+    assert isinstance(pol, ResidualPolicy) == (residual is not None)  # published under its own name
+    assert name.endswith("-residual-standoff") == (residual is not None and residual["base"] == "standoff")
     assert pol.model.action_space.shape == single.action_space.shape == (5,)  # the gimbal's action
     assert pol.model.observation_space.shape == single.observation_space.shape
     with pytest.raises(ValueError, match="expects"):  # the nadir env's observation does not fit
