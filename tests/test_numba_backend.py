@@ -188,7 +188,7 @@ def test_threads_do_not_change_results(env_id):
             out += [obs, rew, term, trunc, info["prey_pos"]]
             ended += int((term | trunc).sum())
         runs.append(out)
-        assert ended >= 2 * n  # all sub-envs reset together: the threaded reset kernel ran
+        assert ended >= 2 * n  # all sub-envs reset together: threaded resets ran
     for a, b in zip(*runs, strict=True):
         np.testing.assert_array_equal(a, b)
 

@@ -412,8 +412,8 @@ def _variants(kernel):
 
 
 #: Explicit resets of many sub-envs happen once per vector env ``reset`` (the autoresets run in
-#: the step kernel), so threading them pays only for large vector envs; below this count they
-#: run serially, which also spares smaller vector envs compiling the threaded reset kernel.
+#: the step), so threading them pays only for large vector envs; below this count they
+#: run serially, which also spares smaller vector envs compiling the threaded kernel.
 PARALLEL_MIN_RESETS = PARALLEL_MIN_ENVS
 
 
