@@ -51,3 +51,37 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         selfplay.main(["--airframe", "hover"])
     assert e.value.code == 2
+
+
+def test_chaser_init_starts_round_one_and_export_ships_the_last_pair(tmp_path):
+    out, pair = tmp_path / "pe", tmp_path / "pair"
+    init = "train/pretrained/HoverChase-v0"
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--chaser-init", init,
+                          "--export", str(pair)]) == 0
+    from stable_baselines3 import PPO
+
+    start = PPO.load(f"{init}/model.zip", device="cpu")
+    learned = PPO.load(str(out / "round_01" / "chaser.zip"), device="cpu")
+    # The chaser starts from the shipped agent's weights: 32 steps of PPO move them only slightly,
+    # while a freshly initialised network's differ from them by far more.
+    w0 = start.policy.state_dict()["mlp_extractor.policy_net.0.weight"]
+    w1 = learned.policy.state_dict()["mlp_extractor.policy_net.0.weight"]
+    assert float((w1 - w0).abs().max()) < 0.05
+    for name in (*selfplay.PAIR_FILES, "config.yml", "selfplay_results.json"):
+        assert (pair / name).is_file()
+    assert (pair / "prey.zip").read_bytes() == (out / "round_01" / "prey.zip").read_bytes()
+    import yaml
+
+    cfg = yaml.safe_load((pair / "config.yml").read_text())
+    assert (cfg["airframe"], cfg["prey_dynamics"], cfg["round"]) == ("hover", "free", 1)
+    assert cfg["chaser_init"] == init
+    assert set(cfg["training"]) == {"round_01/prey", "round_01/chaser"}
+    assert cfg["total_timesteps"] == sum(t["timesteps"] for t in cfg["training"].values()) >= 64
+
+
+def test_a_chaser_init_without_an_agent_exits_2(tmp_path, capsys):
+    out = tmp_path / "pe"
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--chaser-init", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "--chaser-init" in err and "model.zip" in err
+    assert not out.exists()

@@ -34,7 +34,7 @@ from train.common import parse_env_kwargs, training_seeds
 
 #: Settings that must match when a run is resumed.
 FIXED_SETTINGS = ("airframe", "prey_dynamics", "timesteps_per_round", "seed", "n_envs", "eval_episodes",
-                  "env_kwargs")
+                  "env_kwargs", "chaser_init")
 
 
 def build_parser() -> ArgumentParser:
@@ -46,11 +46,17 @@ def build_parser() -> ArgumentParser:
                    help="timesteps of each side's training per round")
     p.add_argument("--out", required=True, help="run folder (resumed if it exists)")
     p.add_argument("--seed", type=nonnegative_int, default=0, help="training seed (default 0)")
-    p.add_argument("--n-envs", type=positive_int, default=4, help="training sub-envs (default 4)")
+    p.add_argument("--n-envs", type=positive_int, default=64,
+                   help="training games, stepped as one batch (default 64)")
     p.add_argument("--eval-episodes", type=positive_int, default=20,
                    help="held-out episodes per matrix entry (default 20)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="game arguments (ChaseConfig fields, prey_sensing_delay=...)")
+    p.add_argument("--chaser-init", default=None, metavar="AGENT_DIR",
+                   help="round 1's chaser starts from this chase agent (a folder with model.zip and "
+                        "vecnormalize.pkl, e.g. train/pretrained/HoverChase-v0; default: from scratch)")
+    p.add_argument("--export", default=None, metavar="PAIR_DIR",
+                   help="afterwards copy the last round's pair into this folder (see export_pair)")
     return p
 
 
@@ -101,36 +107,79 @@ def _policy(name: str, run: Path, cfg) -> Any:
 
 
 # --------------------------------------------------------------------------- training
-def _train(side: str, opponent: str, run: Path, folder: Path, settings: dict, block: int) -> None:
-    """PPO for ``side`` against the frozen ``opponent``; saved into ``folder``."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+#: PPO recipe per side: the chase's (``train/hyperparams/ppo.yml`` of the airframe's env), the
+#: prey exploring with a wider initial action noise (std 0.61 of its acceleration limit) since
+#: an escape is a manoeuvre far from its start policy, not a small correction.
+PREY_LOG_STD_INIT = -0.5
+CHASE_ENV_IDS = {"hover": "HoverChase-v0", "fixed_wing": "FixedWingChase-v0"}
 
+
+def ppo_kwargs(side: str, airframe: str) -> dict:
+    """PPO constructor kwargs of ``side`` for ``airframe`` (the chase's recipe, see above)."""
+    from train.hyperparams import build_algo_kwargs, load_hyperparams
+
+    hp = load_hyperparams("ppo", CHASE_ENV_IDS[airframe])
+    kw = build_algo_kwargs(hp, n_actions=3 if side == "chaser" else 2)
+    if side == "prey":
+        kw["policy_kwargs"] = {**kw.get("policy_kwargs", {}), "log_std_init": PREY_LOG_STD_INIT}
+    return kw
+
+
+def _start_from(side: str, r: int, run: Path, settings: dict) -> tuple[Path, Path] | None:
+    """The model and statistics a side's round ``r`` starts from: its own round ``r - 1``
+    (iterated best responses refine the last one), round 1's chaser ``--chaser-init`` if given."""
+    if r > 1:
+        folder = run / f"round_{r - 1:02d}"
+        return folder / f"{side}.zip", folder / f"{side}_vecnormalize.pkl"
+    init = settings.get("chaser_init")
+    if side == "chaser" and init:
+        return Path(init) / "model.zip", Path(init) / "vecnormalize.pkl"
+    return None
+
+
+def _train(side: str, opponent: str, run: Path, r: int, settings: dict, block: int) -> dict:
+    """PPO for ``side`` of round ``r`` against the frozen ``opponent``; saved into its folder.
+
+    The side's ``n_envs`` games are one batched :class:`GameSideVecEnv` (the opponent acts on
+    all of them at once); sub-env ``i`` is seeded from :func:`train.common.training_seeds`.
+
+    Returns:
+        ``{"timesteps": env steps trained, "wall_seconds": training wall time [s]}``.
+    """
+    import time
+
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from train.game_vec import GameSideVecEnv
     from uav_chase_env.games import pursuit_evasion_v0 as pe
 
     kw = _game_kwargs(settings)
     cfg = pe.batch(1, **kw).cfg  # the chase config the classical controllers are built from
     make = pe.as_prey_env if side == "prey" else pe.as_chaser_env
-
-    def factory():  # one opponent per sub-env: a classical controller keeps per-env state
-        return Monitor(make(_policy(opponent, run, cfg), **kw))
-
     n_envs = settings["n_envs"]
-    venv = DummyVecEnv([factory] * n_envs)
+    venv = VecMonitor(GameSideVecEnv(make(_policy(opponent, run, cfg), num_games=n_envs, **kw)))
     seeds = training_seeds(settings["seed"], n_envs, block)
     venv.seed(seeds[0])
-    venv = VecNormalize(venv)
-    steps = settings["timesteps_per_round"]
-    n_steps = max(8, min(512, steps // n_envs))
-    model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=min(64, n_steps * n_envs), seed=seeds[0],
-                device="cpu", verbose=0)
-    model.learn(steps)
+    start = _start_from(side, r, run, settings)
+    if start is None:
+        venv = VecNormalize(venv)
+        model = PPO("MlpPolicy", venv, seed=seeds[0], device="cpu", verbose=0,
+                    **ppo_kwargs(side, settings["airframe"]))
+    else:
+        venv = VecNormalize.load(str(start[1]), venv)
+        venv.training = True
+        model = PPO.load(str(start[0]), env=venv, device="cpu", seed=seeds[0])
+    t0 = time.perf_counter()
+    model.learn(settings["timesteps_per_round"], reset_num_timesteps=True)
+    wall = time.perf_counter() - t0
+    folder = run / f"round_{r:02d}"
     folder.mkdir(parents=True, exist_ok=True)
     tmp = folder / f".{side}.zip"
     model.save(str(tmp))
     venv.save(str(folder / f"{side}_vecnormalize.pkl"))
     tmp.rename(folder / f"{side}.zip")  # last: the model's presence marks the step done
+    return {"timesteps": int(model.num_timesteps), "wall_seconds": round(wall, 1)}
 
 
 def _game_kwargs(settings: dict) -> dict:
@@ -166,6 +215,38 @@ def _write_json(path: Path, data: dict) -> None:
     tmp.replace(path)
 
 
+# --------------------------------------------------------------------------- export
+#: The files of a shipped pair (``train/pretrained/pursuit_evasion/<airframe>_<prey_dynamics>/``).
+PAIR_FILES = ("chaser.zip", "chaser_vecnormalize.pkl", "prey.zip", "prey_vecnormalize.pkl")
+
+
+def export_pair(run: Path, dest: Path) -> dict:
+    """Copy the last round's chaser and prey of ``run`` into ``dest`` as a shipped pair.
+
+    ``dest`` gets :data:`PAIR_FILES`, ``config.yml`` (the run's ``selfplay.yml``, the exported
+    ``round``, ``num_chasers: 1`` and each model's training steps and wall time) and
+    ``selfplay_results.json`` (the run's round-by-round matrix).
+
+    Returns:
+        The written config.
+    """
+    import shutil
+
+    cfg = yaml.safe_load((run / "selfplay.yml").read_text())
+    results = json.loads((run / "results.json").read_text())
+    r = int(cfg["rounds"])
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in PAIR_FILES:
+        shutil.copyfile(run / f"round_{r:02d}" / name, dest / name)
+    training = results.get("training", {})
+    cfg.update(round=r, num_chasers=1, training=training,
+               total_timesteps=sum(t["timesteps"] for t in training.values()),
+               total_training_seconds=round(sum(t["wall_seconds"] for t in training.values()), 1))
+    (dest / "config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    _write_json(dest / "selfplay_results.json", results)
+    return cfg
+
+
 # --------------------------------------------------------------------------- main
 def run(args) -> dict:
     """Train the missing rounds of ``args`` into ``args.out`` and evaluate the matrix."""
@@ -173,7 +254,12 @@ def run(args) -> dict:
 
     settings = {"airframe": args.airframe, "prey_dynamics": args.prey_dynamics,
                 "timesteps_per_round": args.timesteps_per_round, "seed": args.seed, "n_envs": args.n_envs,
-                "eval_episodes": args.eval_episodes, "env_kwargs": parse_env_kwargs(args.env_kwargs)}
+                "eval_episodes": args.eval_episodes, "env_kwargs": parse_env_kwargs(args.env_kwargs),
+                "chaser_init": args.chaser_init}
+    if args.chaser_init is not None:
+        missing = [f for f in ("model.zip", "vecnormalize.pkl") if not (Path(args.chaser_init) / f).is_file()]
+        if missing:
+            raise ValueError(f"invalid --chaser-init {args.chaser_init}: no {' or '.join(missing)} in it")
     out = Path(args.out)
     saved = out / "selfplay.yml"
     if saved.exists():
@@ -188,15 +274,21 @@ def run(args) -> dict:
     saved.write_text(yaml.safe_dump({**settings, "rounds": args.rounds}, sort_keys=False))
     results_path = out / "results.json"
     results = json.loads(results_path.read_text()) if results_path.exists() else {}
+    training = results.setdefault("training", {})  # per model: env steps and wall time
     for r in range(1, args.rounds + 1):
         folder = out / f"round_{r:02d}"
         if not (folder / "prey.zip").exists():
             prev = "paper" if r == 1 else f"chaser_r{r - 1}"
-            _train("prey", prev, out, folder, settings, 2 * (r - 1))
+            training[f"round_{r:02d}/prey"] = _train("prey", prev, out, r, settings, 2 * (r - 1))
+            _write_json(results_path, results)
         if not (folder / "chaser.zip").exists():
-            _train("chaser", f"prey_r{r}", out, folder, settings, 2 * (r - 1) + 1)
+            training[f"round_{r:02d}/chaser"] = _train("chaser", f"prey_r{r}", out, r, settings,
+                                                       2 * (r - 1) + 1)
+            _write_json(results_path, results)
     results = _evaluate(out, settings, args.rounds, results)
     _write_json(results_path, results)
+    if args.export is not None:
+        export_pair(out, Path(args.export))
     return results
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -10,13 +11,20 @@ from uav_chase_env.games.batch import GameBatch
 from uav_chase_env.games.policies import BatchPolicy
 
 
-def in_view_fraction(batch: GameBatch, chasers: list[Any], prey: Any, seeds: list[int]) -> float:
-    """Mean over one episode per seed of the fraction of its steps with the prey in view.
+def in_view_fractions(batch: GameBatch, chasers: list[Any], prey: Any, seeds: list[int],
+                      on_step: Callable[[GameBatch, np.ndarray], None] | None = None) -> np.ndarray:
+    """The fraction of its steps with the prey in view, for one episode per seed.
 
     Args:
         batch: a game batch of ``len(seeds)`` games (game ``g`` plays seed ``seeds[g]``).
         chasers: one policy per chaser; prey: the prey's policy (``games.policies``).
         seeds: the episodes' seeds.
+        on_step: called as ``on_step(batch, live)`` after every step, before finished games are
+            restarted (``live``: the games whose episode this step belongs to), e.g. to record
+            trajectories.
+
+    Returns:
+        ``(len(seeds),)`` in-view fractions, game ``g``'s first episode.
 
     Raises:
         ValueError: as many seeds as games, one policy per chaser.
@@ -38,9 +46,17 @@ def in_view_fraction(batch: GameBatch, chasers: list[Any], prey: Any, seeds: lis
         _, _, term, trunc = batch.step(ca, pa)
         seen += batch.in_view & live
         steps += live
+        if on_step is not None:
+            on_step(batch, live.copy())
         done = term | trunc
         live &= ~done
         if done.any():  # a finished game is restarted (and ignored) so the batch can step on
             batch.reset(np.flatnonzero(done))
             start |= done
-    return float(np.mean(seen / steps))
+    return seen / steps
+
+
+def in_view_fraction(batch: GameBatch, chasers: list[Any], prey: Any, seeds: list[int]) -> float:
+    """Mean over one episode per seed of the fraction of its steps with the prey in view
+    (:func:`in_view_fractions`, same arguments)."""
+    return float(np.mean(in_view_fractions(batch, chasers, prey, seeds)))

@@ -1,0 +1,163 @@
+"""The exploitability study of a shipped pursuit-evasion pair.
+
+Usage::
+
+    python -m train.game_study --pair train/pretrained/pursuit_evasion/hover_free
+        [--episodes 100] [--out docs/results] [--backend auto|numpy|numba]
+
+Every chaser (the classical ones of ``train.selfplay``: paper, kalman, orbit for the fixed
+wing; and the pair's learned ``chaser``) plays every prey (the scripted ones: straight, and for
+``"free"`` dynamics evasive and flee; and the pair's learned ``prey``) on the same ``--episodes``
+held-out seeds (``baselines.seeds.HELDOUT_SEED_START`` on, disjoint from the training seeds),
+in the game the pair was trained in (its ``config.yml``). Each entry is the in-view fraction
+of ``uav_chase_env.games.evaluate.in_view_fractions`` (selfplay's score) with its 95 % interval
+(``baselines.metrics.ci95_interval``). Writes ``game_<airframe>_<prey_dynamics>.json`` and
+``.md`` into ``--out``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from baselines.cli import EXIT_BAD_INPUT, ArgumentParser, positive_int
+from baselines.metrics import ci95_interval
+from baselines.seeds import HELDOUT_SEED_START
+from train.selfplay import PAIR_FILES, FrozenModel, _policy, classical_chasers, scripted_preys
+
+#: The name of the pair's own models in the matrix.
+LEARNED = "learned"
+
+
+def load_config(pair: Path) -> dict[str, Any]:
+    """The pair's ``config.yml``, after checking the folder holds a complete pair.
+
+    Raises:
+        ValueError: a missing file or a config without ``airframe`` / ``prey_dynamics``.
+    """
+    missing = [f for f in (*PAIR_FILES, "config.yml") if not (pair / f).is_file()]
+    if missing:
+        raise ValueError(f"invalid --pair {pair}: missing {', '.join(missing)}")
+    cfg = yaml.safe_load((pair / "config.yml").read_text())
+    if not isinstance(cfg, dict) or not {"airframe", "prey_dynamics"} <= set(cfg):
+        raise ValueError(f"invalid --pair {pair}: config.yml names no airframe and prey_dynamics")
+    return cfg
+
+
+def game_kwargs(cfg: dict[str, Any], backend: str | None = None) -> dict[str, Any]:
+    """The game arguments of a pair's config (``pursuit_evasion_v0.parallel_env`` / ``batch``)."""
+    kw = {"airframe": cfg["airframe"], "prey_dynamics": cfg["prey_dynamics"], **(cfg.get("env_kwargs") or {})}
+    if backend is not None:
+        kw["backend"] = backend
+    return kw
+
+
+def pair_policy(pair: Path, side: str) -> FrozenModel:
+    """The pair's learned ``side`` (``"chaser"`` or ``"prey"``) as a game policy."""
+    return FrozenModel(pair / f"{side}.zip", pair / f"{side}_vecnormalize.pkl")
+
+
+def policy(name: str, pair: Path, side: str, chase_cfg) -> Any:
+    """A matrix entry's policy: :data:`LEARNED` (the pair's) or a classical / scripted name."""
+    return pair_policy(pair, side) if name == LEARNED else _policy(name, None, chase_cfg)
+
+
+def run_study(pair: Path, episodes: int, backend: str | None = None) -> dict[str, Any]:
+    """The in-view matrix of ``pair`` (see the module) as a JSON-ready dict."""
+    from uav_chase_env.games import pursuit_evasion_v0 as pe
+    from uav_chase_env.games.evaluate import in_view_fractions
+
+    cfg = load_config(pair)
+    airframe, dyn = cfg["airframe"], cfg["prey_dynamics"]
+    chasers = classical_chasers(airframe) + [LEARNED]
+    preys = scripted_preys(dyn) + [LEARNED]
+    seeds = [HELDOUT_SEED_START + j for j in range(episodes)]
+    batch = pe.batch(len(seeds), **game_kwargs(cfg, backend))
+    matrix: dict[str, dict[str, Any]] = {}
+    for c in chasers:
+        for p in preys:
+            chaser, prey = policy(c, pair, "chaser", batch.cfg), policy(p, pair, "prey", batch.cfg)
+            fr = in_view_fractions(batch, [chaser], prey, seeds)
+            mean, ci = ci95_interval(fr, 0.0, 1.0)
+            matrix.setdefault(c, {})[p] = {"mean": mean, "ci95": ci}
+    return {"pair": pair.as_posix(), "airframe": airframe, "prey_dynamics": dyn, "episodes": episodes,
+            "seeds": [seeds[0], seeds[-1]], "chasers": chasers, "preys": preys, "in_view": matrix,
+            "claims": claims(matrix)}
+
+
+def claims(matrix: dict[str, dict[str, Any]]) -> dict[str, float]:
+    """The figures the study's statements rest on.
+
+    ``paper_drop``: how far the learned prey drives the paper controller's in-view fraction
+    below the straight-driving prey's (the exploitability); ``learned_gain``: how much more of
+    the learned prey the learned chaser keeps in view than the paper controller does.
+    """
+    paper, learned = matrix["paper"], matrix[LEARNED]
+    return {"paper_drop": paper["straight"]["mean"] - paper[LEARNED]["mean"],
+            "learned_gain": learned[LEARNED]["mean"] - paper[LEARNED]["mean"]}
+
+
+def _cell(entry: dict[str, Any]) -> str:
+    ci = entry["ci95"]
+    return f"{entry['mean']:.3f}" + ("" if ci is None else f" [{ci[0]:.3f}, {ci[1]:.3f}]")
+
+
+def to_markdown(study: dict[str, Any]) -> str:
+    """The matrix (rows: chasers, columns: preys; mean [95 % interval]) and the statements."""
+    preys, m, c = study["preys"], study["in_view"], study["claims"]
+    lines = [f"In-view fraction, {study['airframe']} chaser, {study['prey_dynamics']} prey, "
+             f"{study['episodes']} held-out episodes (seeds {study['seeds'][0]}..{study['seeds'][1]}) "
+             "per entry, mean [95 % interval]:", "",
+             "| chaser \\ prey | " + " | ".join(f"{p} prey" if p == LEARNED else p for p in preys) + " |",
+             "|---|" + "---|" * len(preys)]
+    for ch in study["chasers"]:
+        name = f"{ch} chaser" if ch == LEARNED else ch
+        lines.append(f"| {name} | " + " | ".join(_cell(m[ch][p]) for p in preys) + " |")
+    lines += ["", f"The learned prey drives the paper controller's in-view fraction from "
+              f"{m['paper']['straight']['mean']:.3f} (straight prey) to {m['paper'][LEARNED]['mean']:.3f} "
+              f"(a drop of {c['paper_drop']:.3f}). Against the learned prey the learned chaser keeps "
+              f"{m[LEARNED][LEARNED]['mean']:.3f} in view, {c['learned_gain']:+.3f} relative to the paper "
+              "controller."]
+    return "\n".join(lines) + "\n"
+
+
+def write(study: dict[str, Any], out: Path) -> tuple[Path, Path]:
+    """Write the study's ``.json`` and ``.md`` into ``out``; returns both paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    stem = out / f"game_{study['airframe']}_{study['prey_dynamics']}"
+    js, md = stem.with_suffix(".json"), stem.with_suffix(".md")
+    js.write_text(json.dumps(study, indent=2) + "\n")
+    md.write_text(to_markdown(study))
+    return js, md
+
+
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(prog="python -m train.game_study", description=__doc__.split("\n\n")[0])
+    p.add_argument("--pair", required=True, help="a shipped pair folder (chaser.zip, prey.zip, config.yml)")
+    p.add_argument("--episodes", type=positive_int, default=100, help="held-out episodes per entry")
+    p.add_argument("--out", default="docs/results", help="folder for the .json and .md (docs/results)")
+    p.add_argument("--backend", choices=("auto", "numpy", "numba"), default=None,
+                   help="the game's backend (default: the pair's config, else auto)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        study = run_study(Path(args.pair), args.episodes, args.backend)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for path in write(study, Path(args.out)):
+        print(f"wrote {path}")
+    print(to_markdown(study), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
