@@ -32,6 +32,8 @@ from train.selfplay import PAIR_FILES, FrozenModel, _policy, classical_chasers, 
 
 #: The name of the pair's own models in the matrix.
 LEARNED = "learned"
+#: The run's round-by-round matrix, shipped with the pair (``train.selfplay.export_pair``).
+SELFPLAY_RESULTS = "selfplay_results.json"
 
 
 def load_config(pair: Path) -> dict[str, Any]:
@@ -40,7 +42,7 @@ def load_config(pair: Path) -> dict[str, Any]:
     Raises:
         ValueError: a missing file or a config without ``airframe`` / ``prey_dynamics``.
     """
-    missing = [f for f in (*PAIR_FILES, "config.yml") if not (pair / f).is_file()]
+    missing = [f for f in (*PAIR_FILES, "config.yml", SELFPLAY_RESULTS) if not (pair / f).is_file()]
     if missing:
         raise ValueError(f"invalid --pair {pair}: missing {', '.join(missing)}")
     cfg = yaml.safe_load((pair / "config.yml").read_text())
@@ -87,7 +89,21 @@ def run_study(pair: Path, episodes: int, backend: str | None = None) -> dict[str
             matrix.setdefault(c, {})[p] = {"mean": mean, "ci95": ci}
     return {"pair": pair.as_posix(), "airframe": airframe, "prey_dynamics": dyn, "episodes": episodes,
             "seeds": [seeds[0], seeds[-1]], "chasers": chasers, "preys": preys, "in_view": matrix,
-            "claims": claims(matrix)}
+            "claims": claims(matrix), "rounds": rounds(json.loads((pair / SELFPLAY_RESULTS).read_text()))}
+
+
+def rounds(selfplay: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per self-play round, from the run's matrix (``train.selfplay``, its held-out seeds): the
+    in-view fraction of the round's prey against the chaser it was trained against, against the
+    paper controller, and against the round's chaser (trained against it)."""
+    m = selfplay["in_view"]
+    rows = []
+    for r in range(1, int(selfplay["rounds"]) + 1):
+        opp, prey = ("paper" if r == 1 else f"chaser_r{r - 1}"), f"prey_r{r}"
+        rows.append({"round": r, "opponent": opp, "opponent_vs_straight": m[opp]["straight"],
+                     "prey_vs_opponent": m[opp][prey], "prey_vs_paper": m["paper"][prey],
+                     "chaser_vs_prey": m[f"chaser_r{r}"][prey]})
+    return rows
 
 
 def claims(matrix: dict[str, dict[str, Any]]) -> dict[str, float]:
@@ -118,6 +134,14 @@ def to_markdown(study: dict[str, Any]) -> str:
     for ch in study["chasers"]:
         name = f"{ch} chaser" if ch == LEARNED else ch
         lines.append(f"| {name} | " + " | ".join(_cell(m[ch][p]) for p in preys) + " |")
+    lines += ["", "Self-play rounds (in-view fraction on the run's held-out seeds; round r's prey was "
+              "trained against the opponent, round r's chaser against that prey):", "",
+              "| round | opponent | opponent vs straight | opponent vs prey | paper vs prey | "
+              "round's chaser vs prey |", "|---|---|---|---|---|---|"]
+    for row in study["rounds"]:
+        cells = [f"{row[k]:.3f}" for k in ("opponent_vs_straight", "prey_vs_opponent", "prey_vs_paper",
+                                            "chaser_vs_prey")]
+        lines.append(f"| {row['round']} | {row['opponent']} | " + " | ".join(cells) + " |")
     lines += ["", f"The learned prey drives the paper controller's in-view fraction from "
               f"{m['paper']['straight']['mean']:.3f} (straight prey) to {m['paper'][LEARNED]['mean']:.3f} "
               f"(a drop of {c['paper_drop']:.3f}). Against the learned prey the learned chaser keeps "
