@@ -10,7 +10,8 @@ or ``learned``, the pair's) on the study's held-out seeds (``train.game_study``)
 true states, and writes into ``--out``:
 
 * ``game_escape_<airframe>_<prey_dynamics>.png``: top-down x-y paths of prey and chaser in two
-  episodes, the one with the median in-view fraction (typical) and the one with the lowest,
+  episodes, the one with the median in-view fraction (typical) and the one with the lowest (one
+  episode if none is lower),
   the camera footprint drawn at a few instants and the out-of-view stretches marked;
 * ``game_escape_<airframe>_<prey_dynamics>.json``: what the prey does over all the episodes
   (its speed, how often it brakes, how sharply it turns, how far it runs) and the two plotted
@@ -98,10 +99,11 @@ def behaviour(rec: dict[str, Any]) -> dict[str, float]:
 
 
 def pick(fractions: np.ndarray) -> list[int]:
-    """The games plotted: the median in-view fraction's (typical), then the lowest's."""
+    """The games plotted: the median in-view fraction's (typical), then the lowest's (unless it
+    is no lower)."""
     order = np.argsort(fractions, kind="stable")
     typical, worst = int(order[len(order) // 2]), int(order[0])
-    return [typical] if typical == worst else [typical, worst]
+    return [typical] if fractions[worst] >= fractions[typical] else [typical, worst]
 
 
 def _stretches(flags: np.ndarray) -> list[tuple[int, int]]:
@@ -130,7 +132,7 @@ def plot(rec: dict[str, Any], games: list[int], chaser: str, title: str, path: P
     for ax, g, label in zip(axes[0], games, ("typical (median)", "lowest in view"), strict=False):
         n = int(rec["steps"][g])
         prey, ch, radius = rec["prey"][g, :n], rec["chaser"][g, :n], rec["radius"][g, :n]
-        ax.plot(prey[:, 0], prey[:, 1], color="tab:blue", lw=1.6, label="learned prey")
+        ax.plot(prey[:, 0], prey[:, 1], color="tab:blue", lw=2.0, label="learned prey")
         ax.plot(ch[:, 0], ch[:, 1], color="tab:orange", lw=1.0, ls="--", label=f"{chaser} chaser")
         for k, (a, b) in enumerate(_stretches(~rec["in_view"][g, :n])):
             ax.plot(prey[a:b, 0], prey[a:b, 1], color="tab:red", lw=3.0, alpha=0.8,
@@ -138,8 +140,10 @@ def plot(rec: dict[str, Any], games: list[int], chaser: str, title: str, path: P
         for i in np.linspace(0, n - 1, FOOTPRINTS).astype(int):
             ax.add_patch(Circle((ch[i, 0], ch[i, 1]), radius[i], fill=False, color="tab:orange", alpha=0.6))
             ax.plot(*prey[i, :2], "o", color="tab:blue", ms=4)
-            ax.annotate(f"{i * rec['dt']:.0f} s", prey[i, :2], textcoords="offset points", xytext=(4, 4),
-                        fontsize=8)
+            ax.plot(*ch[i, :2], "^", color="tab:orange", ms=4)
+            # Times at the chaser: a prey that brakes stays in a few metres and its labels would pile up.
+            ax.annotate(f"{i * rec['dt']:.1f} s", ch[i, :2], textcoords="offset points", xytext=(4, 4),
+                        fontsize=8, color="tab:orange")
         ax.plot(*prey[0, :2], "s", color="k", ms=5, label="start")
         f = episode_facts(rec, g)
         ax.set_title(f"{label}: seed {f['seed']}, in view {f['in_view_fraction']:.2f}", fontsize=10)
@@ -148,7 +152,8 @@ def plot(rec: dict[str, Any], games: list[int], chaser: str, title: str, path: P
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")
-    fig.suptitle(title + " (footprint circles at evenly spaced instants)", fontsize=11)
+    fig.suptitle(title + ": footprints (circles) at evenly spaced instants, prey (dots), chaser (triangles)",
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -10,9 +10,10 @@ wing; and the pair's learned ``chaser``) plays every prey (the scripted ones: st
 ``"free"`` dynamics evasive and flee; and the pair's learned ``prey``) on the same ``--episodes``
 held-out seeds (``baselines.seeds.HELDOUT_SEED_START`` on, disjoint from the training seeds),
 in the game the pair was trained in (its ``config.yml``). Each entry is the in-view fraction
-of ``uav_chase_env.games.evaluate.in_view_fractions`` (selfplay's score) with its 95 % interval
-(``baselines.metrics.ci95_interval``). Writes ``game_<airframe>_<prey_dynamics>.json`` and
-``.md`` into ``--out``.
+of ``uav_chase_env.games.evaluate.in_view_fractions`` (selfplay's score: over the steps the
+episode lasted) with its 95 % interval (``baselines.metrics.ci95_interval``), and the episode
+length [s] (an episode ends early when the chaser loses the prey). Writes
+``game_<airframe>_<prey_dynamics>.json`` and ``.md`` into ``--out``.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from baselines.cli import EXIT_BAD_INPUT, ArgumentParser, positive_int
@@ -84,9 +86,15 @@ def run_study(pair: Path, episodes: int, backend: str | None = None) -> dict[str
     for c in chasers:
         for p in preys:
             chaser, prey = policy(c, pair, "chaser", batch.cfg), policy(p, pair, "prey", batch.cfg)
-            fr = in_view_fractions(batch, [chaser], prey, seeds)
+            steps = np.zeros(len(seeds))
+
+            def count(b, live, steps=steps):  # each game's first episode's length
+                steps[live] += 1
+
+            fr = in_view_fractions(batch, [chaser], prey, seeds, count)
             mean, ci = ci95_interval(fr, 0.0, 1.0)
-            matrix.setdefault(c, {})[p] = {"mean": mean, "ci95": ci}
+            secs, secs_ci = ci95_interval(steps * batch.cfg.dt, 0.0)
+            matrix.setdefault(c, {})[p] = {"mean": mean, "ci95": ci, "seconds": secs, "seconds_ci95": secs_ci}
     return {"pair": pair.as_posix(), "airframe": airframe, "prey_dynamics": dyn, "episodes": episodes,
             "seeds": [seeds[0], seeds[-1]], "chasers": chasers, "preys": preys, "in_view": matrix,
             "claims": claims(matrix), "rounds": rounds(json.loads((pair / SELFPLAY_RESULTS).read_text()))}
@@ -111,29 +119,45 @@ def claims(matrix: dict[str, dict[str, Any]]) -> dict[str, float]:
 
     ``paper_drop``: how far the learned prey drives the paper controller's in-view fraction
     below the straight-driving prey's (the exploitability); ``learned_gain``: how much more of
-    the learned prey the learned chaser keeps in view than the paper controller does.
+    the learned prey the learned chaser keeps in view than the paper controller does;
+    ``best_classical``: the classical chaser keeping the learned prey in view longest, and
+    ``learned_vs_best_classical`` the learned chaser's margin over it against that prey.
     """
     paper, learned = matrix["paper"], matrix[LEARNED]
+    classical = [c for c in matrix if c != LEARNED]
+    best = max(classical, key=lambda c: matrix[c][LEARNED]["mean"])  # first of equals: paper
     return {"paper_drop": paper["straight"]["mean"] - paper[LEARNED]["mean"],
-            "learned_gain": learned[LEARNED]["mean"] - paper[LEARNED]["mean"]}
+            "learned_gain": learned[LEARNED]["mean"] - paper[LEARNED]["mean"],
+            "best_classical": best,
+            "learned_vs_best_classical": learned[LEARNED]["mean"] - matrix[best][LEARNED]["mean"]}
 
 
-def _cell(entry: dict[str, Any]) -> str:
-    ci = entry["ci95"]
-    return f"{entry['mean']:.3f}" + ("" if ci is None else f" [{ci[0]:.3f}, {ci[1]:.3f}]")
+def _cell(entry: dict[str, Any], key: str = "mean", fmt: str = ".3f") -> str:
+    ci = entry["ci95" if key == "mean" else f"{key}_ci95"]
+    return f"{entry[key]:{fmt}}" + ("" if ci is None else f" [{ci[0]:{fmt}}, {ci[1]:{fmt}}]")
 
 
-def to_markdown(study: dict[str, Any]) -> str:
-    """The matrix (rows: chasers, columns: preys; mean [95 % interval]) and the statements."""
-    preys, m, c = study["preys"], study["in_view"], study["claims"]
-    lines = [f"In-view fraction, {study['airframe']} chaser, {study['prey_dynamics']} prey, "
-             f"{study['episodes']} held-out episodes (seeds {study['seeds'][0]}..{study['seeds'][1]}) "
-             "per entry, mean [95 % interval]:", "",
-             "| chaser \\ prey | " + " | ".join(f"{p} prey" if p == LEARNED else p for p in preys) + " |",
+def _matrix(study: dict[str, Any], key: str, fmt: str) -> list[str]:
+    """The chaser x prey table of ``key`` (``mean``: in view, ``seconds``: episode length)."""
+    preys, m = study["preys"], study["in_view"]
+    lines = ["| chaser \\ prey | " + " | ".join(f"{p} prey" if p == LEARNED else p for p in preys) + " |",
              "|---|" + "---|" * len(preys)]
     for ch in study["chasers"]:
         name = f"{ch} chaser" if ch == LEARNED else ch
-        lines.append(f"| {name} | " + " | ".join(_cell(m[ch][p]) for p in preys) + " |")
+        lines.append(f"| {name} | " + " | ".join(_cell(m[ch][p], key, fmt) for p in preys) + " |")
+    return lines
+
+
+def to_markdown(study: dict[str, Any]) -> str:
+    """The matrix (rows: chasers, columns: preys; mean [95 % interval]), the episode lengths,
+    the self-play rounds and the statements."""
+    m, c = study["in_view"], study["claims"]
+    lines = [f"In-view fraction, {study['airframe']} chaser, {study['prey_dynamics']} prey, "
+             f"{study['episodes']} held-out episodes (seeds {study['seeds'][0]}..{study['seeds'][1]}) "
+             "per entry, mean [95 % interval]:", "", *_matrix(study, "mean", ".3f")]
+    lines += ["", "Episode length [s], mean [95 % interval] (an episode ends at the horizon, or when no "
+              "chaser has seen the prey for `lost_time`: the prey's win):", "",
+              *_matrix(study, "seconds", ".1f")]
     lines += ["", "Self-play rounds (in-view fraction on the run's held-out seeds; round r's prey was "
               "trained against the opponent, round r's chaser against that prey):", "",
               "| round | opponent | opponent vs straight | opponent vs prey | paper vs prey | "
@@ -146,7 +170,8 @@ def to_markdown(study: dict[str, Any]) -> str:
               f"{m['paper']['straight']['mean']:.3f} (straight prey) to {m['paper'][LEARNED]['mean']:.3f} "
               f"(a drop of {c['paper_drop']:.3f}). Against the learned prey the learned chaser keeps "
               f"{m[LEARNED][LEARNED]['mean']:.3f} in view, {c['learned_gain']:+.3f} relative to the paper "
-              "controller."]
+              f"controller and {c['learned_vs_best_classical']:+.3f} relative to the best classical chaser "
+              f"against it ({c['best_classical']}, {m[c['best_classical']][LEARNED]['mean']:.3f})."]
     return "\n".join(lines) + "\n"
 
 

@@ -169,7 +169,9 @@ def _train(side: str, opponent: str, run: Path, r: int, settings: dict, block: i
     else:
         venv = VecNormalize.load(str(start[1]), venv)
         venv.training = True
-        model = PPO.load(str(start[0]), env=venv, device="cpu", seed=seeds[0])
+        # A loaded model keeps its saved verbosity and TensorBoard folder: this run logs neither.
+        model = PPO.load(str(start[0]), env=venv, device="cpu", seed=seeds[0], verbose=0,
+                         tensorboard_log=None)
     t0 = time.perf_counter()
     model.learn(settings["timesteps_per_round"], reset_num_timesteps=True)
     wall = time.perf_counter() - t0
