@@ -94,13 +94,21 @@ def test_the_fixed_wing_statements_hold_and_quote_the_study():
     text = _section("**The paper controller is exploitable", "**Hover**")
     seconds = {c: st["in_view"][c]["learned"]["seconds"] for c in st["chasers"]}
     paper, learned = st["in_view"]["paper"], st["in_view"]["learned"]
-    quoted = [paper["straight"]["mean"], paper["learned"]["mean"], learned["learned"]["mean"],
-              st["in_view"]["kalman"]["learned"]["mean"], st["in_view"]["orbit"]["learned"]["mean"]]
-    for x in quoted:
-        assert f"{x:.3f}" in text, x
-    for x in (paper["straight"]["seconds"], paper["learned"]["seconds"], min(seconds.values()),
-              max(seconds.values())):
-        assert f"{x:.1f} s" in text, x
+    kalman, orbit = st["in_view"]["kalman"]["learned"]["mean"], st["in_view"]["orbit"]["learned"]["mean"]
+    r1, r2, r3 = st["rounds"]
+    for phrase in (
+        f"from {paper['straight']['mean']:.3f} of the episode in view (straight prey) to "
+        f"{paper['learned']['mean']:.3f}",
+        f"({paper['learned']['seconds']:.1f} s instead of {paper['straight']['seconds']:.1f} s)",
+        f"after {min(seconds.values()):.1f} to {max(seconds.values()):.1f} s",
+        f"({learned['learned']['mean']:.3f} against {paper['learned']['mean']:.3f} and {kalman:.3f})",
+        f"orbit controller ({orbit:.3f})",
+        f"from {r1['opponent_vs_straight']:.3f} to {r1['prey_vs_opponent']:.3f}",
+        f"back to {r1['chaser_vs_prey']:.3f}",
+        f"from {r2['opponent_vs_straight']:.3f} (straight prey) to {r2['prey_vs_opponent']:.3f}",
+        f"({r2['chaser_vs_prey']:.3f}, {r3['chaser_vs_prey']:.3f})",
+    ):
+        assert phrase in text, phrase
     # Exploitable: the learned prey's interval lies below the straight prey's, and it wins sooner.
     assert paper["learned"]["ci95"][1] < paper["straight"]["ci95"][0]
     assert st["claims"]["paper_drop"] > 0.0 and paper["learned"]["seconds"] < paper["straight"]["seconds"]
@@ -110,14 +118,10 @@ def test_the_fixed_wing_statements_hold_and_quote_the_study():
     assert learned["learned"]["ci95"][0] > others
     assert st["claims"]["best_classical"] == "orbit" and st["claims"]["learned_vs_best_classical"] < 0
     # Self-play learned on both sides, the later chasers recovering only a little.
-    r1, r2, r3 = st["rounds"]
     assert r1["prey_vs_opponent"] < r1["opponent_vs_straight"] < r1["chaser_vs_prey"]
     assert r2["prey_vs_opponent"] < r2["opponent_vs_straight"] - 0.1
     for r in (r2, r3):
         assert 0.0 < r["chaser_vs_prey"] - r["prey_vs_opponent"] < 0.05
-    for x in (r1["prey_vs_opponent"], r1["chaser_vs_prey"], r2["opponent_vs_straight"],
-              r2["prey_vs_opponent"], r2["chaser_vs_prey"], r3["chaser_vs_prey"]):
-        assert f"{x:.3f}" in text, x
 
 
 def test_no_prey_leaves_the_hover_footprint():
@@ -133,17 +137,19 @@ def test_no_prey_leaves_the_hover_footprint():
 def test_what_the_prey_does_is_the_measured_behaviour():
     fw = _escape("fixed_wing_free")["behaviour"]
     text = _section("Against the fixed wing the prey does not run", "![The learned prey against the hover")
-    assert f"{fw['mean_accel_fraction']:.2f} of its limit" in text
-    assert f"{fw['braking_fraction']:.2f} of its steps" in text
-    assert f"{fw['mean_speed']:.1f} m/s" in text and f"{fw['mean_max_distance_from_start']:.1f} m" in text
+    for phrase in (f"accelerates at {fw['mean_accel_fraction']:.2f} of its limit",
+                   f"brakes hard in {fw['braking_fraction']:.2f} of its steps",
+                   f"averages {fw['mean_speed']:.1f} m/s",
+                   f"no farther than {fw['mean_max_distance_from_start']:.1f} m"):
+        assert phrase in text, phrase
     # Brakes rather than runs: slower than its 10 m/s start speed, close to where it started.
     assert fw["braking_fraction"] > 0.3 and fw["mean_speed"] < 10.0
     assert fw["mean_max_distance_from_start"] < 50.0
     assert all(ep["out_of_view_stretches"] >= 1 for ep in _escape("fixed_wing_free")["plotted"])
     hv = _escape("hover_free")["behaviour"]
     text = _section("Against the hover chaser the prey runs", "footprint.")
-    for value, unit in ((hv["mean_speed"], "m/s"), (hv["mean_turn_rate_deg_s"], "deg/s"),
-                        (hv["mean_max_distance_from_start"], "m")):
-        assert f"{value:.1f} {unit}" in text, value
+    for phrase in (f"runs at {hv['mean_speed']:.1f} m/s", f"({hv['mean_turn_rate_deg_s']:.1f} deg/s",
+                   f"take it {hv['mean_max_distance_from_start']:.1f} m from its start"):
+        assert phrase in text, phrase
     assert hv["mean_speed"] > 20.0 and hv["braking_fraction"] == 0.0
     assert all(ep["out_of_view_stretches"] == 0 for ep in _escape("hover_free")["plotted"])
