@@ -102,3 +102,22 @@ def test_the_study_refuses_an_incomplete_pair(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "chaser.zip" in err and len(err.strip().splitlines()) == 1
     assert not list(tmp_path.iterdir())
+
+
+def test_the_escape_plot_runs_on_two_short_episodes(tmp_path):
+    pytest.importorskip("matplotlib")
+    import json
+    import runpy
+
+    script = runpy.run_path(str(ROOT / "scripts" / "game_escape_plot.py"))
+    main = script["main"]
+    # 2 s episodes: the script's own namespace (run_path's, discarded after the test) gets them.
+    main.__globals__["game_kwargs"] = lambda cfg, backend=None: {
+        **game_study.game_kwargs(cfg, backend), "episode_seconds": 2.0}
+    pair = PAIRS_DIR / "fixed_wing_free"
+    assert main(["--pair", str(pair), "--episodes", "2", "--out", str(tmp_path)]) == 0
+    facts = json.loads((tmp_path / "game_escape_fixed_wing_free.json").read_text())
+    assert facts["seeds"] == [1000, 1001] and 1 <= len(facts["plotted"]) <= 2
+    assert all(ep["seconds"] <= 2.0 + 1e-9 for ep in facts["plotted"])
+    assert (tmp_path / "game_escape_fixed_wing_free.png").stat().st_size > 1000
+    assert main(["--pair", str(pair), "--chaser", "naive", "--out", str(tmp_path)]) == 2

@@ -4,17 +4,21 @@ Usage::
 
     python -m train.selfplay --airframe hover --prey-dynamics free --rounds R
         --timesteps-per-round T --out runs/pe_hover [--seed S] [--n-envs N]
-        [--eval-episodes E] [--env-kwargs key=value ...]
+        [--eval-episodes E] [--env-kwargs key=value ...] [--chaser-init AGENT_DIR]
+        [--export PAIR_DIR]
 
 Round ``r`` trains a prey (PPO) against the frozen chaser of round ``r - 1`` (round 0's
-chaser is the paper's controller), then a chaser against that frozen prey. The run folder
+chaser is the paper's controller), then a chaser against that frozen prey, each on ``N``
+batched games (:class:`train.game_vec.GameSideVecEnv`); from round 2 on a side starts from its
+own previous model, round 1's chaser from ``--chaser-init`` if given. The run folder
 holds ``selfplay.yml`` (the settings), ``round_XX/{prey,chaser}.zip`` with their
 ``*_vecnormalize.pkl`` statistics, and ``results.json``: the in-view fraction of every chaser
 (paper, kalman, orbit for the fixed wing, each round's learned chaser) against every prey (each
 scripted prey of ``uav_chase_env.games.policies``, each round's learned prey) on held-out seeds
-(``baselines.seeds.HELDOUT_SEED_START`` on). Running the same command again resumes: finished
-models are kept, missing ones trained, missing matrix entries evaluated (``--rounds`` may grow;
-the other settings must match).
+(``baselines.seeds.HELDOUT_SEED_START`` on), and each model's env steps and wall time. Running
+the same command again resumes: finished models are kept, missing ones trained, missing matrix
+entries evaluated (``--rounds`` may grow; the other settings must match). ``--export`` then
+copies the last round's pair into a folder (:func:`export_pair`).
 """
 
 from __future__ import annotations
