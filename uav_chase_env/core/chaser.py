@@ -76,6 +76,13 @@ def _band(xp, z, vz, p: Params):
 
 
 # --------------------------------------------------------------------------- hover
+def wind_drift_cols(p: Params, px, py, windx, windy):
+    """The new position ``(px, py)`` moved by the wind ``(windx, windy)`` [m/s] over the step:
+    the airframe's own dynamics are relative to the air mass (the last term of each airframe's
+    position update)."""
+    return px + p.dt * windx, py + p.dt * windy
+
+
 def hover_cols(xp, p: Params, px, py, pz, vx, vy, vz, wx, wy, wz, windx=None, windy=None):
     """One step of eq. (2) per axis within the envelope, in column form (see ``core.ops``).
 
@@ -92,8 +99,7 @@ def hover_cols(xp, p: Params, px, py, pz, vx, vy, vz, wx, wy, wz, windx=None, wi
     npy = py + p.dt * vy
     npz = pz + p.dt * vz
     if windx is not None:
-        npx = npx + p.dt * windx
-        npy = npy + p.dt * windy
+        npx, npy = wind_drift_cols(p, npx, npy, windx, windy)
     k = p.dt * scale
     nvx = vx + k * ux
     nvy = vy + k * uy
@@ -142,8 +148,7 @@ def fixed_wing_cols(xp, p: Params, px, py, pz, speed, heading, vz, wx, wy, wz, w
     npx = px + dt * speed * ch
     npy = py + dt * speed * sh
     if windx is not None:
-        npx = npx + dt * windx
-        npy = npy + dt * windy
+        npx, npy = wind_drift_cols(p, npx, npy, windx, windy)
     new_speed = xp.clip(speed + dt * dv, p.v_min, p.v_max)
     new_heading = xp.mod(heading + dt * rate + math.pi, 2 * math.pi) - math.pi
     # Vertical channel of eq. (2).

@@ -28,6 +28,7 @@ from uav_chase_env.core.chaser import (
     fixed_wing_cols,
     fixed_wing_velocity_cols,
     hover_cols,
+    wind_drift_cols,
 )
 from uav_chase_env.core.prey import controlled_prey_cols, road_prey_cols
 from uav_chase_env.core.reward import combine_values, term_values_cols
@@ -97,24 +98,21 @@ def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, we
         else:
             prey_next = controlled_prey_cols(xp, p, prey_now[0], prey_now[1], prey_now[2], prey_now[3],
                                              prey_a[0], prey_a[1])
+    # The wind's drift is added here, not passed in: one compiled version of each airframe.
     if p.fixed_wing:
+        npx, npy, npz, spd, head, nvz = fixed_wing_cols(
+            xp, p, cx, cy, cz, fw[0], fw[1], cvel[2], wp[0], wp[1], wp[2], None, None, fw[2], fw[3])
         if p.wind_on:
-            npx, npy, npz, spd, head, nvz = fixed_wing_cols(
-                xp, p, cx, cy, cz, fw[0], fw[1], cvel[2], wp[0], wp[1], wp[2], wind[0], wind[1], fw[2], fw[3])
-        else:
-            npx, npy, npz, spd, head, nvz = fixed_wing_cols(
-                xp, p, cx, cy, cz, fw[0], fw[1], cvel[2], wp[0], wp[1], wp[2], None, None, fw[2], fw[3])
+            npx, npy = wind_drift_cols(p, npx, npy, wind[0], wind[1])
         sh, ch = xp.sincos(head)
         pos = (npx, npy, npz)
         vel = fixed_wing_velocity_cols(xp, spd, head, nvz, ch, sh)
         fw = (spd, head, ch, sh)
     else:
+        npx, npy, npz, nvx, nvy, nvz = hover_cols(
+            xp, p, cx, cy, cz, cvel[0], cvel[1], cvel[2], wp[0], wp[1], wp[2], None, None)
         if p.wind_on:
-            npx, npy, npz, nvx, nvy, nvz = hover_cols(
-                xp, p, cx, cy, cz, cvel[0], cvel[1], cvel[2], wp[0], wp[1], wp[2], wind[0], wind[1])
-        else:
-            npx, npy, npz, nvx, nvy, nvz = hover_cols(
-                xp, p, cx, cy, cz, cvel[0], cvel[1], cvel[2], wp[0], wp[1], wp[2])
+            npx, npy = wind_drift_cols(p, npx, npy, wind[0], wind[1])
         pos = (npx, npy, npz)
         vel = (nvx, nvy, nvz)
     t = t + 1

@@ -59,6 +59,8 @@ _FIXED = {"leg": (2, cols.LEG_FIELDS), "cyc": (2, cols.CYC_FIELDS), "mean": (1, 
 
 # Module-level NumPy scalars and ints are frozen into the compiled code as constants.
 _SALT_ROUTE = stream_salt(Stream.ROUTE)
+#: False as a typed value, not a literal: a literal argument would compile the callee once more.
+_NOT_VERTICAL = np.bool_(False)
 _SALT_ROUTE_B = stream_salt(Stream.ROUTE_B)
 _CAP_MARGIN = cols.SAMPLE_CAP_MARGIN
 _LEG_FIELDS = cols.LEG_FIELDS
@@ -211,7 +213,7 @@ def _paper_params(key, i, t_start, first_k, resume, c, n_samples, dt):
     selects them before they are built."""
     cap = n_samples + _CAP_MARGIN
     row = _grid_start(ops, uniform_at(key, _SALT_ROUTE, 2), c)
-    dx, dy, ex, ey, row = _grid_leg(ops, uniform_at(key, _SALT_ROUTE, 0), 0.0, False, row, c)
+    dx, dy, ex, ey, row = _grid_leg(ops, uniform_at(key, _SALT_ROUTE, 0), 0.0, _NOT_VERTICAL, row, c)
     _set_first(t_start, first_k, i, 0, 0.0, dt, cap)
     for p in range(1, t_start.shape[1]):
         first_k[i, p] = cap + 1
