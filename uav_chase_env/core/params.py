@@ -9,6 +9,7 @@ crosses into compiled code as cheaply as a plain array). One definition, two car
 
 from __future__ import annotations
 
+import functools
 import math
 import typing
 from typing import NamedTuple
@@ -181,6 +182,11 @@ def as_record(values: tuple) -> np.ndarray:
     return rec
 
 
+@functools.cache
 def record_dtype(cls: type) -> np.dtype:
-    """The record dtype of a NamedTuple class of ``float`` / ``int`` / ``bool`` fields."""
+    """The record dtype of a NamedTuple class of ``float`` / ``int`` / ``bool`` fields.
+
+    One dtype object per class: Numba's dispatcher types an array of a dtype object it has seen
+    in about 0.3 us, but one of an equal, new dtype object in about 3 us, at every call (a
+    second env in a process would pay that on each step)."""
     return np.dtype([(name, _NUMPY_TYPES[t]) for name, t in typing.get_type_hints(cls).items()])
