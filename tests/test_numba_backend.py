@@ -294,3 +294,18 @@ def test_autoreset_inside_the_step_kernel_matches_single_envs(kwargs):
             np.testing.assert_array_equal(r1[4][key], r2[4][key])
         resets += int((r1[4]["time"] == 0).sum())
     assert resets >= 2 * n  # every sub-env went through autoresets
+
+
+def test_every_env_hands_the_kernel_the_same_record_dtypes():
+    # Numba types an array of a dtype object it has not seen before on a slow path, at every
+    # call: a second env with equal but new record dtypes paid ~3 us per step.
+    from uav_chase_env.core.numba_kernels import sim as compiled_sim
+
+    envs = [gym.make(HOVER).unwrapped, gym.make(HOVER, delay=1.0).unwrapped, gym.make(FIXED).unwrapped]
+    recs = []
+    for e in envs:
+        e.reset(seed=0)
+        cm = compiled_sim.compiled(e._model, e._state)
+        recs.append((cm.rec.dtype, cm.lay.dtype))
+    for rec, lay in recs[1:]:
+        assert rec is recs[0][0] and lay is recs[0][1]
