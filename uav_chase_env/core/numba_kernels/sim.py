@@ -504,7 +504,7 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     if jrow >= g.block:
         first_row = ist[C_SENSE_START] + jrow
         ist[C_DROP_RUN] = draw_rows_one(S.key[i], first_row, g.block, ist[C_DROP_RUN], S.sense, i,
-                                      noise_scratch, plan)
+                                        noise_scratch, plan)
         ist[C_SENSE_START] = first_row
         jrow = 0
     jit = np.int64(S.sense[i, jrow, _JIT])
