@@ -128,7 +128,10 @@ class Model:
 
 
 class ChaseState:
-    """Arrays of N sub-envs (leading axis). Plain attributes so copy/pickle are trivial."""
+    """Arrays of N sub-envs (leading axis), as plain attributes. With the compiled backend the
+    names of ``PACKED_FLOAT`` / ``PACKED_INT`` are views of the columns of ``fstate`` /
+    ``istate``: write into them (``state.t[i] = 0``), never rebind them; pickling and copying
+    keep the views bound to their arrays."""
 
     def __init__(self, model: Model, n: int) -> None:
         m = model
