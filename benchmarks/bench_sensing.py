@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from timing import best_per_call
 
 from baselines.cli import ArgumentParser, positive_int
 from uav_chase_env.config import ChaseConfig
@@ -40,13 +41,7 @@ def _best(run: Callable[[], object], repeats: int) -> float:
     t0 = time.perf_counter()
     run()
     inner = max(1, int(0.02 / max(time.perf_counter() - t0, 1e-9)))
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(inner):
-            run()
-        best = min(best, (time.perf_counter() - t0) / inner)
-    return best
+    return best_per_call(run, repeats, inner)
 
 
 def _inputs(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -24,11 +24,11 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable
 
 import gymnasium as gym
 import numba
 import numpy as np
+from timing import best_per_call
 
 import uav_chase_env  # noqa: F401  (registers the ids)
 from baselines.cli import ArgumentParser, positive_int
@@ -38,16 +38,6 @@ from uav_chase_env.core.numba_kernels import sensing as compiled_sensing
 from uav_chase_env.core.numba_kernels import sim as compiled_sim
 
 IDS = {"hover": "uav_chase_env/HoverChase-v0", "fixed_wing": "uav_chase_env/FixedWingChase-v0"}
-
-
-def _best(run: Callable[[], None], repeats: int, inner: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(inner):
-            run()
-        best = min(best, (time.perf_counter() - t0) / inner)
-    return best
 
 
 def vector_step_split(env_id: str, n: int, threads: int, repeats: int) -> tuple[float, float]:
@@ -98,7 +88,7 @@ def step_kernel(env_id: str, n: int, threads: int, repeats: int) -> float:
     for _ in range(40):
         compiled_sim.step_arrays(st, m, a)
     # 64 steps per timing: two sensing blocks and prey blocks, always before the episode ends.
-    return _best(lambda: compiled_sim.step_arrays(st, m, a), repeats, 64) / n
+    return best_per_call(lambda: compiled_sim.step_arrays(st, m, a), repeats, 64) / n
 
 
 def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
@@ -110,7 +100,7 @@ def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
     idx = np.arange(batch) * (n // batch)
     keys = rng.episode_keys(np.arange(batch, dtype=np.uint64) + np.uint64(5), np.ones(batch, dtype=np.uint64))
     compiled_sim.reset(st, m, idx, keys, None)
-    return _best(lambda: compiled_sim.reset(st, m, idx, keys, None), repeats, 20) / batch
+    return best_per_call(lambda: compiled_sim.reset(st, m, idx, keys, None), repeats, 20) / batch
 
 
 # The loops below are not cached: Numba's cache would not see changes to the kernel code they
@@ -157,7 +147,7 @@ def parts(n: int, repeats: int) -> dict[str, float]:
     for run in calls.values():
         run()
     per = {"sensing row (4 normals), in blocks": n * st.block}  # per row; the others per sub-env
-    return {name: _best(run, repeats, 20) / per.get(name, n) for name, run in calls.items()}
+    return {name: best_per_call(run, repeats, 20) / per.get(name, n) for name, run in calls.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
