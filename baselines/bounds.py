@@ -47,12 +47,12 @@ import numpy as np
 from baselines.cli import ArgumentParser, one_line_errors, positive_int
 from baselines.evaluate import (
     DEFAULT_CHUNK,
-    _jsonable,
     episode_seeds,
     format_table,
     make_eval_env,
     resolve_env_id,
     run_episodes,
+    run_header,
     to_json,
 )
 from baselines.metrics import EpisodeData, clean, summarize
@@ -187,11 +187,7 @@ def oracle_bound(
                                clean(reach[j].sum() / max(int(horizon[j]), 1))})
     fractions = [r["in_view_horizon_fraction"] for r in reach_rows]
     return {
-        "env": full_id,
-        "env_kwargs": _jsonable(env_kwargs),
-        "episodes": int(episodes),
-        "seed": int(seed),
-        "seeds": seeds,
+        **run_header(full_id, env_kwargs, episodes, seed, seeds),
         "planner": {"plan_seconds": float(plan_seconds), "plan_steps": planners[0].plan_steps,
                     "replan_seconds": float(replan_seconds), "replan_steps": planners[0].replan_steps,
                     "variants": [list(pl.switch_seconds) for pl in planners],

@@ -141,6 +141,13 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
     return episodes, steps
 
 
+def run_header(full_id: str, env_kwargs: dict[str, Any] | None, episodes: int, seed: int,
+               seeds: list[int]) -> dict[str, Any]:
+    """The keys every evaluation JSON starts with: what was run, on which seeds."""
+    return {"env": full_id, "env_kwargs": _jsonable(env_kwargs), "episodes": int(episodes), "seed": int(seed),
+            "seeds": seeds}
+
+
 def _jsonable(value: Any) -> Any:
     """``value`` with non-finite floats as strings (``"inf"``) and arrays as lists, for JSON."""
     if isinstance(value, dict):
@@ -240,14 +247,7 @@ def evaluate_policies(
     finally:
         for e in envs.values():
             e.close()
-    return {
-        "env": full_id,
-        "env_kwargs": _jsonable(env_kwargs),
-        "episodes": int(episodes),
-        "seed": int(seed),
-        "seeds": seeds,
-        "policies": results,
-    }
+    return {**run_header(full_id, env_kwargs, episodes, seed, seeds), "policies": results}
 
 
 def _progress_bar(label: str, total: int):
