@@ -162,17 +162,18 @@ INFO_BOOL = ("in_fov", "measurement_valid", "line_of_sight_clear", "visible", "t
 INFO_BOOL_KEYS = INFO_BOOL[:-2]
 
 
-def _offsets() -> dict[str, int]:
+def column_layout(entries) -> tuple[dict[str, int], int]:
+    """The first column of each ``(name, width)`` entry of a packed row (width 0: a scalar, one
+    column) and the row's length."""
     out, k = {}, 0
-    for name, width in INFO_FLOAT:
+    for name, width in entries:
         out[name] = k
         k += max(width, 1)
-    return out
+    return out, k
 
 
 #: Column of each float entry in an info block ``(N, N_INFO_FLOAT)``.
-F = _offsets()
-N_INFO_FLOAT = sum(max(w, 1) for _, w in INFO_FLOAT)
+F, N_INFO_FLOAT = column_layout(INFO_FLOAT)
 #: Column of each bool entry in an info block ``(N, N_INFO_BOOL)``.
 B = {name: q for q, name in enumerate(INFO_BOOL)}
 N_INFO_BOOL = len(INFO_BOOL)

@@ -50,21 +50,12 @@ PACKED_INT = (("t", 0), ("ep_len", 0), ("prey_end", 0), ("replay_id", 0), ("sens
               ("last_valid_c", 0), ("oov", 0))
 
 
-def _columns(layout) -> dict[str, int]:
-    out, k = {}, 0
-    for name, width in layout:
-        out[name] = k
-        k += max(width, 1)
-    return out
-
-
-#: First column of each packed name in ``fstate`` / ``istate``.
-FSTATE, ISTATE = _columns(PACKED_FLOAT), _columns(PACKED_INT)
-N_FSTATE, N_ISTATE = sum(max(w, 1) for _, w in PACKED_FLOAT), sum(max(w, 1) for _, w in PACKED_INT)
+#: First column of each packed name in ``fstate`` / ``istate``, and the length of their rows.
+FSTATE, N_FSTATE = observation.column_layout(PACKED_FLOAT)
+ISTATE, N_ISTATE = observation.column_layout(PACKED_INT)
 _PACKED = tuple((name, w, "fstate", FSTATE[name]) for name, w in PACKED_FLOAT) + tuple(
     (name, w, "istate", ISTATE[name]) for name, w in PACKED_INT)
 _PACKED_NAMES = {name for name, *_ in _PACKED}
-
 
 
 #: Sensing rows drawn per refill: amortises the refill's NumPy calls over this many steps (the
@@ -234,7 +225,7 @@ class ChaseState:
 
     def nbytes(self) -> int:
         """Bytes held by the state arrays (route parameters and replay tables included)."""
-        arrays = [v for k, v in self.__getstate__().items() if isinstance(v, np.ndarray)]
+        arrays = [v for v in self.__getstate__().values() if isinstance(v, np.ndarray)]
         arrays += list((self.route or {}).values()) + [t for t in self.replay_tables if t is not None]
         return sum(v.nbytes for v in arrays)
 

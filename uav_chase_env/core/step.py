@@ -98,23 +98,20 @@ def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, we
         else:
             prey_next = controlled_prey_cols(xp, p, prey_now[0], prey_now[1], prey_now[2], prey_now[3],
                                              prey_a[0], prey_a[1])
-    # The wind's drift is added here, not passed in: one compiled version of each airframe.
     if p.fixed_wing:
         npx, npy, npz, spd, head, nvz = fixed_wing_cols(
             xp, p, cx, cy, cz, fw[0], fw[1], cvel[2], wp[0], wp[1], wp[2], None, None, fw[2], fw[3])
-        if p.wind_on:
-            npx, npy = wind_drift_cols(p, npx, npy, wind[0], wind[1])
         sh, ch = xp.sincos(head)
-        pos = (npx, npy, npz)
         vel = fixed_wing_velocity_cols(xp, spd, head, nvz, ch, sh)
         fw = (spd, head, ch, sh)
     else:
         npx, npy, npz, nvx, nvy, nvz = hover_cols(
             xp, p, cx, cy, cz, cvel[0], cvel[1], cvel[2], wp[0], wp[1], wp[2], None, None)
-        if p.wind_on:
-            npx, npy = wind_drift_cols(p, npx, npy, wind[0], wind[1])
-        pos = (npx, npy, npz)
         vel = (nvx, nvy, nvz)
+    # The wind's drift is added here, not passed in: one compiled version of each airframe.
+    if p.wind_on:
+        npx, npy = wind_drift_cols(p, npx, npy, wind[0], wind[1])
+    pos = (npx, npy, npz)
     t = t + 1
     bore, gim = look_cols(xp, p, cvel, vel, pos[2], gim, aim)
     d, r, inside, clear, visible = sight_cols(xp, p, bore, pos[0], pos[1], pos[2], prey_next[0],

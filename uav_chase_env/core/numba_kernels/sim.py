@@ -88,31 +88,30 @@ B_FOV, B_VALID, B_TERM, B_TRUNC = B["in_fov"], B["measurement_valid"], B["termin
 B_CLEAR, B_VISIBLE = B["line_of_sight_clear"], B["visible"]
 N_TERMS = len(reward.TERMS)
 # Columns of the packed per-sub-env state (core.sim.PACKED_FLOAT / PACKED_INT).
-C_CHASER_POS = ref.FSTATE['chaser_pos']
-C_CHASER_VEL = ref.FSTATE['chaser_vel']
-C_LAST_ACTION = ref.FSTATE['last_action']
-C_WAYPOINT = ref.FSTATE['waypoint']
-C_FW_SPEED = ref.FSTATE['fw_speed']
-C_FW_HEADING = ref.FSTATE['fw_heading']
-C_FW_TRIG = ref.FSTATE['fw_trig']
-C_WEAVE = ref.FSTATE['weave']
-C_PREY_ACTION = ref.FSTATE['prey_action']
-C_CAMERA_DIR = ref.FSTATE['camera_dir']
-C_GIMBAL = ref.FSTATE['gimbal']
-C_T = ref.ISTATE['t']
-C_EP_LEN = ref.ISTATE['ep_len']
-C_PREY_END = ref.ISTATE['prey_end']
-C_REPLAY_ID = ref.ISTATE['replay_id']
-C_SENSE_START = ref.ISTATE['sense_start']
-C_DROP_RUN = ref.ISTATE['drop_run']
-C_LAST_VALID_C = ref.ISTATE['last_valid_c']
-C_OOV = ref.ISTATE['oov']
+C_CHASER_POS = ref.FSTATE["chaser_pos"]
+C_CHASER_VEL = ref.FSTATE["chaser_vel"]
+C_LAST_ACTION = ref.FSTATE["last_action"]
+C_WAYPOINT = ref.FSTATE["waypoint"]
+C_FW_SPEED = ref.FSTATE["fw_speed"]
+C_FW_HEADING = ref.FSTATE["fw_heading"]
+C_FW_TRIG = ref.FSTATE["fw_trig"]
+C_WEAVE = ref.FSTATE["weave"]
+C_PREY_ACTION = ref.FSTATE["prey_action"]
+C_CAMERA_DIR = ref.FSTATE["camera_dir"]
+C_GIMBAL = ref.FSTATE["gimbal"]
+C_T = ref.ISTATE["t"]
+C_EP_LEN = ref.ISTATE["ep_len"]
+C_PREY_END = ref.ISTATE["prey_end"]
+C_REPLAY_ID = ref.ISTATE["replay_id"]
+C_SENSE_START = ref.ISTATE["sense_start"]
+C_DROP_RUN = ref.ISTATE["drop_run"]
+C_LAST_VALID_C = ref.ISTATE["last_valid_c"]
+C_OOV = ref.ISTATE["oov"]
 
 #: Sub-envs per iteration of the kernel's (threaded) outer loop, each with its own rows of
 #: scratch (``Compiled.scratch``). Small enough that PARALLEL_MIN_ENVS sub-envs still make
 #: several chunks per thread.
 STEP_CHUNK = 32
-
 
 
 class Layout(NamedTuple):
