@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode
 
 from uav_chase_env import ChaseConfig
 from uav_chase_env.core import numba_kernels
@@ -170,15 +171,16 @@ def test_constants_cross_into_compiled_code_unchanged(kwargs):
     assert read(rec) == (p.dt, p.H, p.fixed_wing, p.n_lost, p.ev_cruise_speed, p.w_smoothness)
 
 
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next", "same"])
 @pytest.mark.parametrize("env_id", [HOVER, FIXED])
-def test_threads_do_not_change_results(env_id):
+def test_threads_do_not_change_results(env_id, mode):
     # 300 sub-envs: enough for the threaded kernels (numba_kernels.PARALLEL_MIN_ENVS).
     n = numba_kernels.PARALLEL_MIN_ENVS + 44
     runs = []
     for threads in (1, 2):
         vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
                            backend="numba", threads=threads, lost_time=0.5,
-                           episode_seconds=2.0)
+                           episode_seconds=2.0, autoreset_mode=mode)
         obs, _ = vec.reset(seed=5)
         out = [obs]
         rng = np.random.default_rng(2)
@@ -186,6 +188,8 @@ def test_threads_do_not_change_results(env_id):
         for _ in range(60):
             obs, rew, term, trunc, info = vec.step(rng.uniform(-1, 1, (n, 3)))
             out += [obs, rew, term, trunc, info["prey_pos"]]
+            if "final_obs" in info:
+                out += [np.stack(info["final_obs"][info["_final_obs"]]), info["final_info"]["distance"]]
             ended += int((term | trunc).sum())
         runs.append(out)
         assert ended >= 2 * n  # all sub-envs reset together: threaded resets ran
@@ -273,16 +277,18 @@ def test_replayed_tracks_can_change_between_resets():
     {"scenario": "replay", "prey_trajectory": TRACK[:90], "wind_speed": 2.0},
     {"airframe": "fixed_wing", "scenario": "paper", "dropout_prob": 0.3, "fov_gated": True},
 ], ids=["replay-wind", "fw-gated"])
-def test_autoreset_inside_the_step_kernel_matches_single_envs(kwargs):
-    """The vector env resets the sub-envs that ended inside the step kernel (instead of
-    stepping them): with a horizon cap, wind drawn after the kernel and a replayed track, it
-    still equals single compiled envs under Gymnasium's next-step autoreset."""
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next", "same"])
+def test_autoreset_inside_the_step_kernel_matches_single_envs(kwargs, mode):
+    """The vector env resets the sub-envs that ended inside the step kernel (next step:
+    instead of stepping them; same step: right after their last step): with a horizon cap,
+    wind drawn after the kernel and a replayed track, it still equals single compiled envs
+    under Gymnasium's autoreset of that mode."""
     n, cap = 4, 37
     kwargs = dict(kwargs, backend="numba")
     vec = gym.make_vec(HOVER, num_envs=n, vectorization_mode="vector_entry_point",
-                       max_episode_steps=cap, **kwargs)
+                       max_episode_steps=cap, autoreset_mode=mode, **kwargs)
     sync = gym.vector.SyncVectorEnv([lambda: gym.make(HOVER, max_episode_steps=cap, **kwargs)
-                                     for _ in range(n)])
+                                     for _ in range(n)], autoreset_mode=mode)
     np.testing.assert_array_equal(vec.reset(seed=21)[0], sync.reset(seed=21)[0])
     actions = np.random.default_rng(4).uniform(-1, 1, (130, n, 3)).astype(np.float32)
     resets = 0
@@ -292,8 +298,26 @@ def test_autoreset_inside_the_step_kernel_matches_single_envs(kwargs):
             np.testing.assert_array_equal(x, y)
         for key in ("chaser_pos", "prey_pos", "time", "waypoint", "measurement_valid"):
             np.testing.assert_array_equal(r1[4][key], r2[4][key])
+        if mode == AutoresetMode.SAME_STEP:
+            done = r1[2] | r1[3]
+            assert ("final_obs" in r1[4]) == ("final_obs" in r2[4]) == done.any()
+            for i in np.flatnonzero(done):
+                np.testing.assert_array_equal(r1[4]["final_obs"][i], r2[4]["final_obs"][i])
+                for key in ("chaser_pos", "time", "in_fov", "measurement_valid"):
+                    np.testing.assert_array_equal(r1[4]["final_info"][key][i], r2[4]["final_info"][key][i])
+                assert r1[4]["final_info"]["reward_terms"]["in_view"][i] == \
+                    r2[4]["final_info"]["reward_terms"]["in_view"][i]
         resets += int((r1[4]["time"] == 0).sum())
     assert resets >= 2 * n  # every sub-env went through autoresets
+
+
+def test_same_step_blocks_needs_the_compiled_same_step_env():
+    for kwargs in ({"backend": "numpy", "autoreset_mode": AutoresetMode.SAME_STEP},
+                   {"backend": "numba", "autoreset_mode": AutoresetMode.NEXT_STEP}):
+        vec = gym.make_vec(HOVER, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+        vec.reset(seed=0)
+        with pytest.raises(ValueError, match="same_step_blocks needs backend='numba' and autoreset_mode"):
+            vec.unwrapped.same_step_blocks(np.zeros((2, 3), np.float32))
 
 
 def test_every_env_hands_the_kernel_the_same_record_dtypes():

@@ -100,3 +100,37 @@ def test_bad_arguments():
         make_vec_env("Pong-v5", 1)
     with pytest.raises(ValueError, match="info key"):
         ChaseVecEnv("HoverChase-v0", 1, info_keys=("prey_pos",))
+
+
+@pytest.mark.parametrize("env_id", ["HoverChase-v0", "FixedWingChase-v0"])
+def test_compiled_blocks_path_matches_the_numpy_step(env_id):
+    """On the compiled backend the adapter reads the same-step kernel's arrays, with no info
+    dicts; on NumPy it reads the vector env's step. Same observations, rewards, dones and
+    per-sub-env info entries across episode ends."""
+    runs = {}
+    for backend in ("numba", "numpy"):
+        env = ChaseVecEnv(env_id, 6, env_kwargs={"backend": backend, "episode_seconds": 2.0},
+                          info_keys=("in_fov", "norm_distance"))
+        env.seed(5)
+        out = [env.reset()]
+        rng = np.random.default_rng(2)
+        for _ in range(50):
+            env.step_async(rng.uniform(-1, 1, (6, env.action_space.shape[0])).astype(np.float32))
+            obs, rew, done, infos = env.step_wait()
+            out.append((obs, rew, done, infos))
+        runs[backend] = out
+    np.testing.assert_array_equal(runs["numba"][0], runs["numpy"][0])
+    ended = 0
+    for (o1, r1, d1, i1), (o2, r2, d2, i2) in zip(runs["numba"][1:], runs["numpy"][1:], strict=True):
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        for a, b in zip(i1, i2, strict=True):
+            assert a.keys() == b.keys()
+            assert a["in_fov"] == b["in_fov"]
+            assert a["norm_distance"] == pytest.approx(b["norm_distance"], rel=1e-9)
+            if "terminal_observation" in a:
+                np.testing.assert_array_equal(a["terminal_observation"], b["terminal_observation"])
+                assert a["TimeLimit.truncated"] == b["TimeLimit.truncated"]
+        ended += int(d1.sum())
+    assert ended >= 6  # the comparison crossed episode ends

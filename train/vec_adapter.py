@@ -1,8 +1,10 @@
 """A thin Stable-Baselines3 ``VecEnv`` over the project's batched :class:`UAVChaseVectorEnv`.
 
 SB3 does not accept a Gymnasium ``VectorEnv``; this adapter gives it the SB3 API while the
-physics of all sub-envs stays one batched NumPy call. What SB3 needs per step is a list of
-info dicts: ``terminal_observation`` and ``TimeLimit.truncated`` (to bootstrap truncated
+physics of all sub-envs stays one batched call. On the compiled backend that call is one kernel
+that steps every sub-env and resets those that ended (``UAVChaseVectorEnv.same_step_blocks``),
+and the adapter reads its arrays with no info dicts built. What SB3 needs per step is a list
+of info dicts: ``terminal_observation`` and ``TimeLimit.truncated`` (to bootstrap truncated
 episodes) for the sub-envs that ended, nothing for the others. Building that list is the only
 O(N) Python in the step, so it carries only those keys plus the optional ``info_keys`` (the
 evaluation env asks for ``in_fov`` and the normalised distance).
@@ -28,6 +30,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 import uav_chase_env  # noqa: F401  (registers the ids)
 from train.common import importable_id, resolve_env_id
 from uav_chase_env import MAX_EPISODE_STEPS
+from uav_chase_env.core.observation import B, F
 
 VEC_KINDS = ("native", "dummy", "subproc")
 #: Info entries the adapter can copy per sub-env; ``norm_distance`` is distance / fov_radius.
@@ -129,28 +132,37 @@ class ChaseVecEnv(VecEnv):
         return obs, rew, done, infos
 
     def _step_group(self, venv, actions, infos: list[dict[str, Any]], offset: int):
-        obs, rew, term, trunc, info = venv.step(actions)
-        done = term | trunc
+        native = venv.unwrapped
+        if native.backend == "numba":  # one kernel call, no info dicts
+            obs, done, fout, bout, ffin, bfin, final_obs = native.same_step_blocks(actions)
+            rew, term, trunc = ffin[:, F["reward"]], bfin[:, B["terminated"]], bfin[:, B["truncated"]]
+            now, end = _block_columns(fout, bout), _block_columns(ffin, bfin)
+        else:
+            obs, rew, term, trunc, info = venv.step(actions)
+            done = term | trunc
+            final_obs = info.get("final_obs")
+            now, end = info.__getitem__, (info["final_info"].__getitem__ if done.any() else None)
         n = done.shape[0]
         if self.info_keys:
-            self._copy_info(infos, info, range(n), offset)
+            self._copy_info(infos, now, range(n), offset)
         if done.any():
-            idx = np.flatnonzero(done)
-            final_obs = info["final_obs"]
+            idx = np.flatnonzero(done).tolist()
             if self.info_keys:  # the ending step's values, not those of the reset
-                self._copy_info(infos, info["final_info"], idx, offset)
+                self._copy_info(infos, end, idx, offset)
             for i in idx:
                 d = infos[offset + i]
                 d["terminal_observation"] = final_obs[i]
                 d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
         return obs, rew.astype(np.float32), done
 
-    def _copy_info(self, infos: list[dict[str, Any]], info: dict[str, Any], idx, offset: int) -> None:
+    def _copy_info(self, infos: list[dict[str, Any]], column, idx, offset: int) -> None:
+        """Copy the ``info_keys`` entries of sub-envs ``idx``; ``column(name)`` is an info
+        entry's ``(n,)`` array."""
         for key in self.info_keys:
             if key == "norm_distance":
-                vals = (info["distance"] / info["fov_radius"]).tolist()
+                vals = (column("distance") / column("fov_radius")).tolist()
             else:
-                vals = info[key].tolist()
+                vals = column(key).tolist()
             for i in idx:
                 infos[offset + i][key] = vals[i]
 
@@ -183,6 +195,14 @@ class ChaseVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
+
+
+def _block_columns(fout: np.ndarray, bout: np.ndarray):
+    """The info entry ``name`` of the compiled backend's info blocks (``core.observation``'s
+    ``F`` / ``B`` columns), as the function ``ChaseVecEnv._copy_info`` reads."""
+    def column(name: str) -> np.ndarray:
+        return fout[:, F[name]] if name in F else bout[:, B[name]]
+    return column
 
 
 def mix_groups(env_kwargs: dict[str, Any] | None,

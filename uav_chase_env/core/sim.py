@@ -241,6 +241,15 @@ def step_autoreset(state: ChaseState, model: Model, action: np.ndarray, pending:
                                       max_episode_steps, track)
 
 
+def step_same_step(state: ChaseState, model: Model, action: np.ndarray, base_keys: np.ndarray,
+                   episode: np.ndarray, max_episode_steps: int | None, track: np.ndarray | None):
+    """The compiled backend's step with the same-step autoreset of the sub-envs whose episode
+    ends, in the same call (see ``numba_kernels.sim.step_same_step``)."""
+    if not model.numba:
+        raise ValueError("step_same_step needs backend='numba'")
+    return _compiled().step_same_step(state, model, action, base_keys, episode, max_episode_steps, track)
+
+
 _COMPILED_SIM = None
 
 

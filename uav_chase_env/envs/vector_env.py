@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core import chaser, rng, sim
+from uav_chase_env.core import chaser, observation, reward, rng, sim
 from uav_chase_env.envs import arguments
 
 
@@ -168,6 +168,8 @@ class UAVChaseVectorEnv(VectorEnv):
             if self._renderer is not None and pending[0]:
                 self._renderer.reset()
             return sim.observe(st, m), rew, term, trunc, self._add_masks(info)
+        if m.numba and mode == AutoresetMode.SAME_STEP:
+            return self._step_same_compiled(a)
         rew, term, trunc, info = sim.step(st, m, a)
         if not m.numba:  # the reference's info arrays alias the state: copy before editing
             info = _copy_info(info)
@@ -204,6 +206,49 @@ class UAVChaseVectorEnv(VectorEnv):
             obs = sim.observe(st, m)
             info = self._add_masks(info)
         return obs, rew, term, trunc, info
+
+    def same_step_blocks(self, actions) -> tuple[np.ndarray, ...]:
+        """A ``SAME_STEP`` step of the compiled backend as arrays, without the info dicts (what
+        :meth:`step` returns is built from these; the SB3 adapter reads them directly).
+
+        Returns:
+            ``(obs, done, fout, bout, ffin, bfin, final_obs)``: the observations (the reset
+            ones for the sub-envs that ended), terminated or truncated, the info blocks
+            (``core.observation.F`` / ``B`` columns; the reset info in the ended sub-envs'
+            rows), the step's own blocks (reward, flags and info of every sub-env) and the
+            ended sub-envs' last observations (in their rows; the other rows undefined).
+        """
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        m = self._model
+        if not (m.numba and self.autoreset_mode == AutoresetMode.SAME_STEP):
+            raise ValueError("same_step_blocks needs backend='numba' and autoreset_mode=SAME_STEP")
+        return self._same_blocks(sim.check_action(actions, self.num_envs, batched=True, compiled=True,
+                                                  dim=m.act_dim))
+
+    def _same_blocks(self, a: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`same_step_blocks` of checked actions ``a``."""
+        st, m = self._state, self._model
+        fout, bout, done, ffin, bfin, final_obs = sim.step_same_step(
+            st, m, a, self._base_keys, self._episode, self.max_episode_steps, self._track)
+        if self._renderer is not None and done[0]:
+            self._renderer.reset()
+        return sim.observe(st, m), done, fout, bout, ffin, bfin, final_obs
+
+    def _step_same_compiled(self, a: np.ndarray):
+        """:meth:`step` in ``SAME_STEP`` on the compiled backend (checked actions ``a``): one
+        kernel call steps every sub-env and resets those that ended."""
+        obs, done, fout, bout, ffin, bfin, final_obs = self._same_blocks(a)
+        info = self._add_masks(observation.info_dict(fout, bout, reward.TERMS))
+        if done.any():
+            ended = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(done).tolist():
+                ended[i] = final_obs[i]
+            info["final_obs"], info["_final_obs"] = ended, done.copy()
+            info["final_info"] = self._add_masks(observation.info_dict(ffin, bfin, reward.TERMS))
+            info["_final_info"] = done.copy()
+        return obs, ffin[:, observation.F["reward"]], bfin[:, observation.B["terminated"]], \
+            bfin[:, observation.B["truncated"]], info
 
     def _add_masks(self, info: dict[str, Any]) -> dict[str, Any]:
         """Gymnasium's ``_key`` masks (every sub-env has every key), added in place."""
@@ -261,7 +306,6 @@ class UAVChaseVectorEnv(VectorEnv):
             return None
         if not self._started:
             raise RuntimeError("call reset() before render()")
-        from uav_chase_env.core import observation
         from uav_chase_env.rendering.frame import camera_frame, world_prediction
 
         if self._renderer is None:

@@ -522,11 +522,18 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
 
 
 #: What a call of :func:`_kernel` does.
-STEP, RESET, INFO = 0, 1, 2
+STEP, RESET, INFO, SAME = 0, 1, 2, 3
+
+
+@numba.njit(inline="always", cache=True)
+def _copy_row(src, dst, i):
+    """``dst[i] = src[i]`` for 2-D arrays of one row length."""
+    for c in range(src.shape[1]):
+        dst[i, c] = src[i, c]
 
 
 def _kernel(mode, action, head, fout, bout, done, pending, keys, base_keys, episode, ep_len_new, replay_new,
-            rec, lay, wind, tables, R, sopt, plan, low, high, scratch, *arrays):
+            rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, *arrays):
     """The one kernel: every entry point of the driver is a call of it (one compiled function
     for the step, the resets and the reset info, so the model is compiled once).
 
@@ -536,14 +543,19 @@ def _kernel(mode, action, head, fout, bout, done, pending, keys, base_keys, epis
       truncated, per sub-env.
     * ``RESET``: reset the sub-envs ``pending`` marks with the episode keys ``keys``.
     * ``INFO``: write the reset info rows of the sub-envs ``pending`` marks.
+    * ``SAME``: step every sub-env, and reset those whose episode ended in the same call, as
+      the vector env's same-step autoreset does: their step's info rows and observation go to
+      ``final`` (``(ffin, bfin, fobs)``, rows of the ended sub-envs only), their reset info
+      and observation to ``fout``, ``bout`` and the observation buffer.
 
     Returns the ring's head after the call."""
     S = Arrays(*borrowed(arrays))
     (action, fout, bout, done, pending, keys, base_keys, episode, rec, lay, wind, tables, R, sopt, plan, low,
-     high, scratch) = borrowed((action, fout, bout, done, pending, keys, base_keys, episode, rec, lay, wind,
-                                tables, R, sopt, plan, low, high, scratch))
+     high, scratch, final) = borrowed((action, fout, bout, done, pending, keys, base_keys, episode, rec, lay,
+                                       wind, tables, R, sopt, plan, low, high, scratch, final))
     H = rec[0].H
-    h = (head - 1) % H if mode == STEP else head
+    stepping = mode == STEP or mode == SAME
+    h = (head - 1) % H if stepping else head
     n_env = S.istate.shape[0]
     marked = pending.shape[0] > 0
     for chunk in numba.prange((n_env + STEP_CHUNK - 1) // STEP_CHUNK):  # independent: any thread
@@ -562,9 +574,19 @@ def _kernel(mode, action, head, fout, bout, done, pending, keys, base_keys, epis
                 if mode != RESET:
                     _reset_info_row(i, i, fout, bout, S, p, g, h)
                 done[i] = False
-            elif mode == STEP:
-                done[i] = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
-                                    bout, prey_scratch, noise_scratch)
+            elif stepping:
+                ended = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
+                                  bout, prey_scratch, noise_scratch)
+                if mode == SAME and ended:
+                    ffin, bfin, fobs = final
+                    _copy_row(fout, ffin, i)
+                    _copy_row(bout, bfin, i)
+                    _copy_row(S.obs_buf, fobs, i)
+                    episode[i] += np.uint64(1)
+                    _reset_one(i, episode_key(base_keys[i], episode[i]), ep_len_new, replay_new, S, p, g, h,
+                               tables, R, sopt, plan, low, high, prey_scratch, pre, noise_scratch)
+                    _reset_info_row(i, i, fout, bout, S, p, g, h)
+                done[i] = ended
     return h
 
 
@@ -577,10 +599,12 @@ _NO_TABLES = np.zeros((1, 1, 4))
 
 _NO_ACTION = np.zeros((1, 1))
 _NO_BLOCKS = (np.zeros((0, N_INFO_FLOAT)), np.zeros((0, N_INFO_BOOL), dtype=np.bool_))
+_NO_FINAL = (*_NO_BLOCKS, np.zeros((0, 1), dtype=np.float32))
 
 
 def _run(state, m, mode: int, n_work: int, action, fout, bout, done, pending, keys, base, episode,
-         ep_len_new: int = 0, replay_new: int = -1, min_parallel: int = PARALLEL_MIN_ENVS) -> int:
+         ep_len_new: int = 0, replay_new: int = -1, min_parallel: int = PARALLEL_MIN_ENVS,
+         final: tuple = _NO_FINAL) -> int:
     """Call :func:`_kernel` on the state (serial or threaded for ``n_work`` sub-envs of work);
     returns the ring's new head."""
     cm = compiled(m, state)
@@ -588,7 +612,7 @@ def _run(state, m, mode: int, n_work: int, action, fout, bout, done, pending, ke
     return _pick(cm, _KERNEL, n_work, min_parallel)(
         mode, action, state.head, fout, bout, done, pending, keys, base, episode, ep_len_new, replay_new,
         cm.rec, cm.lay, wind, cm_tables(state), cm.route(state), cm.sopt, cm.plan, m.obs_low64,
-        m.obs_high64, cm.scratch, *state_arrays(state))
+        m.obs_high64, cm.scratch, final, *state_arrays(state))
 
 
 def _mask(n: int, idx: np.ndarray) -> np.ndarray:
@@ -629,13 +653,17 @@ def reset_info(state, model, idx: np.ndarray | None = None) -> dict:
     return observation.info_dict(fout, bout, reward.TERMS)
 
 
-def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
+def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None, final: tuple | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run the step: the float and bool info blocks ``(N, N_INFO_FLOAT)``, ``(N, N_INFO_BOOL)``
     and whether each sub-env's episode ended.
 
-    ``autoreset``: ``(pending, base_keys, episode, max_episode_steps, track)`` resets the
-    sub-envs ``pending`` marks instead of stepping them (see :func:`step_autoreset`)."""
+    ``autoreset``: ``(pending, base_keys, episode, max_episode_steps, track)``: without
+    ``final``, resets the sub-envs ``pending`` marks instead of stepping them (see
+    :func:`step_autoreset`); with ``final`` (``(ffin, bfin, final_obs)``, shaped like the
+    blocks and the observations; ``pending`` unused), resets the sub-envs whose episode ends
+    now, after their step, and writes their step's rows into ``final`` (see
+    :func:`step_same_step`)."""
     m = model
     n = state.n
     if autoreset is None:
@@ -648,8 +676,12 @@ def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
     done = np.empty(n, dtype=np.bool_)
     state.obs_buf = np.empty_like(state.obs_buf)  # every row is written by the kernel
     state.obs_given = False
-    state.head = _run(state, m, STEP, n, action, fout, bout, done, pending, _NO_KEYS, base, episode,
-                      ep_len_new, replay_new)
+    if final is not None:
+        state.head = _run(state, m, SAME, n, action, fout, bout, done, _NO_PENDING, _NO_KEYS, base, episode,
+                          ep_len_new, replay_new, final=final)
+    else:
+        state.head = _run(state, m, STEP, n, action, fout, bout, done, pending, _NO_KEYS, base, episode,
+                          ep_len_new, replay_new)
     return fout, bout, done
 
 
@@ -728,6 +760,36 @@ def step_autoreset(state, model, action: np.ndarray, pending: np.ndarray, base_k
             state.wind[idx] = ref._draw_wind(state.key[idx], model)
     info = observation.info_dict(fout, bout, reward.TERMS)
     return fout[:, F_REW], bout[:, B_TERM], bout[:, B_TRUNC], info, done
+
+
+def step_same_step(state, model, action: np.ndarray, base_keys: np.ndarray, episode: np.ndarray,
+                   max_episode_steps: int | None, track: np.ndarray | None):
+    """The step with the vector env's same-step autoreset in the same compiled call: every
+    sub-env is stepped, and those whose episode ends are reset right after (their ``episode``
+    counters advanced, keys ``rng.episode_keys(base_keys, episode)``, horizon capped at
+    ``max_episode_steps``): what stepping every sub-env and then resetting the ended ones gives.
+
+    Returns:
+        ``(fout, bout, done, ffin, bfin, final_obs)``: the info blocks (the reset info in the
+        rows of the ended sub-envs), terminated or truncated, and the ended sub-envs' step
+        blocks and last observation (float32) in their rows (the other rows of ``ffin`` and
+        ``bfin`` are the step's own, those of ``final_obs`` undefined).
+    """
+    n = state.n
+    ffin, bfin = np.empty((n, N_INFO_FLOAT)), np.empty((n, N_INFO_BOOL), dtype=np.bool_)
+    fobs = np.empty_like(state.obs_buf)
+    fout, bout, done = step_arrays(state, model, action, (_NO_PENDING, base_keys, episode, max_episode_steps,
+                                                          track), (ffin, bfin, fobs))
+    if done.any():
+        keep = ~done
+        ffin[keep] = fout[keep]
+        bfin[keep] = bout[keep]
+        if model.wind_on:
+            idx = np.flatnonzero(done)
+            state.wind[idx] = ref._draw_wind(state.key[idx], model)
+    else:
+        ffin, bfin = fout, bout
+    return fout, bout, done, ffin, bfin, fobs
 
 
 def step_single(state, model, action: list[float]):
