@@ -179,17 +179,23 @@ B = {name: q for q, name in enumerate(INFO_BOOL)}
 N_INFO_BOOL = len(INFO_BOOL)
 
 
+def _column_index(k: int, width: int) -> tuple:
+    return (slice(None), k) if width == 0 else (slice(None), slice(k, k + width))
+
+
+#: ``(key, index)`` of the float entries of a block that are info keys (not the reward terms).
+_FLOAT_VIEWS = tuple((name, _column_index(F[name], width)) for name, width in INFO_FLOAT
+                     if name not in ("reward", "reward_terms"))
+_BOOL_VIEWS = tuple((name, (slice(None), B[name])) for name in INFO_BOOL_KEYS)
+
+
 def info_dict(fout, bout, terms: tuple[str, ...]) -> dict:
     """The info dict of a step's (or reset's) blocks, as views of their columns."""
-    info: dict = {}
-    for name, width in INFO_FLOAT:
-        k = F[name]
-        if name == "reward_terms":
-            info[name] = {term: fout[:, k + q] for q, term in enumerate(terms)}
-        elif name != "reward":
-            info[name] = fout[:, k] if width == 0 else fout[:, k:k + width]
-    for name in INFO_BOOL_KEYS:
-        info[name] = bout[:, B[name]]
+    info = {name: fout[ix] for name, ix in _FLOAT_VIEWS}
+    k = F["reward_terms"]
+    info["reward_terms"] = {term: fout[:, k + q] for q, term in enumerate(terms)}
+    for name, ix in _BOOL_VIEWS:
+        info[name] = bout[ix]
     return info
 
 

@@ -252,13 +252,11 @@ class UAVChaseVectorEnv(VectorEnv):
 
     def _add_masks(self, info: dict[str, Any]) -> dict[str, Any]:
         """Gymnasium's ``_key`` masks (every sub-env has every key), added in place."""
-        out = info
-        for key in list(out):
-            out["_" + key] = self._masks
-        terms = out["reward_terms"]
-        for key in list(terms):
-            terms["_" + key] = self._masks
-        return out
+        masks = self._masks
+        terms = info["reward_terms"]
+        info.update([("_" + key, masks) for key in info])
+        terms.update([("_" + key, masks) for key in terms])
+        return info
 
     # ------------------------------------------------------------------ waypoints
     def action_to_waypoint(self, actions) -> np.ndarray:

@@ -50,6 +50,7 @@ from uav_chase_env.core.chaser import waypoint_to_action_cols
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, first_use, ops, routes
 from uav_chase_env.core.numba_kernels.borrow import borrowed
 from uav_chase_env.core.numba_kernels.columns import jit_model
+from uav_chase_env.core.numba_kernels.prefetch import prefetch
 from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, uniform_at
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.observation import N_INFO_BOOL, N_INFO_FLOAT, N_OWN, SLOT, B, F
@@ -107,6 +108,9 @@ C_SENSE_START = ref.ISTATE["sense_start"]
 C_DROP_RUN = ref.ISTATE["drop_run"]
 C_LAST_VALID_C = ref.ISTATE["last_valid_c"]
 C_OOV = ref.ISTATE["oov"]
+
+#: How many sub-envs ahead the step kernel prefetches the prey rows a step reads.
+PREFETCH_AHEAD = 4
 
 #: Sub-envs per iteration of the kernel's (threaded) outer loop, each with its own rows of
 #: scratch (``Compiled.scratch``). Small enough that PARALLEL_MIN_ENVS sub-envs still make
@@ -575,6 +579,11 @@ def _kernel(mode, action, head, fout, bout, done, pending, keys, base_keys, epis
                     _reset_info_row(i, i, fout, bout, S, p, g, h)
                 done[i] = False
             elif stepping:
+                ahead = i + PREFETCH_AHEAD
+                if ahead < n_env:  # the prey rows that sub-env will read (see .prefetch)
+                    k_now = p.P + S.istate[ahead, C_T] + 1
+                    prefetch(S.prey, ahead, _wrap(k_now, g.W))
+                    prefetch(S.prey, ahead, _wrap(k_now - p.n, g.W))
                 ended = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
                                   bout, prey_scratch, noise_scratch)
                 if mode == SAME and ended:
