@@ -43,10 +43,10 @@ IDS = {"hover": "uav_chase_env/HoverChase-v0", "fixed_wing": "uav_chase_env/Fixe
 def vector_step_split(env_id: str, n: int, threads: int, repeats: int) -> tuple[float, float]:
     """Seconds per batched step: total, and inside the compiled kernels."""
     inside = [0.0]
-    pick = compiled_sim._pick
+    pick = compiled_sim.first_use  # what the driver calls to get each kernel
 
-    def timed_pick(*args):
-        kernel = pick(*args)
+    def timed_pick(kernel):
+        kernel = pick(kernel)
 
         def call(*a):
             t0 = time.perf_counter()
@@ -62,7 +62,7 @@ def vector_step_split(env_id: str, n: int, threads: int, repeats: int) -> tuple[
     actions = [env.action_space.sample() for _ in range(64)]
     for a in actions:
         env.step(a)
-    compiled_sim._pick = timed_pick
+    compiled_sim.first_use = timed_pick
     try:
         best = (float("inf"), 0.0)
         for _ in range(repeats):
@@ -74,7 +74,7 @@ def vector_step_split(env_id: str, n: int, threads: int, repeats: int) -> tuple[
             if total < best[0]:
                 best = (total, inside[0] / 128)
     finally:
-        compiled_sim._pick = pick
+        compiled_sim.first_use = pick
     return best
 
 

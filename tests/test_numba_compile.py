@@ -11,7 +11,7 @@ from uav_chase_env.core.numba_kernels import sim as ks
 from uav_chase_env.core.numba_kernels import warmup
 warmup.first_use()
 # The entry kernels (a cached kernel brings the model functions it calls along, compiled).
-kernels = [ks._KERNEL[False]]
+kernels = [ks._chunks]
 print(sum(k.stats.cache_misses.total() for k in kernels), sum(k.stats.cache_hits.total() for k in kernels))
 """
 

@@ -17,15 +17,18 @@ which backend stepped it (the per-sub-env scalars and short vectors are packed, 
 ``sim.PACKED_FLOAT``). The arrays enter the kernel as one positional list in the order of
 :class:`Arrays` (:func:`state_arrays`), are named inside, and are borrowed (:mod:`.borrow`).
 
-One compiled function, :func:`_kernel`, does all the work: a step, the resets and the reset
-info are calls of it in different modes, so the model is compiled once (per serial and
-threaded variant). Beyond ``core.sim``, a step also writes the observation of every sub-env
-(while its data are in cache) into ``state.obs_buf``, and a reset the reset sub-envs'
-observations. ``observe`` hands that buffer out once without a copy (a copy afterwards); a
-reset after the hand-out first copies it, so an array given to the caller is never written
-again. For the vector env's next-step autoreset a step resets the sub-envs whose episodes
-ended at the last step instead of stepping them (:func:`step_autoreset`): one compiled call
-per step, with the resets spread over the threads with the steps.
+One compiled function, :func:`_chunks`, does all the work on a range of sub-envs: a step, the
+resets and the reset info are calls of it in different modes, so the model is compiled once. The
+serial path calls it on all sub-envs; the threaded kernel, :func:`_threaded`, is a loop over
+chunks of sub-envs calling it on each (a few lines to compile). Beyond ``core.sim``, a step also
+writes the observation of every sub-env (while its data are in cache) into ``state.obs_buf``,
+and a reset the reset sub-envs' observations. ``observe`` hands that buffer out once without a
+copy (a copy afterwards); a reset after the hand-out first copies it, so an array given to the
+caller is never written again. For the vector env's next-step autoreset a step resets the sub-
+envs whose episodes ended at the last step instead of stepping them (:func:`step_autoreset`):
+one compiled call per step, with the resets spread over the threads with the steps; for the
+same-step autoreset, a step resets the sub-envs whose episode ends right after their step
+(:func:`step_same_step`).
 
 Agreement with the NumPy driver: the same functions, so the same arithmetic, except where the
 compiled namespace uses its own primitives (``ops.sincos`` and the sensing log/cos, within an
@@ -38,7 +41,6 @@ way bit for bit, whatever the thread count.
 from __future__ import annotations
 
 import operator
-import types
 from typing import NamedTuple
 
 import numba
@@ -402,32 +404,20 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     _observe_one(i, S, p, head, low, high)
 
 
-def _variants(kernel):
-    """The kernel compiled serially and for Numba's thread pool (``prange`` runs serially in
-    the first), under distinct names so that their cache entries do not collide."""
-    out = {}
-    for parallel in (False, True):
-        clone = types.FunctionType(kernel.__code__, kernel.__globals__, kernel.__name__)
-        clone.__qualname__ = kernel.__qualname__ + ("_parallel" if parallel else "_serial")
-        clone.__module__ = kernel.__module__
-        out[parallel] = numba.njit(cache=True, parallel=parallel)(clone)
-    return out
-
-
 #: Explicit resets of many sub-envs happen once per vector env ``reset`` (the autoresets run in
 #: the step), so threading them pays only for large vector envs; below this count they
 #: run serially, which also spares smaller vector envs compiling the threaded kernel.
 PARALLEL_MIN_RESETS = PARALLEL_MIN_ENVS
 
 
-def _pick(cm: Compiled, kernels: dict, n: int, min_n: int = PARALLEL_MIN_ENVS):
-    """The serial or the threaded kernel for ``n`` sub-envs (setting the pool's width)."""
+def _threads_for(cm: Compiled, n: int, min_n: int = PARALLEL_MIN_ENVS) -> bool:
+    """Whether ``n`` sub-envs of work run on the thread pool (setting the pool's width)."""
     if cm.threads > 1 and n >= min_n:
         want = min(cm.threads, numba.config.NUMBA_NUM_THREADS)
         if numba.get_num_threads() != want:  # (per calling thread; the call is not free)
             numba.set_num_threads(want)
-        return first_use(kernels[True])
-    return first_use(kernels[False])
+        return True
+    return False
 
 
 def _episode_setup(state, m, track: np.ndarray | None, cap: int | None) -> tuple[int, int]:
@@ -459,7 +449,11 @@ def _own_obs_buffer(state) -> None:
 
 
 # --------------------------------------------------------------------------- step
-@numba.njit(cache=True)
+# Inlined into the kernel: as a call it took the state's nine arrays and a dozen more by value
+# per sub-env, with a reference-count call for each array it read; inlined, the kernel loads
+# their pointers and shapes once per chunk (a 4096-sub-env step: 352 -> 203 ns per env-step,
+# hover, one thread).
+@numba.njit(cache=True, inline="always")
 def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high, fout, bout,
               prey_scratch, noise_scratch):
     """Step sub-env ``i``: ``core.step.advance``, the state written back, the measurement of
@@ -525,7 +519,18 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     return o.terminated or o.truncated
 
 
-#: What a call of :func:`_kernel` does.
+#: What a call does (the ``mode`` of :func:`_chunks`):
+#:
+#: * ``STEP``: step every sub-env, except those ``pending`` (if not empty) marks, which are
+#:   reset instead as the vector env's next-step autoreset does: advance its episode counter,
+#:   derive its key (``rng.episode_keys``), write its reset info row. ``done``: terminated or
+#:   truncated, per sub-env.
+#: * ``RESET``: reset the sub-envs ``pending`` marks with the episode keys ``keys``.
+#: * ``INFO``: write the reset info rows of the sub-envs ``pending`` marks.
+#: * ``SAME``: step every sub-env, and reset those whose episode ended in the same call, as the
+#:   vector env's same-step autoreset does: their step's info rows and observation go to
+#:   ``final`` (``(ffin, bfin, fobs)``, rows of the ended sub-envs only), their reset info and
+#:   observation to ``fout``, ``bout`` and the observation buffer.
 STEP, RESET, INFO, SAME = 0, 1, 2, 3
 
 
@@ -536,70 +541,70 @@ def _copy_row(src, dst, i):
         dst[i, c] = src[i, c]
 
 
-def _kernel(mode, action, head, fout, bout, done, pending, keys, base_keys, episode, ep_len_new, replay_new,
-            rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, *arrays):
-    """The one kernel: every entry point of the driver is a call of it (one compiled function
-    for the step, the resets and the reset info, so the model is compiled once).
+@numba.njit(cache=True)
+def _chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
+            replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
+    """The work of a call (see :data:`STEP` ...) on the sub-envs of chunks ``c0 .. c1 - 1``
+    (``STEP_CHUNK`` sub-envs each, the last one maybe fewer), serially, with scratch row
+    ``c0``; ``h`` is the ring's head after the call.
 
-    * ``STEP``: step every sub-env, except those ``pending`` (if not empty) marks, which are
-      reset instead as the vector env's next-step autoreset does: advance its episode counter,
-      derive its key (``rng.episode_keys``), write its reset info row. ``done``: terminated or
-      truncated, per sub-env.
-    * ``RESET``: reset the sub-envs ``pending`` marks with the episode keys ``keys``.
-    * ``INFO``: write the reset info rows of the sub-envs ``pending`` marks.
-    * ``SAME``: step every sub-env, and reset those whose episode ended in the same call, as
-      the vector env's same-step autoreset does: their step's info rows and observation go to
-      ``final`` (``(ffin, bfin, fobs)``, rows of the ended sub-envs only), their reset info
-      and observation to ``fout``, ``bout`` and the observation buffer.
-
-    Returns the ring's head after the call."""
+    The serial path calls it once on every chunk; the threaded kernel (:data:`_THREADED`) once
+    per chunk, on any thread. The model is compiled once, in here, and the arrays' pointers and
+    shapes are loaded once per call (a sub-env's step is inlined: as a call per sub-env it took
+    every array by value)."""
     S = Arrays(*borrowed(arrays))
     (action, fout, bout, done, pending, keys, base_keys, episode, rec, lay, wind, tables, R, sopt, plan, low,
      high, scratch, final) = borrowed((action, fout, bout, done, pending, keys, base_keys, episode, rec, lay,
                                        wind, tables, R, sopt, plan, low, high, scratch, final))
-    H = rec[0].H
+    p, g = rec[0], lay[0]
     stepping = mode == STEP or mode == SAME
-    h = (head - 1) % H if stepping else head
     n_env = S.istate.shape[0]
     marked = pending.shape[0] > 0
-    for chunk in numba.prange((n_env + STEP_CHUNK - 1) // STEP_CHUNK):  # independent: any thread
-        p, g = rec[0], lay[0]
-        prey_scratch, noise_scratch, pre = scratch[0][chunk], scratch[1][chunk], scratch[2][chunk]
-        for i in range(chunk * STEP_CHUNK, min(n_env, (chunk + 1) * STEP_CHUNK)):
-            if marked and pending[i]:
-                if mode != INFO:
-                    if mode == STEP:
-                        episode[i] += np.uint64(1)
-                        k = episode_key(base_keys[i], episode[i])
-                    else:
-                        k = keys[i]
-                    _reset_one(i, k, ep_len_new, replay_new, S, p, g, h, tables, R, sopt, plan, low, high,
-                               prey_scratch, pre, noise_scratch)
-                if mode != RESET:
-                    _reset_info_row(i, i, fout, bout, S, p, g, h)
-                done[i] = False
-            elif stepping:
-                ahead = i + PREFETCH_AHEAD
-                if ahead < n_env:  # the prey rows that sub-env will read (see .prefetch)
-                    k_now = p.P + S.istate[ahead, C_T] + 1
-                    prefetch(S.prey, ahead, _wrap(k_now, g.W))
-                    prefetch(S.prey, ahead, _wrap(k_now - p.n, g.W))
-                ended = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
-                                  bout, prey_scratch, noise_scratch)
-                if mode == SAME and ended:
-                    ffin, bfin, fobs = final
-                    _copy_row(fout, ffin, i)
-                    _copy_row(bout, bfin, i)
-                    _copy_row(S.obs_buf, fobs, i)
+    prey_scratch, noise_scratch, pre = scratch[0][c0], scratch[1][c0], scratch[2][c0]
+    for i in range(c0 * STEP_CHUNK, min(n_env, c1 * STEP_CHUNK)):
+        if marked and pending[i]:
+            if mode != INFO:
+                if mode == STEP:
                     episode[i] += np.uint64(1)
-                    _reset_one(i, episode_key(base_keys[i], episode[i]), ep_len_new, replay_new, S, p, g, h,
-                               tables, R, sopt, plan, low, high, prey_scratch, pre, noise_scratch)
-                    _reset_info_row(i, i, fout, bout, S, p, g, h)
-                done[i] = ended
-    return h
+                    k = episode_key(base_keys[i], episode[i])
+                else:
+                    k = keys[i]
+                _reset_one(i, k, ep_len_new, replay_new, S, p, g, h, tables, R, sopt, plan, low, high,
+                           prey_scratch, pre, noise_scratch)
+            if mode != RESET:
+                _reset_info_row(i, i, fout, bout, S, p, g, h)
+            done[i] = False
+        elif stepping:
+            ahead = i + PREFETCH_AHEAD
+            if ahead < n_env:  # the prey rows that sub-env will read (see .prefetch)
+                k_now = p.P + S.istate[ahead, C_T] + 1
+                prefetch(S.prey, ahead, _wrap(k_now, g.W))
+                prefetch(S.prey, ahead, _wrap(k_now - p.n, g.W))
+            ended = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
+                              bout, prey_scratch, noise_scratch)
+            if mode == SAME and ended:
+                ffin, bfin, fobs = final
+                _copy_row(fout, ffin, i)
+                _copy_row(bout, bfin, i)
+                _copy_row(S.obs_buf, fobs, i)
+                episode[i] += np.uint64(1)
+                _reset_one(i, episode_key(base_keys[i], episode[i]), ep_len_new, replay_new, S, p, g, h,
+                           tables, R, sopt, plan, low, high, prey_scratch, pre, noise_scratch)
+                _reset_info_row(i, i, fout, bout, S, p, g, h)
+            done[i] = ended
 
 
-_KERNEL = _variants(_kernel)
+
+
+@numba.njit(cache=True, parallel=True)
+def _threaded(mode, n_chunks, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
+              replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
+    """:func:`_chunks` on every chunk, spread over Numba's thread pool."""
+    for c in numba.prange(n_chunks):  # independent chunks: any thread, any order
+        _chunks(mode, c, c + 1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
+                replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays)
+
+
 
 _NO_PENDING = np.zeros(0, dtype=np.bool_)
 _NO_KEYS = np.zeros(0, dtype=np.uint64)
@@ -614,14 +619,20 @@ _NO_FINAL = (*_NO_BLOCKS, np.zeros((0, 1), dtype=np.float32))
 def _run(state, m, mode: int, n_work: int, action, fout, bout, done, pending, keys, base, episode,
          ep_len_new: int = 0, replay_new: int = -1, min_parallel: int = PARALLEL_MIN_ENVS,
          final: tuple = _NO_FINAL) -> int:
-    """Call :func:`_kernel` on the state (serial or threaded for ``n_work`` sub-envs of work);
-    returns the ring's new head."""
+    """Run a call of ``mode`` on the state (serially, or on the thread pool for ``n_work``
+    sub-envs of work); returns the ring's new head."""
     cm = compiled(m, state)
     wind = state.wind if m.wind_on else cm.no_wind
-    return _pick(cm, _KERNEL, n_work, min_parallel)(
-        mode, action, state.head, fout, bout, done, pending, keys, base, episode, ep_len_new, replay_new,
-        cm.rec, cm.lay, wind, cm_tables(state), cm.route(state), cm.sopt, cm.plan, m.obs_low64,
-        m.obs_high64, cm.scratch, final, *state_arrays(state))
+    h = (state.head - 1) % m.params.H if mode == STEP or mode == SAME else state.head
+    n_chunks = -(-state.n // STEP_CHUNK)
+    args = (h, action, fout, bout, done, pending, keys, base, episode, ep_len_new, replay_new, cm.rec, cm.lay,
+            wind, cm_tables(state), cm.route(state), cm.sopt, cm.plan, m.obs_low64, m.obs_high64, cm.scratch,
+            final, state_arrays(state))
+    if _threads_for(cm, n_work, min_parallel):
+        first_use(_threaded)(mode, n_chunks, *args)
+    else:
+        first_use(_chunks)(mode, 0, n_chunks, *args)
+    return h
 
 
 def _mask(n: int, idx: np.ndarray) -> np.ndarray:
