@@ -31,6 +31,7 @@ import uav_chase_env  # noqa: F401  (registers the ids)
 from train.common import importable_id, resolve_env_id
 from uav_chase_env import MAX_EPISODE_STEPS
 from uav_chase_env.core.observation import B, F
+from uav_chase_env.envs.vector_env import UAVChaseVectorEnv
 
 VEC_KINDS = ("native", "dummy", "subproc")
 #: Info entries the adapter can copy per sub-env; ``norm_distance`` is distance / fov_radius.
@@ -132,8 +133,8 @@ class ChaseVecEnv(VecEnv):
         return obs, rew, done, infos
 
     def _step_group(self, venv, actions, infos: list[dict[str, Any]], offset: int):
-        native = venv.unwrapped
-        if native.backend == "numba":  # one kernel call, no info dicts
+        native = venv.unwrapped  # (the game's side envs step through their own step)
+        if isinstance(native, UAVChaseVectorEnv) and native.backend == "numba":  # one kernel call
             obs, done, fout, bout, ffin, bfin, final_obs = native.same_step_blocks(actions)
             rew, term, trunc = ffin[:, F["reward"]], bfin[:, B["terminated"]], bfin[:, B["truncated"]]
             now, end = _block_columns(fout, bout), _block_columns(ffin, bfin)
@@ -141,7 +142,8 @@ class ChaseVecEnv(VecEnv):
             obs, rew, term, trunc, info = venv.step(actions)
             done = term | trunc
             final_obs = info.get("final_obs")
-            now, end = info.__getitem__, (info["final_info"].__getitem__ if done.any() else None)
+            now = info.__getitem__
+            end = (lambda name: info["final_info"][name]) if "final_info" in info else None
         n = done.shape[0]
         if self.info_keys:
             self._copy_info(infos, now, range(n), offset)
