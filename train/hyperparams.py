@@ -22,7 +22,8 @@ the bare ``HoverChase-v0`` of older files) to a dict in the zoo's value formats:
   env has no per-env wrappers and the observation already carries the measurement history.
 
 Everything else goes to the algorithm's constructor. The zoo passes every key it does not know to
-the constructor too, so a project-only key (``env_mix``, ``residual``) in an env's section would break
+the constructor too, so a project-only key (``env_mix``, ``residual``, ``critic_warmup``) in an
+env's section would break
 ``rl_zoo3.train``; such keys live in the top-level :data:`EXTENSIONS` section instead, which the zoo
 never reads (it looks up only the env id, or ``default``)::
 
@@ -47,7 +48,7 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 #: Top-level section of project-only keys per env id (ignored by rl-baselines3-zoo).
 EXTENSIONS = "extensions"
 #: Keys only ``train.train`` knows; allowed in :data:`EXTENSIONS` (and in ``--params``).
-PROJECT_KEYS = ("env_mix", "residual")
+PROJECT_KEYS = ("env_mix", "residual", "critic_warmup")
 #: Keys consumed by the trainer, never passed to the algorithm.
 META_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "callback", "noise_type",
              "noise_std", *PROJECT_KEYS)

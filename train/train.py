@@ -60,6 +60,8 @@ from train.hyperparams import (
 from train.residual import KEY as RESIDUAL
 from train.residual import ResidualVecEnv, parse_residual
 from train.vec_adapter import mix_groups
+from train.warmup import KEY as WARMUP
+from train.warmup import CriticWarmup, parse_warmup
 
 EXIT_INTERRUPTED = 130
 DEFAULTS = {"eval_freq": 50_000, "eval_episodes": 20, "checkpoint_freq": 250_000}
@@ -170,6 +172,7 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     normalize_kwargs(hp)
     build_callbacks(hp)
     parse_residual(hp.get(RESIDUAL))
+    parse_warmup(hp.get(WARMUP), algo, hp["n_timesteps"])
     groups = mix_groups(env_kwargs, hp.get("env_mix"))
     for g in groups:
         check_env_kwargs(full, g)
@@ -425,6 +428,9 @@ def _set_up(s: dict[str, Any], args: argparse.Namespace, argv: Sequence[str], ca
             reference=reference, history=_load_history(run_dir),
             best_mean_reward=float(prev.get("best_mean_reward", -np.inf) or -np.inf),
         ))
+    warmup = parse_warmup(hp.get(WARMUP), algo)
+    if warmup:
+        cbs.append(CriticWarmup(warmup, verbose=args.verbose))
     cbs.extend(build_callbacks(hp))  # the file's `callback` entries (zoo format)
     cbs.extend(callbacks)
     # The last step of set-up: from here on the folder is a resumable run (until proven done).
