@@ -23,9 +23,8 @@ the bare ``HoverChase-v0`` of older files) to a dict in the zoo's value formats:
 
 Everything else goes to the algorithm's constructor. The zoo passes every key it does not know to
 the constructor too, so a project-only key (``env_mix``, ``residual``, ``critic_warmup``) in an
-env's section would break
-``rl_zoo3.train``; such keys live in the top-level :data:`EXTENSIONS` section instead, which the zoo
-never reads (it looks up only the env id, or ``default``)::
+env's section would break ``rl_zoo3.train``; such keys live in the top-level :data:`EXTENSIONS`
+section instead, which the zoo never reads (it looks up only the env id, or ``default``)::
 
     extensions:
       uav_chase_env/HoverChase-v0:
