@@ -43,9 +43,10 @@ def jit_columns(func, options=None, /, **callees):
     return out
 
 
-def jit_model(func: types.FunctionType):
-    """:func:`jit_columns` of ``func`` with every function of ``uav_chase_env.core`` it calls by
-    a global name compiled the same way first (recursively; each once per process)."""
+def jit_model(func: types.FunctionType, options=None):
+    """:func:`jit_columns` of ``func`` (with ``options``) with every function of
+    ``uav_chase_env.core`` it calls by a global name compiled the same way first (recursively;
+    each once per process)."""
     done = _COMPILED.get(func)
     if done is not None:
         return done
@@ -54,4 +55,4 @@ def jit_model(func: types.FunctionType):
         obj = func.__globals__.get(name)
         if isinstance(obj, types.FunctionType) and obj.__module__.startswith(_PACKAGE):
             callees[name] = jit_model(obj)
-    return jit_columns(func, None, **callees)
+    return jit_columns(func, options, **callees)

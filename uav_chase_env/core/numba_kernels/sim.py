@@ -59,7 +59,7 @@ from uav_chase_env.core.observation import N_INFO_BOOL, N_INFO_FLOAT, N_OWN, SLO
 from uav_chase_env.core.rng import Stream
 
 # The model's functions, compiled.
-_advance = jit_model(step.advance)
+_advance = jit_model(step.advance, {"inline": "always"})  # called once, in the sub-env step
 _start_chaser = jit_model(step.start_chaser)
 _capture_index = jit_model(step.capture_index)
 _measurement = jit_model(step.measurement)
