@@ -30,7 +30,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 import uav_chase_env  # noqa: F401  (registers the ids)
 from train.common import importable_id, resolve_env_id
 from uav_chase_env import MAX_EPISODE_STEPS
-from uav_chase_env.core.observation import B, F
+from uav_chase_env.core import observation, reward
 from uav_chase_env.envs.vector_env import UAVChaseVectorEnv
 
 VEC_KINDS = ("native", "dummy", "subproc")
@@ -135,36 +135,35 @@ class ChaseVecEnv(VecEnv):
     def _step_group(self, venv, actions, infos: list[dict[str, Any]], offset: int):
         native = venv.unwrapped  # (the game's side envs step through their own step)
         if isinstance(native, UAVChaseVectorEnv) and native.backend == "numba":  # one kernel call
-            obs, done, fout, bout, ffin, bfin, final_obs = native.same_step_blocks(actions)
-            rew, term, trunc = ffin[:, F["reward"]], bfin[:, B["terminated"]], bfin[:, B["truncated"]]
-            now, end = _block_columns(fout, bout), _block_columns(ffin, bfin)
+            obs, rew, term, trunc, fout, bout, ffin, bfin, final_obs = native.same_step_blocks(actions)
+            if self.info_keys:  # the info dicts only when asked for
+                info = observation.info_dict(fout, bout, reward.TERMS)
+                if (term | trunc).any():
+                    info["final_info"] = observation.info_dict(ffin, bfin, reward.TERMS)
         else:
             obs, rew, term, trunc, info = venv.step(actions)
-            done = term | trunc
             final_obs = info.get("final_obs")
-            now = info.__getitem__
-            end = (lambda name: info["final_info"][name]) if "final_info" in info else None
+        done = term | trunc
         n = done.shape[0]
         if self.info_keys:
-            self._copy_info(infos, now, range(n), offset)
+            self._copy_info(infos, info, range(n), offset)
         if done.any():
             idx = np.flatnonzero(done).tolist()
             if self.info_keys:  # the ending step's values, not those of the reset
-                self._copy_info(infos, end, idx, offset)
+                self._copy_info(infos, info["final_info"], idx, offset)
             for i in idx:
                 d = infos[offset + i]
                 d["terminal_observation"] = final_obs[i]
                 d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
         return obs, rew.astype(np.float32), done
 
-    def _copy_info(self, infos: list[dict[str, Any]], column, idx, offset: int) -> None:
-        """Copy the ``info_keys`` entries of sub-envs ``idx``; ``column(name)`` is an info
-        entry's ``(n,)`` array."""
+    def _copy_info(self, infos: list[dict[str, Any]], info: dict[str, Any], idx, offset: int) -> None:
+        """Copy the ``info_keys`` entries of sub-envs ``idx`` from the batch ``info``."""
         for key in self.info_keys:
             if key == "norm_distance":
-                vals = (column("distance") / column("fov_radius")).tolist()
+                vals = (info["distance"] / info["fov_radius"]).tolist()
             else:
-                vals = column(key).tolist()
+                vals = info[key].tolist()
             for i in idx:
                 infos[offset + i][key] = vals[i]
 
@@ -197,14 +196,6 @@ class ChaseVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
-
-
-def _block_columns(fout: np.ndarray, bout: np.ndarray):
-    """The info entry ``name`` of the compiled backend's info blocks (``core.observation``'s
-    ``F`` / ``B`` columns), as the function ``ChaseVecEnv._copy_info`` reads."""
-    def column(name: str) -> np.ndarray:
-        return fout[:, F[name]] if name in F else bout[:, B[name]]
-    return column
 
 
 def mix_groups(env_kwargs: dict[str, Any] | None,

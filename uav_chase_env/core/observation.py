@@ -186,7 +186,8 @@ def _column_index(k: int, width: int) -> tuple:
 #: ``(key, index)`` of the float entries of a block that are info keys (not the reward terms).
 _FLOAT_VIEWS = tuple((name, _column_index(F[name], width)) for name, width in INFO_FLOAT
                      if name not in ("reward", "reward_terms"))
-_BOOL_VIEWS = tuple((name, (slice(None), B[name])) for name in INFO_BOOL_KEYS)
+#: ``(key, column)`` of the bool entries that are info keys.
+_BOOL_AT = tuple((name, B[name]) for name in INFO_BOOL_KEYS)
 
 
 def info_dict(fout, bout, terms: tuple[str, ...]) -> dict:
@@ -194,14 +195,13 @@ def info_dict(fout, bout, terms: tuple[str, ...]) -> dict:
     info = {name: fout[ix] for name, ix in _FLOAT_VIEWS}
     k = F["reward_terms"]
     info["reward_terms"] = {term: fout[:, k + q] for q, term in enumerate(terms)}
-    for name, ix in _BOOL_VIEWS:
-        info[name] = bout[ix]
+    for name, q in _BOOL_AT:
+        info[name] = bout[:, q]
     return info
 
 
 #: ``(key, column, width)`` of the float entries that are info keys.
 _INFO_SINGLE = tuple((name, F[name], width) for name, width in INFO_FLOAT if name != "reward")
-_BOOL_AT = tuple((name, B[name]) for name in INFO_BOOL_KEYS)
 
 
 def info_single(f: list, b: list, terms: tuple[str, ...], row: np.ndarray | None = None) -> dict:

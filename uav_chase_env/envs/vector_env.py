@@ -212,11 +212,12 @@ class UAVChaseVectorEnv(VectorEnv):
         :meth:`step` returns is built from these; the SB3 adapter reads them directly).
 
         Returns:
-            ``(obs, done, fout, bout, ffin, bfin, final_obs)``: the observations (the reset
-            ones for the sub-envs that ended), terminated or truncated, the info blocks
-            (``core.observation.F`` / ``B`` columns; the reset info in the ended sub-envs'
-            rows), the step's own blocks (reward, flags and info of every sub-env) and the
-            ended sub-envs' last observations (in their rows; the other rows undefined).
+            ``(obs, reward, terminated, truncated, fout, bout, ffin, bfin, final_obs)``: the
+            observations (the reset ones for the sub-envs that ended), the step's reward and
+            flags (as :meth:`step` returns them), the info blocks (``core.observation.F`` /
+            ``B`` columns; the reset info in the ended sub-envs' rows), the step's own blocks
+            (every sub-env's info of the step) and the ended sub-envs' last observations (in
+            their rows; the other rows undefined).
         """
         if not self._started:
             raise RuntimeError("call reset() before step()")
@@ -233,12 +234,15 @@ class UAVChaseVectorEnv(VectorEnv):
             st, m, a, self._base_keys, self._episode, self.max_episode_steps, self._track)
         if self._renderer is not None and done[0]:
             self._renderer.reset()
-        return sim.observe(st, m), done, fout, bout, ffin, bfin, final_obs
+        F, B = observation.F, observation.B
+        return (sim.observe(st, m), ffin[:, F["reward"]], bfin[:, B["terminated"]], bfin[:, B["truncated"]],
+                fout, bout, ffin, bfin, final_obs)
 
     def _step_same_compiled(self, a: np.ndarray):
         """:meth:`step` in ``SAME_STEP`` on the compiled backend (checked actions ``a``): one
         kernel call steps every sub-env and resets those that ended."""
-        obs, done, fout, bout, ffin, bfin, final_obs = self._same_blocks(a)
+        obs, rew, term, trunc, fout, bout, ffin, bfin, final_obs = self._same_blocks(a)
+        done = term | trunc
         info = self._add_masks(observation.info_dict(fout, bout, reward.TERMS))
         if done.any():
             ended = np.full(self.num_envs, None, dtype=object)
@@ -247,8 +251,7 @@ class UAVChaseVectorEnv(VectorEnv):
             info["final_obs"], info["_final_obs"] = ended, done.copy()
             info["final_info"] = self._add_masks(observation.info_dict(ffin, bfin, reward.TERMS))
             info["_final_info"] = done.copy()
-        return obs, ffin[:, observation.F["reward"]], bfin[:, observation.B["terminated"]], \
-            bfin[:, observation.B["truncated"]], info
+        return obs, rew, term, trunc, info
 
     def _add_masks(self, info: dict[str, Any]) -> dict[str, Any]:
         """Gymnasium's ``_key`` masks (every sub-env has every key), added in place."""

@@ -656,7 +656,13 @@ def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | N
     _own_obs_buffer(state)
     _run(state, m, RESET, idx.shape[0], _NO_ACTION, *_NO_BLOCKS, np.empty(state.n, dtype=np.bool_),
          _mask(state.n, idx), all_keys, _NO_KEYS, _NO_KEYS, ep_len_new, replay_new, PARALLEL_MIN_RESETS)
-    if m.wind_on:
+    _draw_wind(state, m, idx)
+
+
+def _draw_wind(state, model, idx: np.ndarray) -> None:
+    """The wind of the episodes just started in sub-envs ``idx`` (drawn after the kernel: a
+    reset does not use it)."""
+    if model.wind_on and idx.shape[0]:
         state.wind[idx] = ref._draw_wind(state.key[idx], model)
 
 
@@ -696,12 +702,9 @@ def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
     done = np.empty(n, dtype=np.bool_)
     state.obs_buf = np.empty_like(state.obs_buf)  # every row is written by the kernel
     state.obs_given = False
-    if final is not None:
-        state.head = _run(state, m, SAME, n, action, fout, bout, done, _NO_PENDING, _NO_KEYS, base, episode,
-                          ep_len_new, replay_new, final=final)
-    else:
-        state.head = _run(state, m, STEP, n, action, fout, bout, done, pending, _NO_KEYS, base, episode,
-                          ep_len_new, replay_new)
+    mode, pending, final = (STEP, pending, _NO_FINAL) if final is None else (SAME, _NO_PENDING, final)
+    state.head = _run(state, m, mode, n, action, fout, bout, done, pending, _NO_KEYS, base, episode,
+                      ep_len_new, replay_new, final=final)
     return fout, bout, done
 
 
@@ -774,10 +777,7 @@ def step_autoreset(state, model, action: np.ndarray, pending: np.ndarray, base_k
     """
     fout, bout, done = step_arrays(state, model, action, (pending, base_keys, episode,
                                                           max_episode_steps, track))
-    if model.wind_on:
-        idx = np.flatnonzero(pending)
-        if idx.shape[0]:
-            state.wind[idx] = ref._draw_wind(state.key[idx], model)
+    _draw_wind(state, model, np.flatnonzero(pending))
     info = observation.info_dict(fout, bout, reward.TERMS)
     return fout[:, F_REW], bout[:, B_TERM], bout[:, B_TRUNC], info, done
 
@@ -804,9 +804,7 @@ def step_same_step(state, model, action: np.ndarray, base_keys: np.ndarray, epis
         keep = ~done
         ffin[keep] = fout[keep]
         bfin[keep] = bout[keep]
-        if model.wind_on:
-            idx = np.flatnonzero(done)
-            state.wind[idx] = ref._draw_wind(state.key[idx], model)
+        _draw_wind(state, model, np.flatnonzero(done))
     else:
         ffin, bfin = fout, bout
     return fout, bout, done, ffin, bfin, fobs
