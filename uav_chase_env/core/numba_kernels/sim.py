@@ -562,18 +562,9 @@ def _chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys,
     marked = pending.shape[0] > 0
     prey_scratch, noise_scratch, pre = scratch[0][c0], scratch[1][c0], scratch[2][c0]
     for i in range(c0 * STEP_CHUNK, min(n_env, c1 * STEP_CHUNK)):
-        if marked and pending[i]:
-            if mode != INFO:
-                if mode == STEP:
-                    episode[i] += np.uint64(1)
-                    k = episode_key(base_keys[i], episode[i])
-                else:
-                    k = keys[i]
-                _reset_one(i, k, ep_len_new, replay_new, S, p, g, h, tables, R, sopt, plan, low, high,
-                           prey_scratch, pre, noise_scratch)
-            if mode != RESET:
-                _reset_info_row(i, i, fout, bout, S, p, g, h)
+        if marked and pending[i]:  # reset instead of stepped
             done[i] = False
+            next_episode = mode == STEP  # (RESET: the caller's key)
         elif stepping:
             ahead = i + PREFETCH_AHEAD
             if ahead < n_env:  # the prey rows that sub-env will read (see .prefetch)
@@ -582,18 +573,26 @@ def _chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys,
                 prefetch(S.prey, ahead, _wrap(k_now - p.n, g.W))
             ended = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
                               bout, prey_scratch, noise_scratch)
-            if mode == SAME and ended:
-                ffin, bfin, fobs = final
-                _copy_row(fout, ffin, i)
-                _copy_row(bout, bfin, i)
-                _copy_row(S.obs_buf, fobs, i)
-                episode[i] += np.uint64(1)
-                _reset_one(i, episode_key(base_keys[i], episode[i]), ep_len_new, replay_new, S, p, g, h,
-                           tables, R, sopt, plan, low, high, prey_scratch, pre, noise_scratch)
-                _reset_info_row(i, i, fout, bout, S, p, g, h)
             done[i] = ended
-
-
+            if not (mode == SAME and ended):
+                continue
+            ffin, bfin, fobs = final  # the step's rows, then reset right after it
+            _copy_row(fout, ffin, i)
+            _copy_row(bout, bfin, i)
+            _copy_row(S.obs_buf, fobs, i)
+            next_episode = True
+        else:
+            continue
+        if mode != INFO:
+            if next_episode:
+                episode[i] += np.uint64(1)
+                k = episode_key(base_keys[i], episode[i])
+            else:
+                k = keys[i]
+            _reset_one(i, k, ep_len_new, replay_new, S, p, g, h, tables, R, sopt, plan, low, high,
+                       prey_scratch, pre, noise_scratch)
+        if mode != RESET:
+            _reset_info_row(i, i, fout, bout, S, p, g, h)
 
 
 @numba.njit(cache=True, parallel=True)
