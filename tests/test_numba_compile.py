@@ -4,6 +4,7 @@ first call that compiles for long says so in one line."""
 import os
 import subprocess
 import sys
+import time
 
 CHILD = """
 import gymnasium as gym, uav_chase_env
@@ -23,11 +24,22 @@ def _run(env=None):
     return misses, hits, out.stderr
 
 
-def test_a_second_process_loads_the_kernels_from_the_cache(tmp_path):
-    # An empty cache directory, as on a fresh clone (the first run compiles: about 20-50 s).
+def test_a_second_process_loads_the_kernels_from_the_cache(tmp_path, monkeypatch):
+    # An empty cache directory, as on a fresh clone (the first run compiles: about 15-50 s).
+    from uav_chase_env.core.numba_kernels import split_compile
+
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    env.pop(split_compile.ENV_VAR, None)
     misses, _, _ = _run(env)
     assert misses >= 1
+    # With two cores the run started a helper, which compiled the step's half into the cache.
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    where = split_compile.cache.cache_dirs([split_compile._KERNELS])[1]
+    if split_compile._cores() >= 2:
+        deadline = time.monotonic() + 300
+        while not any(where.glob("sim._step_side-*.nbi")) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert any(where.glob("sim._step_side-*.nbi"))
     misses, hits, err = _run(env)
     assert misses == 0, f"{misses} kernels were compiled again"
     assert hits >= 1  # the kernel was loaded from the cache
@@ -35,8 +47,6 @@ def test_a_second_process_loads_the_kernels_from_the_cache(tmp_path):
 
 
 def test_a_long_first_call_prints_one_notice(monkeypatch, capsys):
-    import time
-
     from uav_chase_env.core import numba_kernels
 
     monkeypatch.setattr(numba_kernels, "COMPILE_NOTICE_S", 0.05)

@@ -348,16 +348,10 @@ def _stop_and_go_positions(t_start, first_k, cyc, heading, i, first, n, c, n_sam
 
 
 # --------------------------------------------------------------------------- entry points
-# The entry points are compiled for these argument types only (any caller's arguments are
-# converted to them), so that the kernels' calls never compile a variant: a literal 0 for
-# ``first``, say, would otherwise get one of its own.
-_ROUTE = numba.typeof(route_tuple({}))
-_PARAMS_SIG = numba.void(numba.int64, numba.uint64, numba.int64, _ROUTE, numba.float64[::1], numba.int64,
-                         numba.float64)
-_POSITIONS_SIG = numba.void(numba.int64, numba.uint64, _ROUTE, numba.int64, numba.int64, numba.int64,
-                            numba.float64[::1], numba.int64, numba.float64, numba.float64[:, ::1])
-
-
+# Compiled on first use, for the argument types of the kernels' calls (int64 counts and rows,
+# a uint64 key: the kernels pass no literals, which would each get a variant of their own).
+# Not at import: a helper process compiling the step's functions on another core imports this
+# module too (see .split_compile).
 @numba.njit(cache=True)
 def _check_args(R, i, code, sopt):
     """Row ``i`` exists in the scenario's arrays (``route_tuple`` checked that they agree) and
@@ -369,7 +363,7 @@ def _check_args(R, i, code, sopt):
         raise ValueError("route options too short for the scenario")
 
 
-@numba.njit(_PARAMS_SIG, cache=True)
+@numba.njit(cache=True)
 def params_one(code, key, i, R, sopt, n_samples, dt):
     """Fill row ``i`` of the route arrays with episode ``key``'s parameters.
 
@@ -401,7 +395,7 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
         raise ValueError("unknown route code")
 
 
-@numba.njit(_POSITIONS_SIG, cache=True)
+@numba.njit(cache=True)
 def positions_one(code, key, R, i, first, n, sopt, n_samples, dt, out):
     """Positions of samples ``first .. first + n - 1`` of episode ``i`` into ``out[:n]``.
 

@@ -49,7 +49,7 @@ import numpy as np
 from uav_chase_env.core import buildings, camera, observation, params, reward, scenarios, sensing, step
 from uav_chase_env.core import sim as ref
 from uav_chase_env.core.chaser import waypoint_to_action_cols
-from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, first_use, ops, routes
+from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, first_use, ops, routes, split_compile
 from uav_chase_env.core.numba_kernels.borrow import borrowed
 from uav_chase_env.core.numba_kernels.columns import jit_model
 from uav_chase_env.core.numba_kernels.prefetch import prefetch
@@ -454,6 +454,45 @@ def _own_obs_buffer(state) -> None:
 # their pointers and shapes once per chunk (a 4096-sub-env step: 352 -> 203 ns per env-step,
 # hover, one thread).
 @numba.njit(cache=True, inline="always")
+def _advance_one(i, ti, action, S, p, wind, prey_now):
+    """``core.step.advance`` of sub-env ``i`` at step ``ti`` from its packed state, the action
+    row, the wind and the prey's current row."""
+    fs, ist = S.fstate[i], S.istate[i]
+    wnd = (wind[i, ti, 0], wind[i, ti, 1]) if p.wind_on else (0.0, 0.0)
+    aim = (action[i, 3], action[i, 4]) if p.cam_gimbal else (0.0, 0.0)
+    return _advance(ops, p, ti, ist[C_EP_LEN], _row3(action, i), _at3(fs, C_LAST_ACTION),
+                    _at3(fs, C_CHASER_POS), _at3(fs, C_CHASER_VEL),
+                    (fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1]), prey_now, prey_now,
+                    (fs[C_WEAVE], fs[C_WEAVE + 1]), wnd, ist[C_OOV],
+                    (fs[C_PREY_ACTION], fs[C_PREY_ACTION + 1]), _at4(fs, C_GIMBAL), aim, S.heights[i])
+
+
+@numba.njit(cache=True, inline="always")
+def _deliver_one(i, t, S, p, g, h_new, plan, noise_scratch):
+    """Deliver sub-env ``i``'s measurement of step ``t`` (row ``t + H - 1`` of its episode's
+    sensing rows, drawing the next block first if it needs one) into ring slot ``h_new``;
+    returns whether it is valid."""
+    ist = S.istate[i]
+    jrow = t + (p.H - 1) - ist[C_SENSE_START]
+    if jrow >= g.block:
+        first_row = ist[C_SENSE_START] + jrow
+        ist[C_DROP_RUN] = draw_rows_one(S.key[i], first_row, g.block, ist[C_DROP_RUN], S.sense, i,
+                                        noise_scratch, plan)
+        ist[C_SENSE_START] = first_row
+        jrow = 0
+    jit = np.int64(S.sense[i, jrow, _JIT])
+    cap = _capture_index(p, t, jit)
+    cs = _wrap(cap, g.W)
+    slot, valid = _measurement(ops, p, _row4(S.sense, i, jrow), S.sense[i, jrow, _DROP], jit,
+                               _row4(S.prey, i, cs), S.in_fov_hist[i, cs])
+    for c in range(SLOT):
+        S.ring[i, h_new, c] = slot[c]
+    if valid and cap > ist[C_LAST_VALID_C]:
+        ist[C_LAST_VALID_C] = cap
+    return valid
+
+
+@numba.njit(cache=True, inline="always")
 def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high, fout, bout,
               prey_scratch, noise_scratch):
     """Step sub-env ``i``: ``core.step.advance``, the state written back, the measurement of
@@ -470,12 +509,7 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
             _fill_prey_one(i, S.key[i], ist[C_PREY_END], g.prey_block, S, tables, R, sopt, g, dt,
                            prey_scratch)
         prey_now = _row4(S.prey, i, _wrap(i_now + 1, W))
-    wnd = (wind[i, ti, 0], wind[i, ti, 1]) if p.wind_on else (0.0, 0.0)
-    aim = (action[i, 3], action[i, 4]) if p.cam_gimbal else (0.0, 0.0)
-    o = _advance(ops, p, ti, ist[C_EP_LEN], _row3(action, i), _at3(fs, C_LAST_ACTION), _at3(fs, C_CHASER_POS),
-                 _at3(fs, C_CHASER_VEL), (fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1]),
-                 prey_now, prey_now, (fs[C_WEAVE], fs[C_WEAVE + 1]), wnd, ist[C_OOV],
-                 (fs[C_PREY_ACTION], fs[C_PREY_ACTION + 1]), _at4(fs, C_GIMBAL), aim, S.heights[i])
+    o = _advance_one(i, ti, action, S, p, wind, prey_now)
     # State.
     for q in range(3):
         fs[C_WAYPOINT + q] = o.wp[q]
@@ -496,23 +530,7 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     if p.cam_gimbal:
         for q in range(4):
             fs[C_GIMBAL + q] = o.gim[q]
-    # Deliver the measurement of step t (row t + H - 1 of the episode's sensing rows).
-    jrow = o.t + (p.H - 1) - ist[C_SENSE_START]
-    if jrow >= g.block:
-        first_row = ist[C_SENSE_START] + jrow
-        ist[C_DROP_RUN] = draw_rows_one(S.key[i], first_row, g.block, ist[C_DROP_RUN], S.sense, i,
-                                        noise_scratch, plan)
-        ist[C_SENSE_START] = first_row
-        jrow = 0
-    jit = np.int64(S.sense[i, jrow, _JIT])
-    cap = _capture_index(p, o.t, jit)
-    cs = _wrap(cap, W)
-    slot, valid = _measurement(ops, p, _row4(S.sense, i, jrow), S.sense[i, jrow, _DROP], jit,
-                               _row4(S.prey, i, cs), S.in_fov_hist[i, cs])
-    for c in range(SLOT):
-        S.ring[i, h_new, c] = slot[c]
-    if valid and cap > ist[C_LAST_VALID_C]:
-        ist[C_LAST_VALID_C] = cap
+    valid = _deliver_one(i, o.t, S, p, g, h_new, plan, noise_scratch)
     _write_info(fout, bout, i, o.pos, o.vel, o.prey, o.wp, o.r, o.d, o.t * dt, o.terms, o.reward,
                 o.inside, valid, o.terminated, o.truncated, o.bore, o.clear, o.visible)
     _observe_one(i, S, p, h_new, low, high)
@@ -604,6 +622,50 @@ def _threaded(mode, n_chunks, h, action, fout, bout, done, pending, keys, base_k
                 replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays)
 
 
+# --------------------------------------------------------------------------- split compile
+# Compiled (never run) on an empty cache only, to compile the kernels' callees on two cores
+# (see .split_compile): each takes :func:`_chunks`' arguments, so that its callees are compiled
+# for the very types :func:`_chunks` calls them with.
+@numba.njit(cache=True)
+def _reset_side(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
+                replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
+    """A sub-env's reset (:func:`_reset_one`): the prey routes, the start state."""
+    S = Arrays(*borrowed(arrays))
+    i = c0
+    _reset_one(i, keys[i], ep_len_new, replay_new, S, rec[0], lay[0], h, tables, R, sopt, plan, low, high,
+               scratch[0][c0], scratch[2][c0], scratch[1][c0])
+
+
+@numba.njit(cache=True)
+def _step_side(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
+               replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
+    """What a sub-env's step calls beyond :func:`_reset_side`: the measurement delivery and the
+    observation first (the reset needs them too), then ``core.step.advance``'s callees (the
+    step kernel only), then the reset info row."""
+    S = Arrays(*borrowed(arrays))
+    p, g = rec[0], lay[0]
+    i = c0
+    ti = S.istate[i, C_T]
+    valid = _deliver_one(i, ti, S, p, g, h, plan, scratch[1][c0])
+    _observe_one(i, S, p, h, low, high)
+    o = _advance_one(i, ti, action, S, p, wind, _row4(S.prey, i, ti))
+    _reset_info_row(i, i, fout, bout, S, p, g, h)
+    return valid, o.r
+
+
+def kernel_types(mode: int, n_chunks: int, args: tuple) -> tuple:
+    """Numba's types of a :func:`_chunks` call's arguments (``args``: those after ``c1``)."""
+    return tuple(numba.typeof(a) for a in (mode, 0, n_chunks, *args))
+
+
+def compile_step_side(state, model) -> None:
+    """Compile :func:`_step_side` and the action clip for ``state``'s kernel calls."""
+    n = state.n
+    args = _kernel_args(state, model, state.head, _NO_ACTION, *_NO_BLOCKS, np.empty(n, dtype=np.bool_),
+                        _NO_PENDING, _NO_KEYS, _NO_KEYS, _NO_KEYS)
+    _step_side.compile(kernel_types(STEP, 1, args))
+    clip_actions(np.zeros((1, 3), dtype=np.float32))
+
 
 _NO_PENDING = np.zeros(0, dtype=np.bool_)
 _NO_KEYS = np.zeros(0, dtype=np.uint64)
@@ -615,18 +677,33 @@ _NO_BLOCKS = (np.zeros((0, N_INFO_FLOAT)), np.zeros((0, N_INFO_BOOL), dtype=np.b
 _NO_FINAL = (*_NO_BLOCKS, np.zeros((0, 1), dtype=np.float32))
 
 
+_KERNEL_CALLED: list = []  # a kernel was called in this process
+
+
+def _kernel_args(state, m, h, action, fout, bout, done, pending, keys, base, episode, ep_len_new=0,
+                 replay_new=-1, final=_NO_FINAL) -> tuple:
+    """The arguments of a :func:`_chunks` call after ``c1``."""
+    cm = compiled(m, state)
+    wind = state.wind if m.wind_on else cm.no_wind
+    return (h, action, fout, bout, done, pending, keys, base, episode, ep_len_new, replay_new, cm.rec, cm.lay,
+            wind, cm_tables(state), cm.route(state), cm.sopt, cm.plan, m.obs_low64, m.obs_high64, cm.scratch,
+            final, state_arrays(state))
+
+
 def _run(state, m, mode: int, n_work: int, action, fout, bout, done, pending, keys, base, episode,
          ep_len_new: int = 0, replay_new: int = -1, min_parallel: int = PARALLEL_MIN_ENVS,
          final: tuple = _NO_FINAL) -> int:
     """Run a call of ``mode`` on the state (serially, or on the thread pool for ``n_work``
     sub-envs of work); returns the ring's new head."""
     cm = compiled(m, state)
-    wind = state.wind if m.wind_on else cm.no_wind
     h = (state.head - 1) % m.params.H if mode == STEP or mode == SAME else state.head
     n_chunks = -(-state.n // STEP_CHUNK)
-    args = (h, action, fout, bout, done, pending, keys, base, episode, ep_len_new, replay_new, cm.rec, cm.lay,
-            wind, cm_tables(state), cm.route(state), cm.sopt, cm.plan, m.obs_low64, m.obs_high64, cm.scratch,
-            final, state_arrays(state))
+    args = _kernel_args(state, m, h, action, fout, bout, done, pending, keys, base, episode, ep_len_new,
+                        replay_new, final)
+    if not _KERNEL_CALLED:
+        _KERNEL_CALLED.append(True)
+        if split_compile.start_helper():  # an empty cache: the step's callees on another core
+            first_use(_reset_side.compile)(kernel_types(mode, n_chunks, args))
     if _threads_for(cm, n_work, min_parallel):
         first_use(_threaded)(mode, n_chunks, *args)
     else:

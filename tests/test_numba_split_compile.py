@@ -1,0 +1,87 @@
+"""The first compile on two cores (``numba_kernels.split_compile``): when a helper starts, that
+it compiles for the kernel's own argument types, and that it runs."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from uav_chase_env.core.numba_kernels import columns, routes, split_compile, warmup
+from uav_chase_env.core.numba_kernels import sim as ks
+from uav_chase_env.core.numba_kernels.sensing import draw_rows_one
+from uav_chase_env.envs.chase_env import UAVChaseEnv
+
+
+@pytest.fixture
+def empty_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv(split_compile.ENV_VAR, raising=False)
+    monkeypatch.setattr(split_compile, "_cores", lambda: 2)
+    return split_compile.cache.cache_dirs([split_compile._KERNELS])[1]
+
+
+class _Popen:
+    calls: list = []
+
+    def __init__(self, cmd, **kw):
+        _Popen.calls.append((cmd, kw))
+
+
+def test_a_helper_starts_only_for_an_empty_cache_on_two_cores(empty_cache, monkeypatch):
+    monkeypatch.setattr(split_compile.subprocess, "Popen", _Popen)
+    monkeypatch.setattr(split_compile, "_HELPERS", [])
+    _Popen.calls.clear()
+    assert not split_compile.kernels_cached()
+    assert isinstance(split_compile.start_helper(), _Popen)
+    (cmd, kw), = _Popen.calls
+    assert cmd[1:] == ["-m", "uav_chase_env.core.numba_kernels.split_compile"]
+    assert kw["env"]["NUMBA_CACHE_DIR"] == os.environ["NUMBA_CACHE_DIR"]  # the same cache
+    assert kw["env"]["PYTHONPATH"].split(os.pathsep)[0] == [p for p in sys.path if p][0]
+    monkeypatch.setattr(split_compile, "_cores", lambda: 1)
+    assert split_compile.start_helper() is None  # one core: nothing to gain
+    monkeypatch.setattr(split_compile, "_cores", lambda: 2)
+    monkeypatch.setenv(split_compile.ENV_VAR, "0")
+    assert split_compile.start_helper() is None  # switched off
+    monkeypatch.delenv(split_compile.ENV_VAR)
+    empty_cache.mkdir(parents=True, exist_ok=True)
+    (empty_cache / "sim._chunks-612.py311.nbi").write_bytes(b"")
+    assert split_compile.kernels_cached()
+    assert split_compile.start_helper() is None  # a cached kernel: loading is quick
+    assert len(_Popen.calls) == 1
+
+
+def _signatures() -> dict:
+    found = {f: len(f.signatures) for f in columns._COMPILED.values() if hasattr(f, "signatures")}
+    for d in (ks._reset_one, ks._fill_prey_one, ks._reset_info_row, routes.params_one, routes.positions_one,
+              draw_rows_one):
+        found[d] = len(d.signatures)
+    return found
+
+
+def test_the_halves_compile_only_what_the_kernel_calls():
+    # Compiled for other argument types than the kernel's, a half would compile callees the
+    # kernel does not load (and the split would save nothing): no function may gain a
+    # signature.
+    warmup.first_use()
+    before = _signatures()
+    env = UAVChaseEnv(backend="numba", airframe="fixed_wing", camera="gimbal", wind_speed=3.0, occlusion=True)
+    env.reset(seed=1)
+    state, model = env.unwrapped._state, env.unwrapped._model
+    ks.compile_step_side(state, model)
+    n = state.n
+    done, pending, keys = np.empty(n, dtype=bool), np.ones(n, dtype=bool), np.zeros(n, dtype=np.uint64)
+    args = ks._kernel_args(state, model, state.head, ks._NO_ACTION, *ks._NO_BLOCKS, done,
+                           pending, keys, ks._NO_KEYS, ks._NO_KEYS)
+    types = ks.kernel_types(ks.RESET, 1, args)
+    ks._reset_side.compile(types)
+    assert types == ks._chunks.signatures[0]  # the kernel's own
+    assert _signatures() == before
+
+
+def test_the_helper_runs():
+    env = dict(os.environ, **{split_compile.ENV_VAR: "1"})
+    out = subprocess.run([sys.executable, "-m", "uav_chase_env.core.numba_kernels.split_compile"],
+                         capture_output=True, text=True, timeout=600, env=env)
+    assert out.returncode == 0, out.stderr

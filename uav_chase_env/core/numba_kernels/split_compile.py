@@ -1,0 +1,84 @@
+"""Compile the kernels on two cores the first time, when Numba's cache holds none of them.
+
+Numba compiles in one thread, and the compiled step (:func:`.sim._chunks`) with its callees is
+most of a new user's first ``make`` + ``reset`` + ``step`` (about 20 s here). Its callees form
+two halves that share little: what a reset calls (the prey routes, the start state) and what
+``core.step.advance`` calls (the chaser, camera and reward models). On its first kernel call a
+process whose cache is empty starts a helper process (``python -m`` this module), which
+compiles the second half (:func:`.sim._step_side`) while the process itself compiles the first
+(:func:`.sim._reset_side`); Numba's disk cache carries the helper's work over, so compiling
+:func:`.sim._chunks` afterwards only loads it. Both halves are compiled for the argument types
+of a real call, so what is loaded is what the kernel asks for. The compiled code is the same
+whichever process compiles it.
+
+Nothing waits for the helper: if it is slow, or fails, the process compiles what it still
+needs itself. It is started only with two or more cores and a cache that Numba writes (set
+``UAV_CHASE_ENV_SPLIT_COMPILE=0`` to never start it).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from uav_chase_env.core.numba_kernels import cache
+
+#: Set to ``0`` to compile in one process.
+ENV_VAR = "UAV_CHASE_ENV_SPLIT_COMPILE"
+_KERNELS = Path(os.path.abspath(__file__)).parent
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def kernels_cached() -> bool:
+    """Whether Numba's cache has a compiled step kernel (index files of ``sim._chunks``) where
+    Numba looks for this package's kernels: ``NUMBA_CACHE_DIR`` if it is set, else beside the
+    sources or in the user-wide cache."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        dirs = cache.cache_dirs([_KERNELS])[1:2]
+    else:
+        dirs = cache.cache_dirs([_KERNELS])
+    return any(any(d.glob("sim._chunks-*.nbi")) for d in dirs if d.is_dir())
+
+
+def start_helper() -> subprocess.Popen | None:
+    """Start the helper if the cache has no step kernel, there are two cores or more and
+    :data:`ENV_VAR` is not ``0``; returns it (``None`` if not started)."""
+    python = os.path.basename(sys.executable or "").lower()  # (an embedding program's is not a Python)
+    if os.environ.get(ENV_VAR, "1") == "0" or _cores() < 2 or not python.startswith("python"):
+        return None
+    if kernels_cached():
+        return None
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))  # this process's imports
+    try:
+        helper = subprocess.Popen([sys.executable, "-m", __name__], env=env, stdin=subprocess.DEVNULL,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
+    _HELPERS.append(helper)  # (kept, so that it is not reported as lost when the process ends)
+    return helper
+
+
+_HELPERS: list = []
+
+
+def main() -> int:
+    """The helper: compile the step's half for a single env's kernel calls."""
+    os.environ[ENV_VAR] = "0"  # (never a helper of its own)
+    from uav_chase_env.core.numba_kernels import sim
+    from uav_chase_env.envs.chase_env import UAVChaseEnv
+
+    env = UAVChaseEnv(backend="numba")
+    sim.compile_step_side(env._state, env._model)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
