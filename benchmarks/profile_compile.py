@@ -8,6 +8,9 @@ Runs what ``benchmarks/bench_env.py`` times cold (a single env's make, reset and
 64-sub-env vector env's reset and step: ``numba_kernels.warmup.first_use``) in a fresh process
 with an empty Numba cache, and prints the compile time of each compiled function, inclusive of
 the functions it compiles on the way (its callees), longest first. Numbers are the machine's.
+On two cores or more the run starts the helper of ``numba_kernels.split_compile``, whose
+compiles happen in its own process and are not listed (what the process loads from its work
+is not compiled here); ``--one-process`` compiles everything in the one process instead.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import sys
 import tempfile
 
 from baselines.cli import ArgumentParser, positive_int
+from uav_chase_env.core.numba_kernels import split_compile
 
 _CHILD = """
 import sys, time
@@ -45,9 +49,11 @@ for name, sec in sorted(spans.items(), key=lambda kv: -kv[1])[:int(sys.argv[1])]
 def main(argv: list[str] | None = None) -> int:
     p = ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--top", type=positive_int, default=15, help="functions to list")
+    p.add_argument("--one-process", action="store_true", help="no helper process (compile it all here)")
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        env[split_compile.ENV_VAR] = "0" if args.one_process else "1"
         out = subprocess.run([sys.executable, "-c", _CHILD, str(args.top)], env=env, capture_output=True,
                              text=True, check=False)
     if out.returncode != 0:

@@ -449,10 +449,6 @@ def _own_obs_buffer(state) -> None:
 
 
 # --------------------------------------------------------------------------- step
-# Inlined into the kernel: as a call it took the state's nine arrays and a dozen more by value
-# per sub-env, with a reference-count call for each array it read; inlined, the kernel loads
-# their pointers and shapes once per chunk (a 4096-sub-env step: 352 -> 203 ns per env-step,
-# hover, one thread).
 @numba.njit(cache=True, inline="always")
 def _advance_one(i, ti, action, S, p, wind, prey_now):
     """``core.step.advance`` of sub-env ``i`` at step ``ti`` from its packed state, the action
@@ -492,6 +488,10 @@ def _deliver_one(i, t, S, p, g, h_new, plan, noise_scratch):
     return valid
 
 
+# Inlined into the kernel: as a call it took the state's nine arrays and a dozen more by value
+# per sub-env, with a reference-count call for each array it read; inlined, the kernel loads
+# their pointers and shapes once per chunk (a 4096-sub-env step: 352 -> 203 ns per env-step,
+# hover, one thread).
 @numba.njit(cache=True, inline="always")
 def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high, fout, bout,
               prey_scratch, noise_scratch):
