@@ -15,7 +15,8 @@ from train.agent import load_run
 PRETRAINED = Path(__file__).resolve().parents[1] / "train" / "pretrained"
 IDS = ["HoverChase-v0", "FixedWingChase-v0"]
 #: Agent folders beside the env ids' own, with the env they fly.
-ENTRIES = [(env, env) for env in IDS] + [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0")]
+ENTRIES = [(env, env) for env in IDS] + [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0"),
+                                         ("HoverChase-v0-residual-kalman", "HoverChase-v0")]
 #: Agents of the steerable cameras: folder, env, the env kwargs they were trained with.
 CAMERA_ENTRIES = [
     ("FixedWingChase-v0-gimbal", "FixedWingChase-v0", {"camera": "gimbal"}),
@@ -55,18 +56,23 @@ def test_pretrained_beats_naive(name, env):
     assert learned["mean_norm_distance"] < naive["mean_norm_distance"]
 
 
+RESIDUALS = [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0", "standoff"),
+             ("HoverChase-v0-residual-kalman", "HoverChase-v0", "kalman")]
+
+
+@pytest.mark.parametrize("name,env_id,base", RESIDUALS)
 @pytest.mark.parametrize("backend", ["numpy", "numba"])
-def test_residual_agent_is_the_composition_and_acts_in_both_backends(backend):
+def test_residual_agent_is_the_composition_and_acts_in_both_backends(name, env_id, base, backend):
     import numpy as np
 
     from train.residual import ResidualPolicy
 
-    d = _folder("FixedWingChase-v0-residual-standoff")
-    env = gym.make_vec("uav_chase_env/FixedWingChase-v0", num_envs=3, vectorization_mode="vector_entry_point",
+    d = _folder(name)
+    env = gym.make_vec("uav_chase_env/" + env_id, num_envs=3, vectorization_mode="vector_entry_point",
                        backend=backend)
     assert env.unwrapped.config.backend == backend
     pol = load_run(d, env)
-    assert isinstance(pol, ResidualPolicy) and pol.config["hyperparams"]["residual"]["base"] == "standoff"
+    assert isinstance(pol, ResidualPolicy) and pol.config["hyperparams"]["residual"]["base"] == base
     obs, _ = env.reset(seed=[1000, 1001, 1002])
     start = np.ones(3, dtype=bool)
     for _ in range(20):

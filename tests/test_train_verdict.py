@@ -47,3 +47,28 @@ def test_cli_writes_markdown_and_refuses_bad_files(tmp_path, capsys):
     assert main([str(f)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and "learned:b" in err[0]
+
+
+def test_the_published_hover_residual_is_behind_kalman_nowhere():
+    # The claims of docs/results.md and docs/training.md about the residual agent on Kalman,
+    # checked against its comparison file.
+    import json
+    from pathlib import Path
+
+    from train.verdict import verdict as verdict_rows
+
+    name = "HoverChase-v0-residual-kalman"
+    path = Path(__file__).resolve().parents[1] / f"docs/results/learned_vs_classical_{name}.json"
+    result = json.loads(path.read_text())
+    rows = verdict_rows(result)
+    assert len(rows) == 8 and not [r for r in rows if r["verdict"] in ("behind", "loss")]
+    for where, setting in result["settings"].items():
+        agent, kalman = setting["policies"][f"learned:{name}"], setting["policies"]["kalman"]
+        assert agent["mean_norm_distance"] < kalman["mean_norm_distance"], where
+        assert agent["mean_planar_distance"] < kalman["mean_planar_distance"], where  # closer in metres
+        assert agent["mean_altitude"] <= kalman["mean_altitude"] + 0.1, where  # not by flying higher
+        assert agent["mean_return"] > kalman["mean_return"], where  # under the env's default reward
+    sg = result["settings"]["stop_and_go"]["policies"]
+    readme = (path.parents[2] / "README.md").read_text()
+    ours, theirs = sg[f"learned:{name}"]["mean_norm_distance"], sg["kalman"]["mean_norm_distance"]
+    assert f"{ours:.3f} against {theirs:.3f} with the stop-and-go prey" in readme.replace("\n", " ")
