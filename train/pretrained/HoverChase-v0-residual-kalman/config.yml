@@ -1,13 +1,11 @@
 algo: ppo
 env: uav_chase_env/HoverChase-v0
-env_kwargs:
-  reward_weights:
-    fov_cost: 1.0
+env_kwargs: {}
 seed: 0
 n_envs: 64
 n_timesteps: 5000000
-timesteps_done: 4499712
-wall_seconds: 498.4
+timesteps_done: 3249792
+wall_seconds: 374.3
 interrupted: false
 resumes: 0
 normalize: true
@@ -67,7 +65,7 @@ history:
   training_seeds:
   - 0
   - 63
-  started: '2026-12-16T11:15:56'
+  started: '2026-12-16T11:28:49'
 versions:
   python: 3.11.7
   uav_chase_env: 0.1.0
@@ -75,21 +73,20 @@ versions:
   torch: 2.13.0+cpu
   gymnasium: 1.4.0
   numpy: 2.4.6
-selected_at_timesteps: 4499712
-selected_mean_reward: 367.5602111816406
+selected_at_timesteps: 3249792
+selected_mean_reward: 386.5924377441406
 command:
 - 'python -m train.train --algo ppo --env HoverChase-v0 --timesteps 5000000 --n-envs
-  64 --out runs/hover_res3 --eval-freq 250000 --eval-episodes 56 --threads 1 --no-progress-bar
-  --verbose 0 --env-kwargs ''reward_weights={fov_cost: 1.0}'' --params ''residual={base:
-  kalman, scale: 0.2}'' ''env_mix=[{}, {delay: 1.0}, {pos_noise_var: 20, vel_noise_var:
-  20}, {dropout_prob: 0.1, dropout_burst_mean: 0.5}, {fov_gated: true}, {delay: 1.0,
-  pos_noise_var: 20, vel_noise_var: 20, dropout_prob: 0.1, dropout_burst_mean: 0.5,
-  fov_gated: true}, {lost_time: .inf}, {scenario: stop_and_go}, {scenario: stop_and_go},
-  {scenario: stop_and_go}, {scenario: stop_and_go}, {delay: 1.0}, {delay: 1.0}, {delay:
-  1.0, pos_noise_var: 20, vel_noise_var: 20, dropout_prob: 0.1, dropout_burst_mean:
-  0.5, fov_gated: true}]'''
-export_command: python -m train.export runs/hover_res3 train/pretrained/HoverChase-v0-residual-kalman
+  64 --out runs/hover_res4 --eval-freq 250000 --eval-episodes 56 --threads 1 --no-progress-bar
+  --verbose 0 --params ''residual={base: kalman, scale: 0.2}'' ''env_mix=[{}, {delay:
+  1.0}, {pos_noise_var: 20, vel_noise_var: 20}, {dropout_prob: 0.1, dropout_burst_mean:
+  0.5}, {fov_gated: true}, {delay: 1.0, pos_noise_var: 20, vel_noise_var: 20, dropout_prob:
+  0.1, dropout_burst_mean: 0.5, fov_gated: true}, {lost_time: .inf}, {scenario: stop_and_go},
+  {scenario: stop_and_go}, {scenario: stop_and_go}, {scenario: stop_and_go}, {delay:
+  1.0}, {delay: 1.0}, {delay: 1.0, pos_noise_var: 20, vel_noise_var: 20, dropout_prob:
+  0.1, dropout_burst_mean: 0.5, fov_gated: true}]'''
+export_command: python -m train.export runs/hover_res4 train/pretrained/HoverChase-v0-residual-kalman
   --best
-source_run: runs/hover_res3
-wall_seconds_total_run: 555.8
+source_run: runs/hover_res4
+wall_seconds_total_run: 590.2
 timesteps_total_run: 5005312
