@@ -12,8 +12,8 @@ of a real call, so what is loaded is what the kernel asks for. The compiled code
 whichever process compiles it.
 
 Nothing waits for the helper: if it is slow, or fails, the process compiles what it still
-needs itself. It is started only with two or more cores and a cache that Numba writes (set
-``UAV_CHASE_ENV_SPLIT_COMPILE=0`` to never start it).
+needs itself. It is started only with two or more cores and no step kernel in the cache (set
+``UAV_CHASE_ENV_SPLIT_COMPILE=0`` to never start it); the helper itself never starts one.
 """
 
 from __future__ import annotations
