@@ -34,7 +34,7 @@ def test_a_second_process_loads_the_kernels_from_the_cache(tmp_path, monkeypatch
     assert misses >= 1
     # With two cores the run started a helper, which compiled the step's half into the cache.
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    where = split_compile.cache.cache_dirs([split_compile._KERNELS])[1]
+    (where,) = split_compile.kernel_cache_dirs()
     if split_compile._cores() >= 2:
         deadline = time.monotonic() + 300
         while not any(where.glob("sim._step_side-*.nbi")) and time.monotonic() < deadline:

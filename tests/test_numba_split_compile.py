@@ -19,7 +19,8 @@ def empty_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     monkeypatch.delenv(split_compile.ENV_VAR, raising=False)
     monkeypatch.setattr(split_compile, "_cores", lambda: 2)
-    return split_compile.cache.cache_dirs([split_compile._KERNELS])[1]
+    (where,) = split_compile.kernel_cache_dirs()  # NUMBA_CACHE_DIR's alone
+    return where
 
 
 class _Popen:

@@ -566,8 +566,8 @@ def _chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys,
     (``STEP_CHUNK`` sub-envs each, the last one maybe fewer), serially, with scratch row
     ``c0``; ``h`` is the ring's head after the call.
 
-    The serial path calls it once on every chunk; the threaded kernel (:data:`_THREADED`) once
-    per chunk, on any thread. The model is compiled once, in here, and the arrays' pointers and
+    The serial path calls it once on all the chunks; the threaded kernel (:func:`_threaded`)
+    once per chunk, on any thread. The model is compiled once, in here, and the arrays' pointers and
     shapes are loaded once per call (a sub-env's step is inlined: as a call per sub-env it took
     every array by value)."""
     S = Arrays(*borrowed(arrays))

@@ -37,15 +37,21 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
+def kernel_cache_dirs() -> list[Path]:
+    """Where Numba looks for the kernels' cache files: under ``NUMBA_CACHE_DIR`` alone if it is
+    set, else beside the sources and in the user-wide cache (of :func:`.cache.cache_dirs`)."""
+    dirs = cache.cache_dirs([_KERNELS])
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    return [d for d in dirs if d.is_relative_to(user)] if user else dirs
+
+
 def kernels_cached() -> bool:
     """Whether Numba's cache has a compiled step kernel (index files of ``sim._chunks``) where
-    Numba looks for this package's kernels: ``NUMBA_CACHE_DIR`` if it is set, else beside the
-    sources or in the user-wide cache."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        dirs = cache.cache_dirs([_KERNELS])[1:2]
-    else:
-        dirs = cache.cache_dirs([_KERNELS])
-    return any(any(d.glob("sim._chunks-*.nbi")) for d in dirs if d.is_dir())
+    it looks for this package's kernels (:func:`kernel_cache_dirs`)."""
+    return any(any(d.glob("sim._chunks-*.nbi")) for d in kernel_cache_dirs() if d.is_dir())
+
+
+_HELPERS: list = []  # the started helpers (kept, so that none is reported as lost at exit)
 
 
 def start_helper() -> subprocess.Popen | None:
@@ -62,11 +68,8 @@ def start_helper() -> subprocess.Popen | None:
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     except OSError:
         return None
-    _HELPERS.append(helper)  # (kept, so that it is not reported as lost when the process ends)
+    _HELPERS.append(helper)
     return helper
-
-
-_HELPERS: list = []
 
 
 def main() -> int:
