@@ -151,6 +151,35 @@ def oracle_bound(
         ValueError: bad env id, env kwargs, counts, or a setting the oracle cannot plan in.
     """
     full_id = resolve_env_id(env_id)
+    env_kwargs = dict(env_kwargs or {})
+    seeds = episode_seeds(seed, episodes)
+    eps, chosen, reach_rows, planners = oracle_episodes(full_id, episodes, seed, env_kwargs, plan_seconds,
+                                                        replan_seconds, chunk_size, variants)
+    fractions = [r["in_view_horizon_fraction"] for r in reach_rows]
+    return {
+        **run_header(full_id, env_kwargs, episodes, seed, seeds),
+        "planner": {"plan_seconds": float(plan_seconds), "plan_steps": planners[0].plan_steps,
+                    "replan_seconds": float(replan_seconds), "replan_steps": planners[0].replan_steps,
+                    "variants": [list(pl.switch_seconds) for pl in planners],
+                    "candidates": [pl.n_candidates for pl in planners], "chosen_variant": chosen},
+        "bound": summarize(eps),
+        "reachability": {"in_view_horizon_fraction": clean(np.mean(fractions)), "episodes": reach_rows},
+    }
+
+
+def oracle_episodes(
+    env_id: str,
+    episodes: int,
+    seed: int,
+    env_kwargs: dict[str, Any] | None = None,
+    plan_seconds: float = DEFAULT_PLAN_SECONDS,
+    replan_seconds: float = DEFAULT_REPLAN_SECONDS,
+    chunk_size: int = DEFAULT_CHUNK,
+    variants: tuple[tuple[float, ...], ...] = VARIANTS,
+) -> tuple[list[EpisodeData], list[int], list[dict[str, Any]], list[OraclePlanner]]:
+    """The oracle's kept episodes (in seed order), the index of the kept run per episode, the
+    reachability rows and the last chunk's planners (arguments as for :func:`oracle_bound`)."""
+    full_id = resolve_env_id(env_id)
     for name, v in (("episodes", episodes), ("chunk_size", chunk_size)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise ValueError(f"invalid {name}={v!r}: must be an integer >= 1")
@@ -185,16 +214,7 @@ def oracle_bound(
         for j, sd in enumerate(chunk):
             reach_rows.append({"seed": int(sd), "in_view_horizon_fraction":
                                clean(reach[j].sum() / max(int(horizon[j]), 1))})
-    fractions = [r["in_view_horizon_fraction"] for r in reach_rows]
-    return {
-        **run_header(full_id, env_kwargs, episodes, seed, seeds),
-        "planner": {"plan_seconds": float(plan_seconds), "plan_steps": planners[0].plan_steps,
-                    "replan_seconds": float(replan_seconds), "replan_steps": planners[0].replan_steps,
-                    "variants": [list(pl.switch_seconds) for pl in planners],
-                    "candidates": [pl.n_candidates for pl in planners], "chosen_variant": chosen},
-        "bound": summarize(eps),
-        "reachability": {"in_view_horizon_fraction": clean(np.mean(fractions)), "episodes": reach_rows},
-    }
+    return eps, chosen, reach_rows, planners
 
 
 def format_bounds(result: dict[str, Any]) -> str:

@@ -94,7 +94,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
     own_horizon = np.minimum(env.unwrapped.state.ep_len, horizon)
     if hasattr(policy, "reset"):
         policy.reset(n)
-    rec = {k: np.zeros((horizon, n)) for k in ("in_fov", "nd", "z", "rew", "d")}
+    rec = {k: np.zeros((horizon, n)) for k in ("in_fov", "nd", "z", "rew", "d", "prey_speed")}
     length = np.full(n, horizon, dtype=np.int64)
     terminated = np.zeros(n, dtype=bool)
     done = np.zeros(n, dtype=bool)
@@ -110,6 +110,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
         rec["nd"][k] = info["distance"] / info["fov_radius"]
         rec["d"][k] = info["distance"]
         rec["z"][k] = info["chaser_pos"][:, 2]
+        rec["prey_speed"][k] = np.hypot(info["prey_vel"][:, 0], info["prey_vel"][:, 1])
         rec["rew"][k] = rew
         active = int(live.sum())
         steps += active
@@ -137,6 +138,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
             dt=dt,
             horizon=int(own_horizon[j]),
             planar_distance=rec["d"][:L, j].copy(),
+            prey_speed=rec["prey_speed"][:L, j].copy(),
         ))
     return episodes, steps
 
@@ -207,6 +209,24 @@ def evaluate_policies(
         ValueError: bad env id, env kwargs, policy spec or counts.
     """
     full_id = resolve_env_id(env_id)
+    env_kwargs = dict(env_kwargs or {})
+    results: dict[str, Any] = {}
+    for label, eps, rate in policy_episodes(full_id, policy_specs, episodes, seed, env_kwargs, progress,
+                                            chunk_size):
+        if timing is not None:
+            timing[label] = rate
+        results[label] = summarize(eps)
+    return {**run_header(full_id, env_kwargs, episodes, seed, episode_seeds(seed, episodes)),
+            "policies": results}
+
+
+def policy_episodes(env_id: str, policy_specs: list[str], episodes: int, seed: int,
+                    env_kwargs: dict[str, Any] | None = None, progress: bool = False,
+                    chunk_size: int = DEFAULT_CHUNK):
+    """Yield ``(label, episodes, env steps per second)`` for every policy in turn: the
+    :class:`EpisodeData` of the same seeded episodes (see :func:`evaluate_policies`, whose
+    arguments these are)."""
+    full_id = resolve_env_id(env_id)
     if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise ValueError(f"invalid episodes={episodes!r}: must be an integer >= 1")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
@@ -224,7 +244,6 @@ def evaluate_policies(
             envs[n] = make_eval_env(full_id, n, env_kwargs)
         return envs[n]
 
-    results: dict[str, Any] = {}
     try:
         first = env_for(len(chunks[0]))
         horizon = _horizon(first)
@@ -241,13 +260,12 @@ def evaluate_policies(
             finally:
                 if bar is not None:
                     bar.close()
-            if timing is not None:
-                timing[label] = steps / max(time.perf_counter() - t0, 1e-9)
-            results[label] = summarize(eps)
+            yield label, eps, steps / max(time.perf_counter() - t0, 1e-9)
     finally:
         for e in envs.values():
             e.close()
-    return {**run_header(full_id, env_kwargs, episodes, seed, seeds), "policies": results}
+
+
 
 
 def _progress_bar(label: str, total: int):

@@ -58,7 +58,8 @@ class EpisodeData:
 
     ``horizon``: the steps the episode would have lasted had it not been lost (``None``: the
     steps it lasted); ``planar_distance`` [m] per step (``None``: not recorded, its metric is
-    ``None``).
+    ``None``); ``prey_speed`` [m/s] per step (``None``: not recorded; :mod:`baselines.losses`
+    reads it).
     """
 
     seed: int
@@ -70,6 +71,7 @@ class EpisodeData:
     dt: float
     horizon: int | None = None
     planar_distance: np.ndarray | None = None
+    prey_speed: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.horizon is not None and self.horizon < self.steps:

@@ -13,7 +13,7 @@ from baselines.registry import make_policy
 from train import rundir
 from train.agent import load_run
 from train.export import main as export_main
-from train.residual import ResidualPolicy, ResidualVecEnv, compose, parse_residual
+from train.residual import ESTIMATE_CLIP, ResidualPolicy, ResidualVecEnv, compose, parse_residual
 from train.train import main
 from train.vec_adapter import make_vec_env
 
@@ -31,12 +31,15 @@ def _argv(out, residual: str, mix: str = "null") -> list[str]:
 
 def test_parse_residual_checks_every_entry():
     assert parse_residual(None) is None
-    assert parse_residual({"base": "orbit", "scale": 1}) == {"base": "orbit", "scale": 1.0}
+    assert parse_residual({"base": "orbit", "scale": 1}) == {"base": "orbit", "scale": 1.0,
+                                                             "observe_base": False}
+    assert parse_residual({"base": "orbit", "scale": 1, "observe_base": True})["observe_base"] is True
     assert parse_residual({"base": "kalman:accel_noise=2", "scale": 0.5})["base"] == "kalman:accel_noise=2"
     for bad, word in (({"base": "nope", "scale": 0.3}, "base"), ({"base": "runs/x", "scale": 0.3}, "base"),
                       ({"base": "orbit", "scale": 0}, "scale"), ({"base": "orbit", "scale": 3}, "scale"),
                       ({"base": "orbit", "scale": True}, "scale"), ({"base": "orbit"}, "scale"),
-                      ({"base": "orbit", "scale": 0.3, "x": 1}, "unknown"), ("orbit", "mapping")):
+                      ({"base": "orbit", "scale": 0.3, "x": 1}, "unknown"), ("orbit", "mapping"),
+                      ({"base": "orbit", "scale": 0.3, "observe_base": 1}, "observe_base")):
         with pytest.raises(ValueError, match=word):
             parse_residual(bad)
 
@@ -83,3 +86,56 @@ def test_bad_residual_exits_2_before_a_folder_exists(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: invalid residual base")
     assert not run.exists()
+
+
+def test_observing_the_controller_appends_its_action_and_estimate():
+    venv = ResidualVecEnv(make_vec_env(ENV, 2, seed=0, env_kwargs=KW), "standoff", 0.5, observe_base=True)
+    plain = make_vec_env(ENV, 2, seed=0, env_kwargs=KW)
+    ref = make_policy("standoff", plain.venv)
+    d = plain.observation_space.shape[0]
+    assert venv.observation_space.shape == (d + 3 + 2,)
+    obs, raw = venv.reset(), plain.reset()
+    ends, starts = 0, np.ones(2, dtype=bool)
+    for _ in range(40):  # 3 s episodes: the fixed wing's end within 30 steps
+        assert venv.observation_space.contains(obs[0])
+        expected, _ = ref.predict(raw, episode_start=starts)
+        np.testing.assert_allclose(obs[:, :d], raw)
+        np.testing.assert_allclose(obs[:, d:d + 3], expected, atol=1e-6)
+        est = np.clip(ref.last_prediction / ref.cp.max_offset, -ESTIMATE_CLIP, ESTIMATE_CLIP)
+        np.testing.assert_allclose(obs[:, d + 3:], est, atol=1e-6)
+        venv.step_async(np.zeros((2, 3), dtype=np.float32))
+        plain.step_async(expected)
+        before = obs
+        obs, _, done, infos = venv.step_wait()
+        raw, _, pdone, pinfos = plain.step_wait()
+        assert np.array_equal(done, pdone)
+        starts = done.astype(bool)
+        for i in np.flatnonzero(done):  # the bootstrap sees the network's layout
+            final = infos[i]["terminal_observation"]
+            np.testing.assert_allclose(final[:d], pinfos[i]["terminal_observation"])
+            np.testing.assert_allclose(final[d:], before[i, d:])
+            ends += 1
+    assert ends > 0
+
+
+def test_a_run_observing_its_controller_trains_loads_and_evaluates(tmp_path):
+    run = tmp_path / "run"
+    assert main(_argv(run, "{base: standoff, scale: 0.3, observe_base: true}")) == 0
+    pol = load_run(run)
+    assert isinstance(pol, ResidualPolicy) and pol.observe_base
+    env = make_vec_env(ENV, 3, seed=5, env_kwargs=KW)
+    d = env.observation_space.shape[0]
+    assert pol.obs_dim == d and pol.learned.obs_dim == d + 5
+    obs = env.reset()
+    ref = make_policy("standoff", make_vec_env(ENV, 3, seed=5, env_kwargs=KW).venv)
+    base, _ = ref.predict(obs, episode_start=np.ones(3, dtype=bool))
+    est = np.clip(ref.last_prediction / ref.cp.max_offset, -ESTIMATE_CLIP, ESTIMATE_CLIP)
+    res, _ = pol.learned.predict(np.concatenate([obs, base, est], axis=1))
+    act, _ = pol.predict(obs, episode_start=np.ones(3, dtype=bool))
+    np.testing.assert_allclose(act, np.clip(base + 0.3 * res, -1, 1), atol=1e-6)
+    single, _ = pol.predict(obs[0], episode_start=True)  # a single observation works too
+    assert single.shape == (3,)
+    out = evaluate_policies(ENV, [str(run)], episodes=2, seed=1000, env_kwargs=KW, progress=False)
+    assert np.isfinite(next(iter(out["policies"].values()))["in_view_fraction"])
+    with pytest.raises(ValueError, match="expects"):  # an env of another observation size
+        load_run(run, make_vec_env(ENV, 1, seed=0, env_kwargs={**KW, "history_len": 10}))

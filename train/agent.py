@@ -184,7 +184,13 @@ def _policy(model_path: Path, vn_path: Path | None, cfg: dict[str, Any], where: 
     if vn is not None and np.shape(vn.obs_rms.mean) != (dim,):
         raise ValueError(f"{vn_path} does not match {model_path}: statistics of shape "
                          f"{np.shape(vn.obs_rms.mean)}, model observations ({dim},)")
+    from train.residual import KEY, extra_obs_dim, parse_residual
+
+    # A residual network that observes its controller sees more than the env gives.
+    setting = parse_residual((cfg.get("hyperparams") or {}).get(KEY))
     env_dim = _space_dim(env)
+    if env_dim is not None:
+        env_dim += extra_obs_dim(setting, int(np.prod(model.action_space.shape)))
     if env_dim is not None and env_dim != dim:
         raise ValueError(f"{where}: the model expects {dim}-dim observations but the env gives {env_dim} "
                          f"(trained with env_kwargs {cfg.get('env_kwargs')})")

@@ -16,6 +16,18 @@ vector adapter, so SB3 sees an ordinary env whose actions are the residuals) and
 (:class:`ResidualPolicy`, wrapping the loaded model, so ``baselines.evaluate`` and ``train.enjoy``
 see an ordinary policy). A residual agent is published under its own name (``residual:<base>``
 in its ``config.yml``), never as a plain learned agent.
+
+With ``observe_base: true`` the network also sees what the controller knows: its observation is
+the env's, followed by the controller's action for it (``A`` entries, in ``[-1, 1]``) and the
+controller's estimate of the prey's current position relative to the chaser (``last_prediction``,
+2 entries, in units of the waypoint range ``max_offset`` and clipped to ``[-ESTIMATE_CLIP,
+ESTIMATE_CLIP]``). The env's observation is a window of delayed measurements; the controller
+carries a filter across the whole episode, so this is information the window does not hold
+(Silver et al. 2018, "Residual Policy Learning", feed the base action to the network the same way).
+The value estimate of a time-limit truncation bootstraps from the final observation, for which no
+controller step is taken (it would advance the controller's filter past the episode's end); its
+extra entries repeat those of the step before (a one-step-old approximation of the controller's
+view, used only for that bootstrap).
 """
 
 from __future__ import annotations
@@ -24,6 +36,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
 #: The hyperparameter key.
@@ -31,14 +44,21 @@ KEY = "residual"
 #: Largest residual scale: beyond 2 the residual alone spans the action range and the base
 #: controller no longer anchors anything.
 MAX_SCALE = 2.0
+#: Bound of the observed prey estimate, in waypoint ranges (beyond it the controller is far off
+#: anyway, and a bounded entry keeps the observation space a bounded box).
+ESTIMATE_CLIP = 4.0
+#: Entries ``observe_base`` adds beside the controller's action: the prey estimate (x, y).
+ESTIMATE_DIM = 2
 
 
 def parse_residual(value: Any) -> dict[str, Any] | None:
-    """The checked ``residual`` setting, ``{"base": spec, "scale": float}``, or ``None``.
+    """The checked ``residual`` setting, ``{"base": spec, "scale": float, "observe_base": bool}``,
+    or ``None``.
 
     Args:
         value: ``None`` (no residual) or a mapping with ``base`` (a classical controller spec of
-            :mod:`baselines.registry`, not a learned run) and ``scale`` (``0 < scale <= 2``).
+            :mod:`baselines.registry`, not a learned run), ``scale`` (``0 < scale <= 2``) and
+            optionally ``observe_base`` (bool, default False: see the module docstring).
 
     Raises:
         ValueError: naming ``residual`` and the bad entry.
@@ -47,9 +67,9 @@ def parse_residual(value: Any) -> dict[str, Any] | None:
         return None
     if not isinstance(value, Mapping):
         raise ValueError(f"invalid residual={value!r}: must be a mapping {{base: NAME, scale: X}}")
-    unknown = sorted(set(value) - {"base", "scale"})
+    unknown = sorted(set(value) - {"base", "scale", "observe_base"})
     if unknown:
-        raise ValueError(f"invalid residual: unknown key(s) {unknown}; it takes base and scale")
+        raise ValueError(f"invalid residual: unknown key(s) {unknown}; it takes base, scale and observe_base")
     from baselines.registry import POLICIES, is_run_path
 
     base = value.get("base")
@@ -59,12 +79,34 @@ def parse_residual(value: Any) -> dict[str, Any] | None:
     scale = value.get("scale")
     if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0 < scale <= MAX_SCALE:
         raise ValueError(f"invalid residual scale={scale!r}: must be a number in (0, {MAX_SCALE}]")
-    return {"base": base, "scale": float(scale)}
+    observe = value.get("observe_base", False)
+    if not isinstance(observe, bool):
+        raise ValueError(f"invalid residual observe_base={observe!r}: must be true or false")
+    return {"base": base, "scale": float(scale), "observe_base": observe}
+
+
+def extra_obs_dim(setting: Mapping[str, Any] | None, action_dim: int) -> int:
+    """Entries the network's observation has beyond the env's (``setting``: a parsed residual)."""
+    return action_dim + ESTIMATE_DIM if setting is not None and setting["observe_base"] else 0
 
 
 def compose(base_action: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
     """The env action: the controller's action moved by ``scale`` times the residual, clipped."""
     return np.clip(base_action + scale * np.asarray(residual, dtype=np.float64), -1.0, 1.0)
+
+
+def controller_view(pol, actions: np.ndarray) -> np.ndarray:
+    """The ``observe_base`` entries ``(N, A + 2)`` of controller ``pol`` right after it returned
+    ``actions``: those actions and its prey estimate in waypoint ranges, clipped."""
+    est = np.clip(pol.last_prediction / pol.cp.max_offset, -ESTIMATE_CLIP, ESTIMATE_CLIP)
+    return np.concatenate([actions, est], axis=1)
+
+
+def observed_space(space: spaces.Box, action_space: spaces.Box) -> spaces.Box:
+    """The network's observation space with ``observe_base``: ``space`` and the extra entries."""
+    low = np.concatenate([space.low, action_space.low, np.full(ESTIMATE_DIM, -ESTIMATE_CLIP)])
+    high = np.concatenate([space.high, action_space.high, np.full(ESTIMATE_DIM, ESTIMATE_CLIP)])
+    return spaces.Box(low.astype(space.dtype), high.astype(space.dtype), dtype=space.dtype)
 
 
 class ResidualVecEnv(VecEnvWrapper):
@@ -73,66 +115,89 @@ class ResidualVecEnv(VecEnvWrapper):
     The controller sees the raw observations (this wrapper sits below ``VecNormalize``). For a
     native adapter with an env mix there is one controller per setting, each built from its own
     setting's configuration (a controller reads the delay and noise it compensates from it).
+    The controllers act once per step, on the observation the step returns (or the reset's).
 
     Args:
         venv: a :class:`train.vec_adapter.ChaseVecEnv` (or any SB3 ``VecEnv`` of chase envs).
         base: controller spec of :mod:`baselines.registry`.
         scale: residual scale (see :func:`parse_residual`).
+        observe_base: append the controller's action and prey estimate to the observations
+            (see the module docstring).
     """
 
-    def __init__(self, venv, base: str, scale: float) -> None:
+    def __init__(self, venv, base: str, scale: float, observe_base: bool = False) -> None:
         from baselines.registry import make_policy
 
-        super().__init__(venv)
+        space = observed_space(venv.observation_space, venv.action_space) if observe_base else None
+        super().__init__(venv, observation_space=space)
         subs = getattr(venv, "venvs", None)
         if subs is None:
             self._parts = [(make_policy(base, venv), slice(0, venv.num_envs))]
         else:
             self._parts = [(make_policy(base, v), sl) for v, sl in zip(subs, venv.slices, strict=True)]
         self.scale = float(scale)
-        self._obs: np.ndarray | None = None
-        self._starts = np.ones(venv.num_envs, dtype=bool)
+        self.observe_base = bool(observe_base)
+        self._base: np.ndarray | None = None  # the controllers' actions for the last observations
+        self._view: np.ndarray | None = None  # and what the network sees of them
 
-    def base_actions(self, obs: np.ndarray, starts: np.ndarray) -> np.ndarray:
-        """The controllers' actions ``(N, A)`` for raw observations ``obs``."""
-        return np.concatenate([pol.predict(obs[sl], episode_start=starts[sl])[0]
-                               for pol, sl in self._parts])
+    def _act(self, obs: np.ndarray, starts: np.ndarray) -> np.ndarray:
+        """Run the controllers on ``obs``; returns the network's observations."""
+        acts, views = [], []
+        for pol, sl in self._parts:
+            act = pol.predict(obs[sl], episode_start=starts[sl])[0]
+            acts.append(act)
+            if self.observe_base:
+                views.append(controller_view(pol, act))
+        self._base = np.concatenate(acts)
+        if not self.observe_base:
+            return obs
+        self._view = np.concatenate(views).astype(obs.dtype)
+        return np.concatenate([obs, self._view], axis=1)
 
     def reset(self):
-        self._obs = self.venv.reset()
-        self._starts[:] = True
-        return self._obs
+        obs = self.venv.reset()
+        return self._act(obs, np.ones(self.num_envs, dtype=bool))
 
     def step_async(self, actions: np.ndarray) -> None:
-        base = self.base_actions(self._obs, self._starts)
-        self.venv.step_async(compose(base, actions, self.scale).astype(np.float32))
+        self.venv.step_async(compose(self._base, actions, self.scale).astype(np.float32))
 
     def step_wait(self):
         obs, rew, done, infos = self.venv.step_wait()
-        self._obs = obs  # the autoreset observation where done: a new episode starts there
-        self._starts = np.asarray(done, dtype=bool).copy()
-        return obs, rew, done, infos
+        before = self._view
+        # Where done, obs is the autoreset observation: a new episode starts there.
+        out = self._act(obs, np.asarray(done, dtype=bool).copy())
+        if self.observe_base:
+            for i in np.flatnonzero(done):
+                final = infos[i].get("terminal_observation")
+                if final is not None:  # the bootstrap's view: the step before's (module docstring)
+                    infos[i]["terminal_observation"] = np.concatenate([final, before[i].astype(final.dtype)])
+        return out, rew, done, infos
 
 
 class ResidualPolicy:
     """A loaded residual model as an SB3-style policy on raw observations.
 
-    ``predict`` returns ``compose(base.predict(obs), model_action, scale)``; ``episode_start``
-    resets the controller's estimator where it is True (as for the controller alone).
+    ``predict`` returns ``compose(base.predict(obs), model_action, scale)``, the model seeing
+    the controller's view too with ``observe_base``; ``episode_start`` resets the controller's
+    estimator where it is True (as for the controller alone).
 
     Args:
         learned: the :class:`train.agent.LearnedPolicy` of the residual network.
         base: the controller, built for the env the policy acts in.
         scale: residual scale.
+        observe_base: whether the network observes the controller (see the module docstring).
     """
 
-    def __init__(self, learned, base, scale: float) -> None:
+    def __init__(self, learned, base, scale: float, observe_base: bool = False) -> None:
         self.learned = learned
         self.base = base
         self.scale = float(scale)
+        self.observe_base = bool(observe_base)
         self.config = learned.config
         self.run_dir = learned.run_dir
-        self.obs_dim = learned.obs_dim
+        # The env's observation size (the network's less the controller's view).
+        self.obs_dim = learned.obs_dim - extra_obs_dim({"observe_base": self.observe_base},
+                                                       int(learned.model.action_space.shape[0]))
         self.recurrent = learned.recurrent
         self.model = learned.model
         self.name = learned.name
@@ -145,9 +210,14 @@ class ResidualPolicy:
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         """SB3-style ``(action, state)`` for raw ``(D,)`` or ``(N, D)`` observations."""
         x = np.asarray(obs, dtype=np.float64)
-        res, state = self.learned.predict(x, state=state, episode_start=episode_start,
-                                          deterministic=deterministic)
         base, _ = self.base.predict(x, episode_start=episode_start)
+        seen = x
+        if self.observe_base:
+            view = controller_view(self.base, np.atleast_2d(base))
+            seen = np.concatenate([np.atleast_2d(x), view], axis=1)
+            seen = seen[0] if x.ndim == 1 else seen
+        res, state = self.learned.predict(seen, state=state, episode_start=episode_start,
+                                          deterministic=deterministic)
         return compose(base, res, self.scale).astype(np.float32), state
 
     def __repr__(self) -> str:
@@ -172,4 +242,5 @@ def wrap_loaded(policy, env, config: Mapping[str, Any]):
         import gymnasium as gym
 
         env = gym.make(config["env"], **dict(config.get("env_kwargs") or {})).unwrapped.config
-    return ResidualPolicy(policy, make_policy(setting["base"], env), setting["scale"])
+    return ResidualPolicy(policy, make_policy(setting["base"], env), setting["scale"],
+                          setting["observe_base"])

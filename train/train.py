@@ -256,7 +256,7 @@ def _make_envs(s: dict[str, Any], vec_kind: str):
                       mix=s["mix"])
     res = parse_residual(hp.get(RESIDUAL))
     if res is not None:  # below VecNormalize: the controller sees raw observations
-        venv, ev = (ResidualVecEnv(v, res["base"], res["scale"]) for v in (venv, ev))
+        venv, ev = (ResidualVecEnv(v, res["base"], res["scale"], res["observe_base"]) for v in (venv, ev))
     venv, ev = VecMonitor(venv), VecMonitor(ev)
     nk = normalize_kwargs(hp)
     if nk is not None:
