@@ -12,7 +12,8 @@ For each airframe, after warm-up, best of ``--repeats``:
 * the step kernel alone per env-step, with no episode ending (``lost_time=inf``), the sensing
   and prey refills included, serially and with ``--threads`` threads;
 * one sub-env reset, in batches of 54 (the fixed wing's autoresets per step at N = 4096 with
-  random actions);
+  random actions), and the same resets inside the step kernel (54 sub-envs marked for the
+  vector env's next-step autoreset each step, scattered, against none marked);
 * the parts of the step kernel as separate compiled loops over all sub-envs: a sensing row
   (four Box-Muller normals; drawn as the step kernel does, a block of rows at a time, and
   given per row), the observation, the chaser, FOV and reward arithmetic.
@@ -91,6 +92,31 @@ def step_kernel(env_id: str, n: int, threads: int, repeats: int) -> float:
     return best_per_call(lambda: compiled_sim.step_arrays(st, m, a), repeats, 64) / n
 
 
+def reset_in_step_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
+    """Seconds per sub-env reset inside the step kernel: a step with ``batch`` scattered sub-envs
+    marked for the next-step autoreset, less one with none marked, over ``batch``."""
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba",
+                       threads=1, lost_time=float("inf"))
+    env.reset(seed=0)
+    st, m = env.unwrapped.state, env.unwrapped.model
+    a = np.random.default_rng(0).uniform(-0.2, 0.2, (n, 3))
+    base, episode = np.arange(n, dtype=np.uint64), np.zeros(n, dtype=np.uint64)
+    g = np.random.default_rng(1)
+    k = min(batch, n)
+
+    def steps(count: int):
+        marks = [np.zeros(n, dtype=bool) for _ in range(16)]  # a new scatter each step
+        for mk in marks:
+            mk[g.choice(n, count, replace=False)] = True
+        return lambda: [compiled_sim.step_arrays(st, m, a, (mk, base, episode, None, None)) for mk in marks]
+
+    runs = {0: steps(0), k: steps(k)}
+    for run in runs.values():
+        run()
+    per_step = {c: best_per_call(run, repeats, 4) / 16 for c, run in runs.items()}
+    return (per_step[k] - per_step[0]) / k
+
+
 def reset_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
     """Seconds per sub-env reset, in batches of ``batch``."""
     env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba")
@@ -167,7 +193,9 @@ def main(argv: list[str] | None = None) -> int:
         for threads in sorted({1, args.threads}):
             print(f"{airframe:10s} step kernel alone, {threads} thread(s), no resets: "
                   f"{step_kernel(env_id, n, threads, reps) * 1e9:.0f} ns/env-step")
-        print(f"{airframe:10s} reset: {reset_cost(env_id, n, reps) * 1e6:.2f} us per sub-env (batches of 54)")
+        print(f"{airframe:10s} reset: {reset_cost(env_id, n, reps) * 1e6:.2f} us per sub-env "
+              f"(batches of 54), "
+              f"{reset_in_step_cost(env_id, n, reps) * 1e6:.2f} us inside the step (54 a step, 1 thread)")
     for name, sec in parts(n, reps).items():
         unit = "row" if name.startswith("sensing") else "sub-env"
         print(f"hover      part of the step kernel, serial: {name}: {sec * 1e9:.0f} ns per {unit}")

@@ -164,3 +164,11 @@ def test_the_limits_page_quotes_the_code():
     from uav_chase_env.core.scenarios import MIN_TRACK_LEN
 
     assert f"At least {MIN_TRACK_LEN} finite" in text
+
+
+@pytest.mark.parametrize("text", ["inf", "-inf", "Infinity"])
+def test_infinity_as_a_string_gets_told_how_to_write_it(text):
+    with pytest.raises(ValueError, match=r"lost_time=.*\.inf"):
+        ChaseConfig(lost_time=text)
+    with pytest.raises(ValueError, match="must be a number$"):
+        ChaseConfig(lost_time="soon")

@@ -21,13 +21,14 @@ future cannot be.
 
 Method (DAgger, Ross et al. 2011). Iteration 0 flies the oracle and records ``(observation,
 oracle action)`` at every step. Each later iteration flies the network trained so far (with
-probability ``beta ** i`` per step and sub-env the oracle's action instead) and records the
+probability ``beta ** k`` per step and sub-env the oracle's action instead) and records the
 oracle's action at the states the network reaches, so the network learns to recover from its own
 mistakes. After every iteration the network's mean action is fitted to all the records so far
 (mean squared error, Adam). Episodes run per ``env_mix`` setting, ``--episodes`` of them each,
 on the NumPy backend (the oracle plans on the NumPy state; the observations are the same on
-either backend) with seeds ``seed + 10000 k + e`` for iteration ``k`` (never the held-out seeds
-1000-1049 or the evaluation seeds from 10000 when ``--seed`` is 20000 or more).
+either backend) with seed ``seed + 10000 k + episodes j + e`` for episode ``e`` of setting ``j``
+in iteration ``k`` (never the held-out seeds 1000-1049 or the evaluation seeds from 10000 when
+``--seed`` is 20000 or more).
 
 With ``--params 'residual={base: orbit, scale: 0.5, observe_base: true}'`` the network is a
 residual on that controller (``train.residual``): it is fitted to the correction that turns the
@@ -57,7 +58,7 @@ from baselines.cli import ArgumentParser, nonnegative_int, one_line_errors, posi
 from train import rundir
 from train.common import check_env_kwargs, parse_env_kwargs, resolve_env_id
 
-#: Seeds per iteration: iteration k uses ``seed + SEED_STRIDE k + e``.
+#: Seeds per iteration: iteration k uses ``seed + SEED_STRIDE k + episodes j + e``.
 SEED_STRIDE = 10_000
 
 
@@ -174,6 +175,7 @@ def run(args) -> int:
 
     from train.common import algo_class
     from train.hyperparams import build_algo_kwargs, json_safe, load_hyperparams, normalize_kwargs
+    from train.residual import KEY, ResidualVecEnv, parse_residual
     from train.vec_adapter import make_vec_env, mix_groups
 
     full, _ = resolve_env_id(args.env)
@@ -181,12 +183,13 @@ def run(args) -> int:
     check_env_kwargs(full, env_kwargs)
     hp = load_hyperparams("ppo", full)
     hp.update(parse_env_kwargs(args.params))
-    from train.residual import KEY, ResidualVecEnv, parse_residual
-
     residual = parse_residual(hp.get(KEY))
     groups = [{**env_kwargs, **g} for g in mix_groups({}, hp.get("env_mix"))]
     for g in groups:
         check_env_kwargs(full, g)
+    if args.episodes * len(groups) > SEED_STRIDE:
+        raise ValueError(f"invalid --episodes={args.episodes}: {len(groups)} settings x {args.episodes} "
+                         f"episodes exceed the {SEED_STRIDE} seeds of an iteration")
     out = Path(args.out)
     if (out / rundir.CONFIG).exists() or (out / rundir.MODEL).exists():
         raise ValueError(f"{out} already holds a run; pick another --out")

@@ -273,6 +273,10 @@ class ChaseConfig:
         for name in floats:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                if isinstance(v, str) and v.strip().lower().lstrip("+-") in ("inf", "infinity"):
+                    # What a command line's "inf" becomes: YAML spells infinity ".inf".
+                    raise bad(name, "must be a number, not a string (in YAML and on the command "
+                                    "line infinity is .inf)")
                 raise bad(name, "must be a number")
             v = float(v)
             if math.isnan(v) or (math.isinf(v) and name not in ("lost_time", "max_range")):
