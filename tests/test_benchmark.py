@@ -71,7 +71,7 @@ def test_numba_profile_runs():
                           capture_output=True, text=True, timeout=240)
     assert proc.returncode == 0, proc.stderr
     for what in ("vector step, 2 thread(s)", "step kernel alone, 1 thread(s)", "reset:",
-                 "sensing row", "observation"):
+                 "us inside the step", "sensing row", "observation"):
         assert what in proc.stdout
 
 
