@@ -266,8 +266,6 @@ def policy_episodes(env_id: str, policy_specs: list[str], episodes: int, seed: i
             e.close()
 
 
-
-
 def _progress_bar(label: str, total: int):
     try:
         from tqdm import tqdm
