@@ -190,7 +190,8 @@ def _policy(model_path: Path, vn_path: Path | None, cfg: dict[str, Any], where: 
     setting = parse_residual((cfg.get("hyperparams") or {}).get(KEY))
     env_dim = _space_dim(env)
     if env_dim is not None:
-        env_dim += extra_obs_dim(setting, int(np.prod(model.action_space.shape)))
+        env_dim += extra_obs_dim(setting is not None and setting["observe_base"],
+                                 int(np.prod(model.action_space.shape)))
     if env_dim is not None and env_dim != dim:
         raise ValueError(f"{where}: the model expects {dim}-dim observations but the env gives {env_dim} "
                          f"(trained with env_kwargs {cfg.get('env_kwargs')})")

@@ -85,9 +85,9 @@ def parse_residual(value: Any) -> dict[str, Any] | None:
     return {"base": base, "scale": float(scale), "observe_base": observe}
 
 
-def extra_obs_dim(setting: Mapping[str, Any] | None, action_dim: int) -> int:
-    """Entries the network's observation has beyond the env's (``setting``: a parsed residual)."""
-    return action_dim + ESTIMATE_DIM if setting is not None and setting["observe_base"] else 0
+def extra_obs_dim(observe_base: bool, action_dim: int) -> int:
+    """Entries the network's observation has beyond the env's."""
+    return action_dim + ESTIMATE_DIM if observe_base else 0
 
 
 def compose(base_action: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
@@ -100,6 +100,12 @@ def controller_view(pol, actions: np.ndarray) -> np.ndarray:
     ``actions``: those actions and its prey estimate in waypoint ranges, clipped."""
     est = np.clip(pol.last_prediction / pol.cp.max_offset, -ESTIMATE_CLIP, ESTIMATE_CLIP)
     return np.concatenate([actions, est], axis=1)
+
+
+def with_view(obs: np.ndarray, pol, actions: np.ndarray) -> np.ndarray:
+    """The network's input with ``observe_base``: observations ``(N, D)`` followed by
+    :func:`controller_view`, in the observations' dtype."""
+    return np.concatenate([obs, controller_view(pol, actions).astype(obs.dtype)], axis=1)
 
 
 def observed_space(space: spaces.Box, action_space: spaces.Box) -> spaces.Box:
@@ -142,17 +148,18 @@ class ResidualVecEnv(VecEnvWrapper):
 
     def _act(self, obs: np.ndarray, starts: np.ndarray) -> np.ndarray:
         """Run the controllers on ``obs``; returns the network's observations."""
-        acts, views = [], []
+        acts, seen = [], []
         for pol, sl in self._parts:
             act = pol.predict(obs[sl], episode_start=starts[sl])[0]
             acts.append(act)
             if self.observe_base:
-                views.append(controller_view(pol, act))
+                seen.append(with_view(obs[sl], pol, act))
         self._base = np.concatenate(acts)
         if not self.observe_base:
             return obs
-        self._view = np.concatenate(views).astype(obs.dtype)
-        return np.concatenate([obs, self._view], axis=1)
+        out = np.concatenate(seen)
+        self._view = out[:, obs.shape[1]:]
+        return out
 
     def reset(self):
         obs = self.venv.reset()
@@ -196,7 +203,7 @@ class ResidualPolicy:
         self.config = learned.config
         self.run_dir = learned.run_dir
         # The env's observation size (the network's less the controller's view).
-        self.obs_dim = learned.obs_dim - extra_obs_dim({"observe_base": self.observe_base},
+        self.obs_dim = learned.obs_dim - extra_obs_dim(self.observe_base,
                                                        int(learned.model.action_space.shape[0]))
         self.recurrent = learned.recurrent
         self.model = learned.model
@@ -213,8 +220,7 @@ class ResidualPolicy:
         base, _ = self.base.predict(x, episode_start=episode_start)
         seen = x
         if self.observe_base:
-            view = controller_view(self.base, np.atleast_2d(base))
-            seen = np.concatenate([np.atleast_2d(x), view], axis=1)
+            seen = with_view(np.atleast_2d(x), self.base, np.atleast_2d(base))
             seen = seen[0] if x.ndim == 1 else seen
         res, state = self.learned.predict(seen, state=state, episode_start=episode_start,
                                           deterministic=deterministic)
