@@ -91,7 +91,7 @@ class _Flyer:
             self.base.reset(n)
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
-        from train.residual import compose, controller_view
+        from train.residual import compose, with_view
 
         teacher, _ = self.oracle.predict(obs, episode_start=episode_start)
         teacher = np.clip(teacher, -1.0, 1.0)
@@ -101,7 +101,7 @@ class _Flyer:
         else:
             b, _ = self.base.predict(obs, episode_start=episode_start)
             if self.observe_base:
-                x = np.concatenate([x, controller_view(self.base, b)], axis=1).astype(np.float32)
+                x = with_view(x, self.base, b)
             label = np.clip((teacher - b) / self.scale, -1.0, 1.0)  # the residual that flies it
         self.obs.append(x.copy())
         self.labels.append(label.astype(np.float32))
@@ -141,9 +141,10 @@ def collect(full_id: str, groups: list[dict[str, Any]], episodes: int, seeds0: i
     return np.concatenate(xs), np.concatenate(ys), float(np.mean(views))
 
 
-def fit(model, x: np.ndarray, y: np.ndarray, mean: np.ndarray, var: np.ndarray, epochs: int,
-        rng: np.random.Generator, clip: float = 10.0, lr: float = 1e-3, batch: int = 512) -> float:
-    """Fit the PPO policy's mean action to ``y`` on normalised ``x``; returns the last epoch's MSE."""
+def fit(model, xn: np.ndarray, y: np.ndarray, epochs: int, rng: np.random.Generator, lr: float = 1e-3,
+        batch: int = 512) -> float:
+    """Fit the PPO policy's mean action to ``y`` on normalised inputs ``xn``; returns the last
+    epoch's MSE."""
     import torch as th
 
     pol = model.policy
@@ -151,7 +152,7 @@ def fit(model, x: np.ndarray, y: np.ndarray, mean: np.ndarray, var: np.ndarray, 
     if not pol.share_features_extractor:
         params += list(pol.pi_features_extractor.parameters())
     opt = th.optim.Adam(params, lr=lr)
-    xn = th.as_tensor(np.clip((x - mean) / np.sqrt(var + 1e-8), -clip, clip), dtype=th.float32)
+    xn = th.as_tensor(xn, dtype=th.float32)
     yt = th.as_tensor(y, dtype=th.float32)
     loss_sum = 0.0
     for _ in range(epochs):
@@ -211,10 +212,9 @@ def run(args) -> int:
     rundir.append_command(out, ["python", "-m", "train.imitate", *args.argv])
     t0 = time.perf_counter()
     xs, ys, history = [], [], []
-    mean = var = None
 
-    def act(obs):
-        xn = np.clip((obs - mean) / np.sqrt(var + 1e-8), -10.0, 10.0).astype(np.float32)
+    def act(obs):  # the network on raw inputs, normalised as the saved statistics will
+        xn = venv.normalize_obs(obs).astype(np.float32)
         return np.clip(model.policy.predict(xn, deterministic=True)[0], -1.0, 1.0)
 
     for k in range(args.iterations):
@@ -224,15 +224,16 @@ def run(args) -> int:
         xs.append(x)
         ys.append(y)
         data_x, data_y = np.concatenate(xs), np.concatenate(ys)
-        mean, var = data_x.mean(0), data_x.var(0)
-        mse = fit(model, data_x, data_y, mean, var, args.epochs, rng)
+        # The records' statistics, in the VecNormalize that is saved with the model.
+        venv.obs_rms.mean = data_x.mean(0, dtype=np.float64)
+        venv.obs_rms.var = data_x.var(0, dtype=np.float64)
+        venv.obs_rms.count = float(len(data_x))
+        mse = fit(model, venv.normalize_obs(data_x), data_y, args.epochs, rng)
         history.append({"iteration": k, "oracle_share": p_oracle, "in_view": round(in_view, 6),
                         "samples": int(len(data_x)), "mse": round(mse, 6),
                         "seconds": round(time.perf_counter() - t0, 1)})
         print(f"iteration {k}: flown with the oracle's action share {p_oracle:.2f}, in view {in_view:.3f}; "
               f"{len(data_x)} records, fit MSE {mse:.4f} ({history[-1]['seconds']} s)", flush=True)
-    venv.obs_rms.mean, venv.obs_rms.var = mean.astype(np.float64), var.astype(np.float64)
-    venv.obs_rms.count = float(len(data_x))
     model.save(out / rundir.MODEL)
     venv.save(str(out / rundir.VECNORM))
     hp["n_timesteps"] = int(hp.get("n_timesteps", 1))
