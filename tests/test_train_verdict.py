@@ -72,3 +72,46 @@ def test_the_published_hover_residual_is_behind_kalman_nowhere():
     readme = (path.parents[2] / "README.md").read_text()
     ours, theirs = sg[f"learned:{name}"]["mean_norm_distance"], sg["kalman"]["mean_norm_distance"]
     assert f"{ours:.3f} against {theirs:.3f} with the stop-and-go prey" in readme.replace("\n", " ")
+
+
+def test_paired_margin_from_the_per_episode_fractions():
+    import numpy as np
+
+    from baselines.metrics import Z95
+
+    base = [0.6, 0.9, 0.7, 0.8, 0.5, 0.75]  # route-driven spread, shared by both policies
+    ours = [b + d for b, d in zip(base, [0.02, 0.03, 0.01, 0.02, 0.03, 0.02], strict=True)]
+
+    def pol(xs):
+        return {**_pol(float(np.mean(xs)), half=0.1), "in_view_per_episode": xs}
+
+    row = verdict(_result(pol(ours), orbit=pol(base)))[0]
+    diffs = np.subtract(ours, base)
+    assert row["paired"] and row["margin"] == pytest.approx(Z95 * diffs.std(ddof=1) / np.sqrt(6))
+    # Unpaired, the same +0.022 is inside the hypot of the two 0.1 half-widths; paired it is a win.
+    assert row["verdict"] == "win"
+    assert row["difference_ci95"][0] > 0
+    plain = _result(_pol(float(np.mean(ours)), half=0.1), orbit=_pol(float(np.mean(base)), half=0.1))
+    unpaired = verdict(plain)[0]
+    assert not unpaired["paired"] and unpaired["verdict"] == "ahead"
+    from train.verdict import markdown as table
+
+    assert "(unpaired)" in table([unpaired]) and "(unpaired)" not in table([row])
+    with pytest.raises(ValueError, match="not the same seeds"):
+        verdict(_result(pol(ours), orbit=pol(base[:5])))
+
+
+@pytest.mark.parametrize("name", ["HoverChase-v0", "FixedWingChase-v0", "HoverChase-v0-residual-kalman",
+                                  "FixedWingChase-v0-residual-standoff"])
+def test_the_published_verdicts_are_those_of_their_comparison_files(name):
+    from pathlib import Path
+
+    from train.verdict import markdown as table
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    result = json.loads((docs / f"results/learned_vs_classical_{name}.json").read_text())
+    rows = verdict(result)
+    assert all(r["paired"] for r in rows)  # written with the per-episode fractions
+    text = table(rows)
+    assert (docs / f"results/verdict_{name}.md").read_text() == text
+    assert text in (docs / "results.md").read_text() and text in (docs / "training.md").read_text()

@@ -84,7 +84,10 @@ def compare(env: str, agent: str, episodes: int, seed: int, settings: Sequence[s
             res["policies"][BOUND_ROW] = {**ref["bound"], "reachability_upper":
                                           ref["reachability"]["in_view_horizon_fraction"]}
         for p in res["policies"].values():
-            p.pop("episodes", None)  # keep the summary small
+            # Keep the summary small, but the per-episode in-view fractions pair the policies
+            # seed by seed (train.verdict's interval of the difference).
+            if "episodes" in p:
+                p["in_view_per_episode"] = [row["in_view_fraction"] for row in p.pop("episodes")]
             # Planar distance in metres: d/r alone rewards flying higher (r grows with altitude).
             p["mean_distance_m"] = p["mean_planar_distance"]
         out["settings"][name] = {"env_kwargs": res["env_kwargs"], "policies": res["policies"]}
