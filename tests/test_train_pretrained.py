@@ -16,6 +16,7 @@ PRETRAINED = Path(__file__).resolve().parents[1] / "train" / "pretrained"
 IDS = ["HoverChase-v0", "FixedWingChase-v0"]
 #: Agent folders beside the env ids' own, with the env they fly.
 ENTRIES = [(env, env) for env in IDS] + [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0"),
+                                         ("FixedWingChase-v0-residual-orbit", "FixedWingChase-v0"),
                                          ("HoverChase-v0-residual-kalman", "HoverChase-v0")]
 #: Agents of the steerable cameras: folder, env, the env kwargs they were trained with.
 CAMERA_ENTRIES = [
@@ -57,6 +58,7 @@ def test_pretrained_beats_naive(name, env):
 
 
 RESIDUALS = [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0", "standoff"),
+             ("FixedWingChase-v0-residual-orbit", "FixedWingChase-v0", "orbit"),
              ("HoverChase-v0-residual-kalman", "HoverChase-v0", "kalman")]
 
 

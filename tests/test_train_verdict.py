@@ -102,7 +102,7 @@ def test_paired_margin_from_the_per_episode_fractions():
 
 
 @pytest.mark.parametrize("name", ["HoverChase-v0", "FixedWingChase-v0", "HoverChase-v0-residual-kalman",
-                                  "FixedWingChase-v0-residual-standoff"])
+                                  "FixedWingChase-v0-residual-standoff", "FixedWingChase-v0-residual-orbit"])
 def test_the_published_verdicts_are_those_of_their_comparison_files(name):
     from pathlib import Path
 
@@ -115,3 +115,28 @@ def test_the_published_verdicts_are_those_of_their_comparison_files(name):
     text = table(rows)
     assert (docs / f"results/verdict_{name}.md").read_text() == text
     assert text in (docs / "results.md").read_text() and text in (docs / "training.md").read_text()
+
+
+def test_the_published_fixed_wing_residual_on_orbit():
+    # The claims of docs/results.md and docs/training.md about the residual agent on orbit,
+    # checked against its comparison file and its config.
+    from pathlib import Path
+
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    name = "FixedWingChase-v0-residual-orbit"
+    result = json.loads((root / f"docs/results/learned_vs_classical_{name}.json").read_text())
+    words = {r["setting"]: r for r in verdict(result)}
+    assert words["stop_and_go"]["verdict"] == "win"
+    assert sorted(k for k, r in words.items() if r["verdict"] == "ahead") == [
+        "default", "fov_gated", "lost_time_inf", "noise"]
+    behind = {k: r["difference"] for k, r in words.items() if r["verdict"] == "behind"}
+    assert sorted(behind) == ["combined", "delay", "dropout"] and all(-0.008 < d < 0 for d in behind.values())
+    for where, r in words.items():  # closer than the controller it is set against, everywhere
+        assert r["agent_norm_distance"] < r["best_norm_distance"], where
+    cfg = yaml.safe_load((root / f"train/pretrained/{name}/config.yml").read_text())
+    assert cfg["hyperparams"]["residual"]["base"] == "orbit"
+    # Trained on the env's default reward: no entry of its mix sets reward weights.
+    assert "reward_weights" not in cfg["env_kwargs"]
+    assert not any("reward_weights" in entry for entry in cfg["hyperparams"]["env_mix"])
