@@ -140,3 +140,26 @@ def test_the_published_fixed_wing_residual_on_orbit():
     # Trained on the env's default reward: no entry of its mix sets reward weights.
     assert "reward_weights" not in cfg["env_kwargs"]
     assert not any("reward_weights" in entry for entry in cfg["hyperparams"]["env_mix"])
+
+
+def test_the_fixed_wing_residual_on_orbit_on_fresh_seeds():
+    # docs/training.md's test on seeds 1050-1249: five wins, ahead under the delay and in
+    # combined, behind standoff only over the 40 s chase (inside the interval).
+    from pathlib import Path
+
+    from train.verdict import markdown as table
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    name = "fresh_seeds_FixedWingChase-v0-residual-orbit"
+    result = json.loads((docs / f"results/{name}.json").read_text())
+    assert result["seed"] == 1050 and result["episodes"] == 200
+    rows = verdict(result)
+    words = {r["setting"]: r["verdict"] for r in rows}
+    assert sorted(k for k, w in words.items() if w == "win") == [
+        "default", "dropout", "fov_gated", "noise", "stop_and_go"]
+    assert words["delay"] == words["combined"] == "ahead" and words["lost_time_inf"] == "behind"
+    lost = next(r for r in rows if r["setting"] == "lost_time_inf")
+    assert lost["best"] == "standoff" and lost["difference_ci95"][0] < 0 < lost["difference_ci95"][1]
+    text = table(rows)
+    assert (docs / f"results/verdict_{name}.md").read_text() == text
+    assert text in (docs / "training.md").read_text()
