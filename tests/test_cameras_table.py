@@ -92,7 +92,7 @@ def test_with_a_gimbal_the_fixed_wing_keeps_the_prey_in_view():
         nadir = cameras_table.lookup(study, "nadir", False, policy)
         assert nadir["loss_rate"] > 0.9  # no policy keeps a nadir camera on the prey
     assert len(_cell(study, "gimbal", False)["learned"]) == 2
-    assert len(_cell(study, "nadir", False)["learned"]) == 3
+    assert len(_cell(study, "nadir", False)["learned"]) == 4
 
 
 def test_a_body_camera_costs_the_fixed_wing():

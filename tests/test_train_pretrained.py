@@ -17,6 +17,7 @@ IDS = ["HoverChase-v0", "FixedWingChase-v0"]
 #: Agent folders beside the env ids' own, with the env they fly.
 ENTRIES = [(env, env) for env in IDS] + [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0"),
                                          ("FixedWingChase-v0-residual-orbit", "FixedWingChase-v0"),
+                                         ("FixedWingChase-v0-residual-standoff-dagger", "FixedWingChase-v0"),
                                          ("HoverChase-v0-residual-kalman", "HoverChase-v0")]
 #: Agents of the steerable cameras: folder, env, the env kwargs they were trained with.
 CAMERA_ENTRIES = [
@@ -59,6 +60,7 @@ def test_pretrained_beats_naive(name, env):
 
 RESIDUALS = [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0", "standoff"),
              ("FixedWingChase-v0-residual-orbit", "FixedWingChase-v0", "orbit"),
+             ("FixedWingChase-v0-residual-standoff-dagger", "FixedWingChase-v0", "standoff"),
              ("HoverChase-v0-residual-kalman", "HoverChase-v0", "kalman")]
 
 

@@ -102,7 +102,8 @@ def test_paired_margin_from_the_per_episode_fractions():
 
 
 @pytest.mark.parametrize("name", ["HoverChase-v0", "FixedWingChase-v0", "HoverChase-v0-residual-kalman",
-                                  "FixedWingChase-v0-residual-standoff", "FixedWingChase-v0-residual-orbit"])
+                                  "FixedWingChase-v0-residual-standoff", "FixedWingChase-v0-residual-orbit",
+                                  "FixedWingChase-v0-residual-standoff-dagger"])
 def test_the_published_verdicts_are_those_of_their_comparison_files(name):
     from pathlib import Path
 
@@ -163,3 +164,44 @@ def test_the_fixed_wing_residual_on_orbit_on_fresh_seeds():
     text = table(rows)
     assert (docs / f"results/verdict_{name}.md").read_text() == text
     assert text in (docs / "training.md").read_text()
+
+
+def test_the_published_fixed_wing_residual_on_standoff_by_imitation():
+    # The claims of docs/results.md and docs/training.md about the residual on standoff trained
+    # by imitation, checked against its comparison files and its config: held out, a win over
+    # the 40 s chase and with the stop-and-go prey, ahead in five, behind under the dropouts
+    # inside the interval; on the 200 fresh seeds ahead or a win in every setting.
+    from pathlib import Path
+
+    import yaml
+
+    from train.verdict import markdown as table
+
+    root = Path(__file__).resolve().parents[1]
+    name = "FixedWingChase-v0-residual-standoff-dagger"
+    result = json.loads((root / f"docs/results/learned_vs_classical_{name}.json").read_text())
+    words = {r["setting"]: r for r in verdict(result)}
+    assert sorted(k for k, r in words.items() if r["verdict"] == "win") == ["lost_time_inf", "stop_and_go"]
+    assert sorted(k for k, r in words.items() if r["verdict"] == "ahead") == [
+        "combined", "default", "delay", "fov_gated", "noise"]
+    dropout = words["dropout"]
+    low, high = dropout["difference_ci95"]
+    assert dropout["verdict"] == "behind" and low < 0 < high
+    for where, r in words.items():  # closer than the controller it is set against, everywhere
+        assert r["agent_norm_distance"] < r["best_norm_distance"], where
+    fresh = json.loads((root / f"docs/results/fresh_seeds_{name}.json").read_text())
+    assert fresh["seed"] == 1050 and fresh["episodes"] == 200
+    rows = verdict(fresh)
+    seen = {r["setting"]: r["verdict"] for r in rows}
+    assert sorted(k for k, w in seen.items() if w == "win") == ["default", "delay", "noise", "stop_and_go"]
+    assert sorted(k for k, w in seen.items() if w == "ahead") == ["combined", "dropout", "fov_gated",
+                                                                  "lost_time_inf"]
+    assert all(r["agent_norm_distance"] < r["best_norm_distance"] for r in rows)
+    text = table(rows)
+    assert (root / f"docs/results/verdict_fresh_seeds_{name}.md").read_text() == text
+    assert text in (root / "docs/training.md").read_text()
+    cfg = yaml.safe_load((root / f"train/pretrained/{name}/config.yml").read_text())
+    assert cfg["hyperparams"]["residual"]["base"] == "standoff"
+    # Trained on the env's default reward: no entry of its mix sets reward weights.
+    assert "reward_weights" not in cfg["env_kwargs"]
+    assert not any("reward_weights" in entry for entry in cfg["hyperparams"]["env_mix"])
