@@ -101,3 +101,7 @@ def test_the_published_fixed_wing_losses_match_their_json_and_the_claims():
         assert 1 <= p[name]["slowdowns_before_onset"] < 2 and p[name]["onset_at_slow"] == 1.0
     assert all(r["loss_rate"] == 1.0 for k, r in p.items() if k != "bound")
     assert p["bound"]["loss_rate"] == 0.82 and p["bound"]["slowdowns_before_onset"] > 2
+    for name in ("FixedWingChase-v0-residual-orbit", "FixedWingChase-v0-residual-standoff-dagger"):
+        # the imitation agents come through a little more than orbit, far less than the bound
+        turns = p[f"learned:{name}"]["slowdowns_before_onset"]
+        assert p["orbit"]["slowdowns_before_onset"] < turns < p["bound"]["slowdowns_before_onset"] - 0.5
