@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
+import yaml
 
 from train.verdict import main, verdict
+from train.verdict import markdown as markdown_table
 
 
 def _pol(fov, half=0.01, loss=1.0, nd=0.8):
@@ -94,41 +97,57 @@ def test_paired_margin_from_the_per_episode_fractions():
     plain = _result(_pol(float(np.mean(ours)), half=0.1), orbit=_pol(float(np.mean(base)), half=0.1))
     unpaired = verdict(plain)[0]
     assert not unpaired["paired"] and unpaired["verdict"] == "ahead"
-    from train.verdict import markdown as table
-
-    assert "(unpaired)" in table([unpaired]) and "(unpaired)" not in table([row])
+    assert "(unpaired)" in markdown_table([unpaired]) and "(unpaired)" not in markdown_table([row])
     with pytest.raises(ValueError, match="not the same seeds"):
         verdict(_result(pol(ours), orbit=pol(base[:5])))
+
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+
+
+def _published(stem: str) -> tuple[dict, list[dict]]:
+    """A published comparison ``docs/results/<stem>.json`` and its verdict rows."""
+    result = json.loads((DOCS / f"results/{stem}.json").read_text())
+    return result, verdict(result)
+
+
+def _fresh_seed_rows(name: str) -> list[dict]:
+    """The verdict rows of agent ``name`` on the 200 fresh seeds 1050-1249, after checking that
+    its published verdict file and docs/training.md show exactly them."""
+    result, rows = _published(f"fresh_seeds_{name}")
+    assert result["seed"] == 1050 and result["episodes"] == 200
+    text = markdown_table(rows)
+    assert (DOCS / f"results/verdict_fresh_seeds_{name}.md").read_text() == text
+    assert text in (DOCS / "training.md").read_text()
+    return rows
+
+
+def _assert_residual_on_the_default_reward(name: str, base: str) -> None:
+    """The shipped agent ``name`` is a residual on ``base`` trained on the env's default reward:
+    neither its env kwargs nor any entry of its mix set reward weights."""
+    cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
+    assert cfg["hyperparams"]["residual"]["base"] == base
+    assert "reward_weights" not in cfg["env_kwargs"]
+    assert not any("reward_weights" in entry for entry in cfg["hyperparams"]["env_mix"])
 
 
 @pytest.mark.parametrize("name", ["HoverChase-v0", "FixedWingChase-v0", "HoverChase-v0-residual-kalman",
                                   "FixedWingChase-v0-residual-standoff", "FixedWingChase-v0-residual-orbit",
                                   "FixedWingChase-v0-residual-standoff-dagger"])
 def test_the_published_verdicts_are_those_of_their_comparison_files(name):
-    from pathlib import Path
-
-    from train.verdict import markdown as table
-
-    docs = Path(__file__).resolve().parents[1] / "docs"
-    result = json.loads((docs / f"results/learned_vs_classical_{name}.json").read_text())
-    rows = verdict(result)
+    _, rows = _published(f"learned_vs_classical_{name}")
     assert all(r["paired"] for r in rows)  # written with the per-episode fractions
-    text = table(rows)
-    assert (docs / f"results/verdict_{name}.md").read_text() == text
-    assert text in (docs / "results.md").read_text() and text in (docs / "training.md").read_text()
+    text = markdown_table(rows)
+    assert (DOCS / f"results/verdict_{name}.md").read_text() == text
+    assert text in (DOCS / "results.md").read_text() and text in (DOCS / "training.md").read_text()
 
 
 def test_the_published_fixed_wing_residual_on_orbit():
     # The claims of docs/results.md and docs/training.md about the residual agent on orbit,
     # checked against its comparison file and its config.
-    from pathlib import Path
-
-    import yaml
-
-    root = Path(__file__).resolve().parents[1]
     name = "FixedWingChase-v0-residual-orbit"
-    result = json.loads((root / f"docs/results/learned_vs_classical_{name}.json").read_text())
-    words = {r["setting"]: r for r in verdict(result)}
+    words = {r["setting"]: r for r in _published(f"learned_vs_classical_{name}")[1]}
     assert words["stop_and_go"]["verdict"] == "win"
     assert sorted(k for k, r in words.items() if r["verdict"] == "ahead") == [
         "default", "fov_gated", "lost_time_inf", "noise"]
@@ -136,34 +155,19 @@ def test_the_published_fixed_wing_residual_on_orbit():
     assert sorted(behind) == ["combined", "delay", "dropout"] and all(-0.008 < d < 0 for d in behind.values())
     for where, r in words.items():  # closer than the controller it is set against, everywhere
         assert r["agent_norm_distance"] < r["best_norm_distance"], where
-    cfg = yaml.safe_load((root / f"train/pretrained/{name}/config.yml").read_text())
-    assert cfg["hyperparams"]["residual"]["base"] == "orbit"
-    # Trained on the env's default reward: no entry of its mix sets reward weights.
-    assert "reward_weights" not in cfg["env_kwargs"]
-    assert not any("reward_weights" in entry for entry in cfg["hyperparams"]["env_mix"])
+    _assert_residual_on_the_default_reward(name, "orbit")
 
 
 def test_the_fixed_wing_residual_on_orbit_on_fresh_seeds():
     # docs/training.md's test on seeds 1050-1249: five wins, ahead under the delay and in
     # combined, behind standoff only over the 40 s chase (inside the interval).
-    from pathlib import Path
-
-    from train.verdict import markdown as table
-
-    docs = Path(__file__).resolve().parents[1] / "docs"
-    name = "fresh_seeds_FixedWingChase-v0-residual-orbit"
-    result = json.loads((docs / f"results/{name}.json").read_text())
-    assert result["seed"] == 1050 and result["episodes"] == 200
-    rows = verdict(result)
+    rows = _fresh_seed_rows("FixedWingChase-v0-residual-orbit")
     words = {r["setting"]: r["verdict"] for r in rows}
     assert sorted(k for k, w in words.items() if w == "win") == [
         "default", "dropout", "fov_gated", "noise", "stop_and_go"]
     assert words["delay"] == words["combined"] == "ahead" and words["lost_time_inf"] == "behind"
     lost = next(r for r in rows if r["setting"] == "lost_time_inf")
     assert lost["best"] == "standoff" and lost["difference_ci95"][0] < 0 < lost["difference_ci95"][1]
-    text = table(rows)
-    assert (docs / f"results/verdict_{name}.md").read_text() == text
-    assert text in (docs / "training.md").read_text()
 
 
 def test_the_published_fixed_wing_residual_on_standoff_by_imitation():
@@ -171,16 +175,8 @@ def test_the_published_fixed_wing_residual_on_standoff_by_imitation():
     # by imitation, checked against its comparison files and its config: held out, a win over
     # the 40 s chase and with the stop-and-go prey, ahead in five, behind under the dropouts
     # inside the interval; on the 200 fresh seeds ahead or a win in every setting.
-    from pathlib import Path
-
-    import yaml
-
-    from train.verdict import markdown as table
-
-    root = Path(__file__).resolve().parents[1]
     name = "FixedWingChase-v0-residual-standoff-dagger"
-    result = json.loads((root / f"docs/results/learned_vs_classical_{name}.json").read_text())
-    words = {r["setting"]: r for r in verdict(result)}
+    words = {r["setting"]: r for r in _published(f"learned_vs_classical_{name}")[1]}
     assert sorted(k for k, r in words.items() if r["verdict"] == "win") == ["lost_time_inf", "stop_and_go"]
     assert sorted(k for k, r in words.items() if r["verdict"] == "ahead") == [
         "combined", "default", "delay", "fov_gated", "noise"]
@@ -189,19 +185,10 @@ def test_the_published_fixed_wing_residual_on_standoff_by_imitation():
     assert dropout["verdict"] == "behind" and low < 0 < high
     for where, r in words.items():  # closer than the controller it is set against, everywhere
         assert r["agent_norm_distance"] < r["best_norm_distance"], where
-    fresh = json.loads((root / f"docs/results/fresh_seeds_{name}.json").read_text())
-    assert fresh["seed"] == 1050 and fresh["episodes"] == 200
-    rows = verdict(fresh)
+    rows = _fresh_seed_rows(name)
     seen = {r["setting"]: r["verdict"] for r in rows}
     assert sorted(k for k, w in seen.items() if w == "win") == ["default", "delay", "noise", "stop_and_go"]
     assert sorted(k for k, w in seen.items() if w == "ahead") == ["combined", "dropout", "fov_gated",
                                                                   "lost_time_inf"]
     assert all(r["agent_norm_distance"] < r["best_norm_distance"] for r in rows)
-    text = table(rows)
-    assert (root / f"docs/results/verdict_fresh_seeds_{name}.md").read_text() == text
-    assert text in (root / "docs/training.md").read_text()
-    cfg = yaml.safe_load((root / f"train/pretrained/{name}/config.yml").read_text())
-    assert cfg["hyperparams"]["residual"]["base"] == "standoff"
-    # Trained on the env's default reward: no entry of its mix sets reward weights.
-    assert "reward_weights" not in cfg["env_kwargs"]
-    assert not any("reward_weights" in entry for entry in cfg["hyperparams"]["env_mix"])
+    _assert_residual_on_the_default_reward(name, "standoff")
