@@ -14,6 +14,9 @@ For each airframe, after warm-up, best of ``--repeats``:
 * one sub-env reset, in batches of 54 (the fixed wing's autoresets per step at N = 4096 with
   random actions), and the same resets inside the step kernel (54 sub-envs marked for the
   vector env's next-step autoreset each step, scattered, against none marked);
+* a reset and its parts (the route's parameters and first prey samples, the pre-roll sensing
+  rows) as compiled loops, and the vector step on one thread with random actions against one
+  with ``lost_time=inf`` (few resets), the fastest 40-step window of 30, interleaved;
 * the parts of the step kernel as separate compiled loops over all sub-envs: a sensing row
   (four Box-Muller normals; drawn as the step kernel does, a block of rows at a time, and
   given per row), the observation, the chaser, FOV and reward arithmetic.
@@ -35,6 +38,7 @@ import uav_chase_env  # noqa: F401  (registers the ids)
 from baselines.cli import ArgumentParser, positive_int
 from uav_chase_env.core import rng
 from uav_chase_env.core.numba_kernels import ops
+from uav_chase_env.core.numba_kernels import routes as compiled_routes
 from uav_chase_env.core.numba_kernels import sensing as compiled_sensing
 from uav_chase_env.core.numba_kernels import sim as compiled_sim
 
@@ -151,6 +155,70 @@ def _dynamics(cpos, cvel, a, rec, heights, out):
         out[i] = o.vel[0] + o.reward
 
 
+@numba.njit
+def _reset_parts(which, reps, stride, ep_len, h, rec, lay, tables, R, sopt, plan, low, high, scratch, arrays):
+    S = compiled_sim.Arrays(*compiled_sim.borrowed(arrays))
+    p, g = rec[0], lay[0]
+    prey_scratch, noise_scratch, pre = scratch[0][0], scratch[1][0], scratch[2][0]
+    acc = 0
+    for r in range(reps):
+        for i in range(0, S.istate.shape[0], stride):
+            k = compiled_sim.episode_key(np.uint64(i), np.uint64(r + 1))
+            if which == 0:
+                compiled_sim._reset_one(i, k, ep_len, -1, S, p, g, h, tables, R, sopt, plan, low, high,
+                                        prey_scratch, pre, noise_scratch)
+            elif which == 1 or which == 2:
+                compiled_routes.params_one(g.code, k, i, R, sopt, g.n_route, p.dt)
+            if which == 2:
+                compiled_sim._fill_prey_one(i, k, 0, g.first_fill, S, tables, R, sopt, g, p.dt, prey_scratch)
+            elif which == 3:
+                acc += compiled_sensing.draw_rows_one(k, 0, p.H, -1, pre, 0, noise_scratch, plan)
+    return acc
+
+
+def reset_parts(env_id: str, n: int, repeats: int, stride: int = 64) -> dict[str, float]:
+    """Seconds per reset of a sub-env (every ``stride``-th of ``n``, as a compiled loop), and of
+    its parts: the route's parameters, those and the first prey samples, the pre-roll sensing
+    rows."""
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba")
+    env.reset(seed=0)
+    st, m = env.unwrapped.state, env.unwrapped.model
+    cm = compiled_sim.compiled(m, st)
+    args = (m.K, st.head, cm.rec, cm.lay, compiled_sim.cm_tables(st), cm.route(st), cm.sopt, cm.plan,
+            m.obs_low64, m.obs_high64, cm.scratch, compiled_sim.state_arrays(st))
+    names = ("whole reset", "route parameters", "route parameters + first prey samples",
+             "pre-roll sensing rows")
+    out = {}
+    for which, name in enumerate(names):
+        _reset_parts(which, 1, stride, *args)
+        sec = best_per_call(lambda w=which: _reset_parts(w, 20, stride, *args), repeats, 1)
+        out[name] = sec / (20 * (-(-n // stride)))
+    return out
+
+
+def resets_share(env_id: str, n: int, windows: int = 30, steps: int = 40) -> tuple[float, float]:
+    """Seconds per env-step of the vector env on one thread with random actions, with the 3 s
+    loss rule and with ``lost_time=inf`` (few resets): the fastest of ``windows`` runs of
+    ``steps`` steps, the two interleaved."""
+    envs = [gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba",
+                         threads=1, **kw) for kw in ({}, {"lost_time": float("inf")})]
+    acts = []
+    for env in envs:
+        env.reset(seed=0)
+        env.action_space.seed(0)
+        acts.append([env.action_space.sample() for _ in range(64)])
+        for a in acts[-1]:
+            env.step(a)
+    best = [float("inf")] * 2
+    for w in range(windows):
+        for j, env in enumerate(envs):
+            t0 = time.perf_counter()
+            for k in range(steps):
+                env.step(acts[j][(w * steps + k) % 64])
+            best[j] = min(best[j], (time.perf_counter() - t0) / (steps * n))
+    return best[0], best[1]
+
+
 def parts(n: int, repeats: int) -> dict[str, float]:
     """Seconds per sub-env (per row for the sensing) of the step's parts (hover), each as its
     own compiled loop."""
@@ -196,6 +264,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{airframe:10s} reset: {reset_cost(env_id, n, reps) * 1e6:.2f} us per sub-env "
               f"(batches of 54), "
               f"{reset_in_step_cost(env_id, n, reps) * 1e6:.2f} us inside the step (54 a step, 1 thread)")
+        for name, sec in reset_parts(env_id, n, reps).items():
+            print(f"{airframe:10s} reset, compiled loop: {name}: {sec * 1e6:.2f} us")
+        with_resets, few = resets_share(env_id, n)
+        print(f"{airframe:10s} vector step, 1 thread, fastest 40-step window of 30: {with_resets * 1e9:.0f} "
+              f"ns/env-step with random actions, {few * 1e9:.0f} with lost_time=inf")
     for name, sec in parts(n, reps).items():
         unit = "row" if name.startswith("sensing") else "sub-env"
         print(f"hover      part of the step kernel, serial: {name}: {sec * 1e9:.0f} ns per {unit}")

@@ -192,3 +192,23 @@ def test_the_published_fixed_wing_residual_on_standoff_by_imitation():
                                                                   "lost_time_inf"]
     assert all(r["agent_norm_distance"] < r["best_norm_distance"] for r in rows)
     _assert_residual_on_the_default_reward(name, "standoff")
+
+
+def test_the_hover_agents_on_fresh_seeds():
+    # docs/training.md's test of both hover agents on seeds 1050-1249: the PPO agent wins where
+    # Kalman loses the prey (dropouts, combined) with fewer losses, is even where both keep it
+    # throughout and behind only with the stop-and-go prey, on d/r; the residual on Kalman is
+    # behind nowhere and closer everywhere, ahead (not a win) in those two settings.
+    ppo = {r["setting"]: r for r in _fresh_seed_rows("HoverChase-v0")}
+    for where in ("dropout", "combined"):
+        r = ppo[where]
+        assert r["verdict"] == "win" and r["difference_ci95"][0] > 0, where
+        assert r["agent_loss"] < r["best_loss"], where
+    assert sorted(k for k, r in ppo.items() if r["verdict"] == "even") == [
+        "default", "delay", "fov_gated", "lost_time_inf", "noise"]
+    sg = ppo["stop_and_go"]
+    assert sg["verdict"] == "behind" and sg["agent_norm_distance"] > sg["best_norm_distance"]
+    residual = _fresh_seed_rows("HoverChase-v0-residual-kalman")
+    assert {r["setting"]: r["verdict"] for r in residual if r["verdict"] != "even"} == {
+        "dropout": "ahead", "combined": "ahead"}
+    assert all(r["best"] == "kalman" and r["agent_norm_distance"] < r["best_norm_distance"] for r in residual)
