@@ -183,12 +183,12 @@ def test_no_learned_agent_rescues_the_line_of_sight_among_the_buildings():
 def test_the_nadir_agents_keep_their_ranks():
     hover = _study("HoverChase-v0")
     m = {p: cameras_table.lookup(hover, "nadir", False, p) for p in _all_policies(hover, "nadir", False)}
-    residual = "learned:HoverChase-v0-residual-kalman"
-    assert _cell(hover, "nadir", False)["learned"] == ["learned:HoverChase-v0", residual]
+    residuals = ["learned:HoverChase-v0-residual-kalman", "learned:HoverChase-v0-residual-kalman-fov-cost"]
+    assert _cell(hover, "nadir", False)["learned"] == ["learned:HoverChase-v0", *residuals]
     best = min(v["mean_norm_distance"] for v in m.values())
     assert m["learned:HoverChase-v0"]["mean_norm_distance"] == best
-    # The residual agent tracks closer than its base controller.
-    assert m[residual]["mean_norm_distance"] < m["kalman"]["mean_norm_distance"]
+    for residual in residuals:  # the residual agents track closer than their base controller
+        assert m[residual]["mean_norm_distance"] < m["kalman"]["mean_norm_distance"]
 
 
 def test_the_script_writes_both_files(tmp_path, monkeypatch):

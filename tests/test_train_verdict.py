@@ -134,7 +134,8 @@ def _assert_residual_on_the_default_reward(name: str, base: str) -> None:
 
 @pytest.mark.parametrize("name", ["HoverChase-v0", "FixedWingChase-v0", "HoverChase-v0-residual-kalman",
                                   "FixedWingChase-v0-residual-standoff", "FixedWingChase-v0-residual-orbit",
-                                  "FixedWingChase-v0-residual-standoff-dagger"])
+                                  "FixedWingChase-v0-residual-standoff-dagger",
+                                  "HoverChase-v0-residual-kalman-fov-cost"])
 def test_the_published_verdicts_are_those_of_their_comparison_files(name):
     _, rows = _published(f"learned_vs_classical_{name}")
     assert all(r["paired"] for r in rows)  # written with the per-episode fractions
@@ -212,3 +213,29 @@ def test_the_hover_agents_on_fresh_seeds():
     assert {r["setting"]: r["verdict"] for r in residual if r["verdict"] != "even"} == {
         "dropout": "ahead", "combined": "ahead"}
     assert all(r["best"] == "kalman" and r["agent_norm_distance"] < r["best_norm_distance"] for r in residual)
+
+
+def test_the_hover_residual_with_the_fov_cost_beats_kalman_wherever_kalman_loses_the_prey():
+    # docs/training.md's and docs/results.md's claims about the residual on Kalman trained with
+    # the fov_cost weight at 1.0: behind Kalman in no setting held out; on the 200 fresh seeds
+    # a win under the dropouts and in combined (fewer losses), even in the other six; closer
+    # in d/r and in metres everywhere, not by flying higher, and a higher return under the
+    # env's default reward than Kalman's.
+    name = "HoverChase-v0-residual-kalman-fov-cost"
+    held, held_rows = _published(f"learned_vs_classical_{name}")
+    assert not [r for r in held_rows if r["verdict"] in ("behind", "loss")]
+    fresh_rows = _fresh_seed_rows(name)
+    words = {r["setting"]: r["verdict"] for r in fresh_rows}
+    assert {k: w for k, w in words.items() if w != "even"} == {"dropout": "win", "combined": "win"}
+    assert all(r["agent_loss"] < r["best_loss"] for r in fresh_rows if r["verdict"] == "win")
+    fresh = _published(f"fresh_seeds_{name}")[0]
+    for result in (held, fresh):
+        for where, setting in result["settings"].items():
+            agent, kalman = setting["policies"][f"learned:{name}"], setting["policies"]["kalman"]
+            assert agent["mean_norm_distance"] < kalman["mean_norm_distance"], where
+            assert agent["mean_planar_distance"] < kalman["mean_planar_distance"], where
+            assert agent["mean_altitude"] <= kalman["mean_altitude"] + 0.1, where
+            assert agent["mean_return"] > kalman["mean_return"], where
+    cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
+    assert cfg["hyperparams"]["residual"] == {"base": "kalman", "scale": 0.4}
+    assert cfg["env_kwargs"]["reward_weights"] == {"fov_cost": 1.0}  # the deviation the docs state
