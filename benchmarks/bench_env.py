@@ -3,7 +3,8 @@
 Usage::
 
     python benchmarks/bench_env.py [--quick] [--json out.json] [--sizes 1,64,1024]
-                                   [--backends numpy,numba,numba-threads]
+                                   [--backends numpy,numba,numba-threads] [--repeats 3]
+                                   [--vector-windows 5]
 
 Timed, after warm-up, with actions pre-sampled from each env's action space (seeded):
 
@@ -22,10 +23,14 @@ Timed, after warm-up, with actions pre-sampled from each env's action space (see
 Each measurement is the best of a few repeats (the machine is shared; the best is the least
 disturbed), and the repeats are interleaved: round after round, every configuration of a table
 section (the single envs; the vector envs at one N) runs once in turn, so that CartPole and ours
-see the same stretches of time. The ratio is (our time per env-step) / (CartPole's time per
-env-step) at the same setting: the targets are ratio <= 4. The script also reports the state
-memory per sub-env (``ChaseState.nbytes() / N``) and the resident-memory growth of building,
-resetting and stepping a vector env, per sub-env.
+see the same stretches of time. A vector env's repeat of 100 steps or more is timed as
+``--vector-windows`` (default 5) shorter windows, interleaved the same way, so that a
+disturbance spoils one short window rather than a whole repeat. The ratio is (our time per
+env-step) / (CartPole's time per env-step) at the same setting (the targets, in
+``docs/performance.md``: at most 3x for the single env through ``gym.make`` and for the vector
+env at N = 4096). The script also reports the state memory per sub-env
+(``ChaseState.nbytes() / N``) and the resident-memory growth of building, resetting and
+stepping a vector env, per sub-env.
 """
 
 from __future__ import annotations
@@ -51,6 +56,8 @@ from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS
 
 IDS = {"hover": "uav_chase_env/HoverChase-v0", "fixed_wing": "uav_chase_env/FixedWingChase-v0"}
 FULL_SIZES = (1, 64, 1024, 4096, 8192)
+#: Timed windows per repeat of a vector env (when a repeat has at least 100 steps).
+VECTOR_WINDOWS = 5
 QUICK_SIZES = (1, 64)
 
 
@@ -253,8 +260,8 @@ def cold_compile_seconds() -> dict[str, float]:
     return out
 
 
-def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int,
-                  backends: tuple[str, ...] = ("numpy",)) -> dict[str, Any]:
+def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int, backends: tuple[str, ...] = ("numpy",),
+                  vector_windows: int = VECTOR_WINDOWS) -> dict[str, Any]:
     """Time every configuration; returns a JSON-friendly dict of rows."""
     n_single = 600 if quick else 20_000
     warm_single = 100 if quick else 2_000
@@ -311,12 +318,17 @@ def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int,
                 envs[_label(f"{airframe} vector", backend)] = (gym.make_vec(
                     env_id, num_envs=n, vectorization_mode="vector_entry_point",
                     **backend_kwargs(backend)), backend)
-        runs = {label: prepare_vector(env, _cycle(_vector_actions(env.action_space, 64, 0), n_steps), warm)
+        # Each repeat's steps are timed as `vector_windows` shorter windows, interleaved like the
+        # repeats: a disturbance of the shared machine then spoils one short window of one run
+        # instead of a whole repeat, for CartPole and ours alike.
+        windows = vector_windows if n_steps >= 100 else 1
+        n_window = n_steps // windows
+        runs = {label: prepare_vector(env, _cycle(_vector_actions(env.action_space, 64, 0), n_window), warm)
                 for label, (env, _) in envs.items()}
-        best = time_interleaved(runs, repeats)
-        t_cp = best["CartPoleVectorEnv"] / n_steps
+        best = time_interleaved(runs, repeats * windows)
+        t_cp = best["CartPoleVectorEnv"] / n_window
         for label, (env, backend) in envs.items():
-            t = best[label] / n_steps
+            t = best[label] / n_window
             add(label, "vector", n, t, None if backend is None else t_cp, None, backend)
             env.close()
         del envs, runs
@@ -331,7 +343,8 @@ def run_benchmark(quick: bool, sizes: tuple[int, ...], repeats: int,
             mem = memory_per_subenv(env_id, mem_n, 20 if quick else 200, backend)
             if mem is not None:
                 memory.append(dict(mem, airframe=airframe, backend=backend))
-    return {"machine": machine_info(), "quick": quick, "repeats": repeats, "backends": list(backends),
+    return {"machine": machine_info(), "quick": quick, "repeats": repeats, "vector_windows": vector_windows,
+            "backends": list(backends),
             "rows": rows, "memory": memory}
 
 
@@ -352,7 +365,8 @@ def format_table(result: dict[str, Any]) -> str:
         compile_line,
         f"machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, NumPy {m['numpy']}, "
         f"Gymnasium {m['gymnasium']}; BLAS: {blas}; OPENBLAS_CORETYPE={m['OPENBLAS_CORETYPE']}",
-        f"mode: {'quick' if result['quick'] else 'full'}, best of {result['repeats']} repeats",
+        f"mode: {'quick' if result['quick'] else 'full'}, best of {result['repeats']} repeats; a vector "
+        f"env's repeat of 100 steps or more is timed as {result.get('vector_windows', 1)} windows",
         "episode: mean episode length [steps] while timing (single envs; each end costs a reset)",
         "",
         f"{'configuration':<32} {'N':>6} {'env-steps/s':>14} {'us/env-step':>12} {'ours/CartPole':>14}"
@@ -404,6 +418,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", type=_parse_sizes, default=None,
                         help="comma-separated vector sizes (default 1,64,1024,4096,8192; quick 1,64)")
     parser.add_argument("--repeats", type=int, default=None, help="repeats per measurement (best kept)")
+    parser.add_argument("--vector-windows", type=int, default=VECTOR_WINDOWS,
+                        help="timed windows per repeat of a vector env of 100+ steps "
+                             f"(default {VECTOR_WINDOWS}; 1: each repeat timed whole)")
     parser.add_argument("--backends", type=_parse_backends, default=None,
                         help=f"comma-separated subset of {','.join(BACKEND_SPECS)} (default "
                              "default,numpy; default is what users get)")
@@ -419,11 +436,14 @@ def main(argv: list[str] | None = None) -> int:
     repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
     if repeats < 1:
         parser.error("--repeats must be >= 1")
+    if not 1 <= args.vector_windows <= 100:
+        parser.error("--vector-windows must be between 1 and 100")
     if args.json:
         parent = os.path.dirname(os.path.abspath(args.json))
         if not os.path.isdir(parent):
             parser.error(f"--json: directory {parent!r} does not exist")
-    result = run_benchmark(args.quick, sizes, repeats, args.backends or default_backends())
+    result = run_benchmark(args.quick, sizes, repeats, args.backends or default_backends(),
+                           args.vector_windows)
     if args.compile_time if args.compile_time is not None else not args.quick:
         result["compile"] = cold_compile_seconds()
     print(format_table(result))

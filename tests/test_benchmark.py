@@ -53,10 +53,12 @@ def test_quick_run_prints_table_and_writes_json(quick):
     assert ("hover gym.make [numpy]", 1) in names
     assert {m["backend"] for m in data["memory"]} == {"default", "numpy"}
     assert "compile" not in data  # --quick skips the cold compile unless asked
+    assert data["vector_windows"] >= 1 and "timed as" in text
 
 
 @pytest.mark.parametrize("args, flag", [(("--sizes", "0,abc"), "--sizes"),
-                                        (("--backends", "numpy,cuda"), "--backends")])
+                                        (("--backends", "numpy,cuda"), "--backends"),
+                                        (("--vector-windows", "0"), "--vector-windows")])
 def test_bad_arguments_exit_nonzero_with_one_line(args, flag):
     proc = _run(*args)
     assert proc.returncode == 2
