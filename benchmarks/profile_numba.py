@@ -45,6 +45,18 @@ from uav_chase_env.core.numba_kernels import sim as compiled_sim
 IDS = {"hover": "uav_chase_env/HoverChase-v0", "fixed_wing": "uav_chase_env/FixedWingChase-v0"}
 
 
+def _random_action_env(env_id: str, n: int, threads: int, **kwargs) -> tuple[gym.vector.VectorEnv, list]:
+    """A compiled vector env after reset and 64 warm-up steps, and those 64 seeded actions."""
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba",
+                       threads=threads, **kwargs)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(64)]
+    for a in actions:
+        env.step(a)
+    return env, actions
+
+
 def vector_step_split(env_id: str, n: int, threads: int, repeats: int) -> tuple[float, float]:
     """Seconds per batched step: total, and inside the compiled kernels."""
     inside = [0.0]
@@ -60,13 +72,7 @@ def vector_step_split(env_id: str, n: int, threads: int, repeats: int) -> tuple[
             return out
         return call
 
-    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba",
-                       threads=threads)
-    env.reset(seed=0)
-    env.action_space.seed(0)
-    actions = [env.action_space.sample() for _ in range(64)]
-    for a in actions:
-        env.step(a)
+    env, actions = _random_action_env(env_id, n, threads)
     compiled_sim.first_use = timed_pick
     try:
         best = (float("inf"), 0.0)
@@ -164,15 +170,16 @@ def _reset_parts(which, reps, stride, ep_len, h, rec, lay, tables, R, sopt, plan
     for r in range(reps):
         for i in range(0, S.istate.shape[0], stride):
             k = compiled_sim.episode_key(np.uint64(i), np.uint64(r + 1))
-            if which == 0:
+            if which == 0:  # the whole reset
                 compiled_sim._reset_one(i, k, ep_len, -1, S, p, g, h, tables, R, sopt, plan, low, high,
                                         prey_scratch, pre, noise_scratch)
-            elif which == 1 or which == 2:
-                compiled_routes.params_one(g.code, k, i, R, sopt, g.n_route, p.dt)
-            if which == 2:
-                compiled_sim._fill_prey_one(i, k, 0, g.first_fill, S, tables, R, sopt, g, p.dt, prey_scratch)
-            elif which == 3:
+            elif which == 3:  # the pre-roll sensing rows
                 acc += compiled_sensing.draw_rows_one(k, 0, p.H, -1, pre, 0, noise_scratch, plan)
+            else:  # the route's parameters, and with which == 2 its first prey samples
+                compiled_routes.params_one(g.code, k, i, R, sopt, g.n_route, p.dt)
+                if which == 2:
+                    compiled_sim._fill_prey_one(i, k, 0, g.first_fill, S, tables, R, sopt, g, p.dt,
+                                                prey_scratch)
     return acc
 
 
@@ -200,21 +207,13 @@ def resets_share(env_id: str, n: int, windows: int = 30, steps: int = 40) -> tup
     """Seconds per env-step of the vector env on one thread with random actions, with the 3 s
     loss rule and with ``lost_time=inf`` (few resets): the fastest of ``windows`` runs of
     ``steps`` steps, the two interleaved."""
-    envs = [gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba",
-                         threads=1, **kw) for kw in ({}, {"lost_time": float("inf")})]
-    acts = []
-    for env in envs:
-        env.reset(seed=0)
-        env.action_space.seed(0)
-        acts.append([env.action_space.sample() for _ in range(64)])
-        for a in acts[-1]:
-            env.step(a)
+    runs = [_random_action_env(env_id, n, 1, **kw) for kw in ({}, {"lost_time": float("inf")})]
     best = [float("inf")] * 2
     for w in range(windows):
-        for j, env in enumerate(envs):
+        for j, (env, actions) in enumerate(runs):
             t0 = time.perf_counter()
             for k in range(steps):
-                env.step(acts[j][(w * steps + k) % 64])
+                env.step(actions[(w * steps + k) % 64])
             best[j] = min(best[j], (time.perf_counter() - t0) / (steps * n))
     return best[0], best[1]
 

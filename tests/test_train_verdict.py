@@ -52,27 +52,36 @@ def test_cli_writes_markdown_and_refuses_bad_files(tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("error: ") and "learned:b" in err[0]
 
 
-def test_the_published_hover_residual_is_behind_kalman_nowhere():
-    # The claims of docs/results.md and docs/training.md about the residual agent on Kalman,
-    # checked against its comparison file.
-    import json
-    from pathlib import Path
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
 
-    from train.verdict import verdict as verdict_rows
 
-    name = "HoverChase-v0-residual-kalman"
-    path = Path(__file__).resolve().parents[1] / f"docs/results/learned_vs_classical_{name}.json"
-    result = json.loads(path.read_text())
-    rows = verdict_rows(result)
-    assert len(rows) == 8 and not [r for r in rows if r["verdict"] in ("behind", "loss")]
+def _published(stem: str) -> tuple[dict, list[dict]]:
+    """A published comparison ``docs/results/<stem>.json`` and its verdict rows."""
+    result = json.loads((DOCS / f"results/{stem}.json").read_text())
+    return result, verdict(result)
+
+
+def _assert_closer_than_kalman_at_its_altitude(result: dict, name: str) -> None:
+    """In every setting of ``result`` agent ``name`` is closer than Kalman in d/r and in metres,
+    not by flying higher, with a higher return under the env's default reward."""
     for where, setting in result["settings"].items():
         agent, kalman = setting["policies"][f"learned:{name}"], setting["policies"]["kalman"]
         assert agent["mean_norm_distance"] < kalman["mean_norm_distance"], where
         assert agent["mean_planar_distance"] < kalman["mean_planar_distance"], where  # closer in metres
         assert agent["mean_altitude"] <= kalman["mean_altitude"] + 0.1, where  # not by flying higher
         assert agent["mean_return"] > kalman["mean_return"], where  # under the env's default reward
+
+
+def test_the_published_hover_residual_is_behind_kalman_nowhere():
+    # The claims of docs/results.md and docs/training.md about the residual agent on Kalman,
+    # checked against its comparison file.
+    name = "HoverChase-v0-residual-kalman"
+    result, rows = _published(f"learned_vs_classical_{name}")
+    assert len(rows) == 8 and not [r for r in rows if r["verdict"] in ("behind", "loss")]
+    _assert_closer_than_kalman_at_its_altitude(result, name)
     sg = result["settings"]["stop_and_go"]["policies"]
-    readme = (path.parents[2] / "README.md").read_text()
+    readme = (ROOT / "README.md").read_text()
     ours, theirs = sg[f"learned:{name}"]["mean_norm_distance"], sg["kalman"]["mean_norm_distance"]
     assert f"{ours:.3f} against {theirs:.3f} with the stop-and-go prey" in readme.replace("\n", " ")
 
@@ -100,16 +109,6 @@ def test_paired_margin_from_the_per_episode_fractions():
     assert "(unpaired)" in markdown_table([unpaired]) and "(unpaired)" not in markdown_table([row])
     with pytest.raises(ValueError, match="not the same seeds"):
         verdict(_result(pol(ours), orbit=pol(base[:5])))
-
-
-ROOT = Path(__file__).resolve().parents[1]
-DOCS = ROOT / "docs"
-
-
-def _published(stem: str) -> tuple[dict, list[dict]]:
-    """A published comparison ``docs/results/<stem>.json`` and its verdict rows."""
-    result = json.loads((DOCS / f"results/{stem}.json").read_text())
-    return result, verdict(result)
 
 
 def _fresh_seed_rows(name: str) -> list[dict]:
@@ -228,14 +227,8 @@ def test_the_hover_residual_with_the_fov_cost_beats_kalman_wherever_kalman_loses
     words = {r["setting"]: r["verdict"] for r in fresh_rows}
     assert {k: w for k, w in words.items() if w != "even"} == {"dropout": "win", "combined": "win"}
     assert all(r["agent_loss"] < r["best_loss"] for r in fresh_rows if r["verdict"] == "win")
-    fresh = _published(f"fresh_seeds_{name}")[0]
-    for result in (held, fresh):
-        for where, setting in result["settings"].items():
-            agent, kalman = setting["policies"][f"learned:{name}"], setting["policies"]["kalman"]
-            assert agent["mean_norm_distance"] < kalman["mean_norm_distance"], where
-            assert agent["mean_planar_distance"] < kalman["mean_planar_distance"], where
-            assert agent["mean_altitude"] <= kalman["mean_altitude"] + 0.1, where
-            assert agent["mean_return"] > kalman["mean_return"], where
+    for result in (held, _published(f"fresh_seeds_{name}")[0]):
+        _assert_closer_than_kalman_at_its_altitude(result, name)
     cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
     assert cfg["hyperparams"]["residual"] == {"base": "kalman", "scale": 0.4}
     assert cfg["env_kwargs"]["reward_weights"] == {"fov_cost": 1.0}  # the deviation the docs state
