@@ -7,7 +7,7 @@ import yaml
 
 from train import rundir
 from train.compare import BOUND_ROW, SETTINGS, compare, gap_closed, markdown
-from train.export import export_run
+from train.export import checkpoint_steps, export_run
 from train.export import main as export_main
 from train.train import main as train_main
 
@@ -18,7 +18,7 @@ def tiny_run(tmp_path_factory):
     argv = ["--algo", "ppo", "--env", "HoverChase-v0", "--timesteps", "128", "--n-envs", "2",
             "--out", str(run), "--params", "n_steps=32", "batch_size=32", "n_epochs=1", "env_mix=null",
             "policy_kwargs={net_arch: [8]}", "--env-kwargs", "episode_seconds=1.0", "--eval-freq", "64",
-            "--checkpoint-freq", "0", "--eval-episodes", "1", "--no-progress-bar"]
+            "--checkpoint-freq", "64", "--eval-episodes", "1", "--no-progress-bar"]
     assert train_main(argv) == 0
     return run
 
@@ -33,6 +33,35 @@ def test_export_writes_only_the_agent_files(tiny_run, tmp_path, best):
     from train.agent import load_run
 
     load_run(out)
+
+
+def test_export_a_checkpoint_scores_like_the_model_it_copies(tiny_run, tmp_path, capsys):
+    import filecmp
+
+    steps = checkpoint_steps(tiny_run)
+    assert steps and (tiny_run / rundir.CHECKPOINTS / f"model_{steps[0]}_steps.zip").is_file()
+    out = tmp_path / "ck"
+    assert export_main([str(tiny_run), str(out), "--checkpoint", str(steps[0])]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted([rundir.CONFIG, rundir.MODEL, rundir.VECNORM])
+    ck = tiny_run / rundir.CHECKPOINTS
+    assert filecmp.cmp(out / rundir.MODEL, ck / f"model_{steps[0]}_steps.zip", shallow=False)
+    assert filecmp.cmp(out / rundir.VECNORM, ck / f"model_vecnormalize_{steps[0]}_steps.pkl", shallow=False)
+    cfg = yaml.safe_load((out / rundir.CONFIG).read_text())
+    assert cfg["checkpoint_timesteps"] == cfg["timesteps_done"] == steps[0]
+    assert cfg["export_command"].endswith(f"--checkpoint {steps[0]}")
+    from train.agent import load_run
+
+    load_run(out)
+    capsys.readouterr()
+    bad = tmp_path / "bad"
+    assert export_main([str(tiny_run), str(bad), "--checkpoint", "7"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"no checkpoint at 7 steps (it has: {steps[0]}" in err[0]
+    assert not bad.exists()
+    with pytest.raises(SystemExit):  # argparse: not both
+        export_main([str(tiny_run), str(bad), "--best", "--checkpoint", str(steps[0])])
+    with pytest.raises(ValueError, match="not both"):
+        export_run(tiny_run, bad, best=True, checkpoint=steps[0])
 
 
 def test_export_bad_run(tmp_path, capsys):

@@ -78,7 +78,7 @@ def test_a_residual_imitation_fits_the_correction_and_loads_as_a_residual(tmp_pa
     run = tmp_path / "imit"
     assert main(_argv(run, "residual={base: orbit, scale: 0.5, observe_base: true}")) == 0
     pol = load_run(run)
-    assert isinstance(pol, ResidualPolicy) and pol.observe_base and pol.scale == 0.5
+    assert isinstance(pol, ResidualPolicy) and pol.observe_base and np.all(pol.scale == 0.5)
     env = make_eval_env(ENV, 2, {"episode_seconds": 4.0})
     act, _ = pol.predict(env.reset(seed=3)[0], episode_start=np.ones(2, dtype=bool))
     assert act.shape == (2, 3)
@@ -95,4 +95,16 @@ def test_a_residual_flyer_with_a_zero_network_flies_its_controller_and_labels_th
     eps, _ = run_episodes(fly, env, [5, 6])
     assert [e.in_fov.tolist() for e in eps] == [e.in_fov.tolist() for e in ref]
     assert all(np.all(np.abs(lab) <= 1) for lab in fly.labels) and len(fly.labels) == 20
+    env.close()
+
+
+def test_a_flyer_labels_zero_where_its_per_entry_scale_is_zero():
+    from baselines.registry import make_policy
+
+    env = make_eval_env(ENV, 2, {"backend": "numpy", "episode_seconds": 2.0})
+    fly = _Flyer(OraclePlanner(env), lambda x: np.zeros((x.shape[0], 3)), 0.0, np.random.default_rng(0),
+                 base=make_policy("orbit", env), scale=[0.5, 0.5, 0.0])
+    run_episodes(fly, env, [5, 6])
+    labels = np.concatenate(fly.labels)
+    assert np.all(labels[:, 2] == 0) and np.all(np.isfinite(labels)) and np.any(labels[:, :2] != 0)
     env.close()

@@ -35,7 +35,14 @@ def test_parse_residual_checks_every_entry():
                                                              "observe_base": False}
     assert parse_residual({"base": "orbit", "scale": 1, "observe_base": True})["observe_base"] is True
     assert parse_residual({"base": "kalman:accel_noise=2", "scale": 0.5})["base"] == "kalman:accel_noise=2"
+    assert parse_residual({"base": "kalman", "scale": [0.4, 0.4, 0]})["scale"] == [0.4, 0.4, 0.0]
     for bad, word in (({"base": "nope", "scale": 0.3}, "base"), ({"base": "runs/x", "scale": 0.3}, "base"),
+                      ({"base": "orbit", "scale": [0, 0, 0]}, "scale"),
+                      ({"base": "orbit", "scale": []}, "scale"),
+                      ({"base": "orbit", "scale": [0.3, -0.1, 0]}, "scale"),
+                      ({"base": "orbit", "scale": [0.3, 3, 0]}, "scale"),
+                      ({"base": "orbit", "scale": [0.3, float("nan"), 0]}, "scale"),
+                      ({"base": "orbit", "scale": [0.3, True, 0]}, "scale"),
                       ({"base": "orbit", "scale": 0}, "scale"), ({"base": "orbit", "scale": 3}, "scale"),
                       ({"base": "orbit", "scale": True}, "scale"), ({"base": "orbit"}, "scale"),
                       ({"base": "orbit", "scale": 0.3, "x": 1}, "unknown"), ("orbit", "mapping"),
@@ -60,13 +67,32 @@ def test_zero_residual_flies_the_controller_and_a_full_one_moves_it():
     assert np.allclose(compose(np.full((1, 3), 0.8), np.ones((1, 3)), 0.5), 1.0)  # clipped
 
 
+def test_a_per_entry_scale_leaves_the_zero_entries_to_the_controller():
+    venv = ResidualVecEnv(make_vec_env(ENV, 2, seed=0, env_kwargs=KW), "standoff", [0.5, 0.25, 0.0])
+    ref = make_policy("standoff", make_vec_env(ENV, 2, seed=0, env_kwargs=KW).venv)
+    obs = venv.reset()
+    sent = []
+    inner_step = venv.venv.step_async
+    venv.venv.step_async = lambda a: (sent.append(a), inner_step(a))[1]
+    res = np.array([[1.0, -1.0, 1.0], [-0.5, 0.5, -1.0]], dtype=np.float32)
+    for k in range(5):
+        expected, _ = ref.predict(obs, episode_start=np.full(2, k == 0))
+        venv.step_async(res)
+        obs, _, _, _ = venv.step_wait()
+        want = np.clip(expected + np.array([0.5, 0.25, 0.0]) * res, -1, 1)
+        np.testing.assert_allclose(sent[-1], want, atol=1e-6)
+        np.testing.assert_allclose(sent[-1][:, 2], expected[:, 2], atol=1e-6)  # altitude: the controller's
+    with pytest.raises(ValueError, match="2 entries and the env's action has 3"):
+        ResidualVecEnv(make_vec_env(ENV, 2, seed=0, env_kwargs=KW), "standoff", [0.5, 0.5])
+
+
 def test_residual_run_trains_loads_evaluates_and_exports(tmp_path):
     run = tmp_path / "run"
     assert main(_argv(run, "{base: standoff, scale: 0.3}", mix="[{}, {delay: 1.0}]")) == 0
     cfg = yaml.safe_load((run / rundir.CONFIG).read_text())
     assert cfg["hyperparams"]["residual"] == {"base": "standoff", "scale": 0.3}
     pol = load_run(run)
-    assert isinstance(pol, ResidualPolicy) and pol.scale == 0.3
+    assert isinstance(pol, ResidualPolicy) and np.array_equal(pol.scale, [0.3, 0.3, 0.3])
     obs = make_vec_env(ENV, 3, seed=5, env_kwargs=KW).reset()
     res, _ = pol.learned.predict(obs)
     base, _ = make_policy("standoff", make_vec_env(ENV, 3, seed=5, env_kwargs=KW).venv).predict(obs)
@@ -80,11 +106,34 @@ def test_residual_run_trains_loads_evaluates_and_exports(tmp_path):
     assert np.isfinite(next(iter(out["policies"].values()))["in_view_fraction"])
 
 
+def test_a_per_entry_residual_run_trains_loads_and_keeps_its_altitude_entry(tmp_path):
+    run = tmp_path / "run"
+    assert main(_argv(run, "{base: standoff, scale: [0.3, 0.3, 0.0]}")) == 0
+    cfg = yaml.safe_load((run / rundir.CONFIG).read_text())
+    assert cfg["hyperparams"]["residual"] == {"base": "standoff", "scale": [0.3, 0.3, 0.0]}
+    pol = load_run(run)
+    obs = make_vec_env(ENV, 3, seed=5, env_kwargs=KW).reset()
+    res, _ = pol.learned.predict(obs)
+    base, _ = make_policy("standoff", make_vec_env(ENV, 3, seed=5, env_kwargs=KW).venv).predict(obs)
+    act, _ = pol.predict(obs, episode_start=np.ones(3, dtype=bool))
+    np.testing.assert_allclose(act, np.clip(base + np.array([0.3, 0.3, 0.0]) * res, -1, 1), atol=1e-6)
+    np.testing.assert_allclose(act[:, 2], base[:, 2], atol=1e-6)
+    assert "scale=[0.3, 0.3, 0.0]" in repr(pol)
+
+
 def test_bad_residual_exits_2_before_a_folder_exists(tmp_path, capsys):
     run = tmp_path / "run"
     assert main(_argv(run, "{base: nope, scale: 0.3}")) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: invalid residual base")
+    assert not run.exists()
+
+
+def test_a_per_entry_scale_of_the_wrong_length_exits_2_before_a_folder_exists(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(_argv(run, "{base: standoff, scale: [0.3, 0.3]}")) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "2 entries and the env's action has 3" in err[0]
     assert not run.exists()
 
 

@@ -134,7 +134,8 @@ def _assert_residual_on_the_default_reward(name: str, base: str) -> None:
 @pytest.mark.parametrize("name", ["HoverChase-v0", "FixedWingChase-v0", "HoverChase-v0-residual-kalman",
                                   "FixedWingChase-v0-residual-standoff", "FixedWingChase-v0-residual-orbit",
                                   "FixedWingChase-v0-residual-standoff-dagger",
-                                  "HoverChase-v0-residual-kalman-fov-cost"])
+                                  "HoverChase-v0-residual-kalman-fov-cost",
+                                  "HoverChase-v0-residual-kalman-planar"])
 def test_the_published_verdicts_are_those_of_their_comparison_files(name):
     _, rows = _published(f"learned_vs_classical_{name}")
     assert all(r["paired"] for r in rows)  # written with the per-episode fractions
@@ -232,3 +233,27 @@ def test_the_hover_residual_with_the_fov_cost_beats_kalman_wherever_kalman_loses
     cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
     assert cfg["hyperparams"]["residual"] == {"base": "kalman", "scale": 0.4}
     assert cfg["env_kwargs"]["reward_weights"] == {"fov_cost": 1.0}  # the deviation the docs state
+
+
+def test_the_planar_hover_residual_on_the_default_reward_is_behind_kalman_nowhere():
+    # docs/training.md's and docs/results.md's claims about the residual on Kalman that may move
+    # the planar waypoint only, trained on the env's default reward: behind Kalman in no
+    # setting, held out and on the 200 fresh seeds, with fewer losses under the dropouts and in
+    # combined on the fresh seeds; closer in d/r and in metres everywhere at Kalman's own
+    # altitude (the residual never moves the altitude set point), with a higher return.
+    name = "HoverChase-v0-residual-kalman-planar"
+    held, held_rows = _published(f"learned_vs_classical_{name}")
+    fresh, fresh_rows = _published(f"fresh_seeds_{name}")
+    _fresh_seed_rows(name)  # the published fresh-seed table is this file's
+    for rows in (held_rows, fresh_rows):
+        assert not [r for r in rows if r["verdict"] in ("behind", "loss")]
+        assert {r["setting"] for r in rows if r["verdict"] != "even"} == {"dropout", "combined"}
+    assert all(r["agent_loss"] < r["best_loss"] for r in fresh_rows if r["verdict"] != "even")
+    for result in (held, fresh):
+        _assert_closer_than_kalman_at_its_altitude(result, name)
+        for where, setting in result["settings"].items():  # Kalman's altitude, to a few cm
+            agent, kalman = setting["policies"][f"learned:{name}"], setting["policies"]["kalman"]
+            assert abs(agent["mean_altitude"] - kalman["mean_altitude"]) < 0.1, where
+    cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
+    assert cfg["hyperparams"]["residual"] == {"base": "kalman", "scale": [0.4, 0.4, 0.0]}
+    _assert_residual_on_the_default_reward(name, "kalman")

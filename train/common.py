@@ -103,6 +103,14 @@ def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> None:
     ChaseConfig.from_kwargs(airframe=airframe_of(env_id), **env_kwargs)
 
 
+def action_size(env_id: str, env_kwargs: dict[str, Any]) -> int:
+    """Entries of the action of ``env_id`` with ``env_kwargs`` (3, or 5 with the gimbal camera)."""
+    from uav_chase_env.config import ChaseConfig
+    from uav_chase_env.core.camera import ACTION_SIZES
+
+    return ACTION_SIZES[ChaseConfig.from_kwargs(airframe=airframe_of(env_id), **env_kwargs).camera]
+
+
 def training_seeds(seed: int, n_envs: int, block: int = 0) -> list[int]:
     """Seeds of the training sub-envs for resume block ``block`` (0 for a fresh run)."""
     start = seed + block * n_envs

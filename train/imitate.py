@@ -74,14 +74,14 @@ class _Flyer:
         p_oracle: probability per step and sub-env of flying the oracle's action.
         rng: the draws of that choice.
         base: the residual's controller (``None``: the network is the whole policy).
-        scale: the residual scale.
+        scale: the residual scale, a number or one per action entry.
         observe_base: whether the network sees the controller (``train.residual``).
     """
 
     def __init__(self, oracle, act, p_oracle: float, rng: np.random.Generator, base=None,
-                 scale: float = 1.0, observe_base: bool = False) -> None:
+                 scale: float | list[float] = 1.0, observe_base: bool = False) -> None:
         self.oracle, self.act, self.p_oracle, self.rng = oracle, act, p_oracle, rng
-        self.base, self.scale, self.observe_base = base, float(scale), observe_base
+        self.base, self.scale, self.observe_base = base, scale, observe_base
         self.obs: list[np.ndarray] = []
         self.labels: list[np.ndarray] = []
 
@@ -91,7 +91,7 @@ class _Flyer:
             self.base.reset(n)
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
-        from train.residual import compose, with_view
+        from train.residual import compose, scale_vector, with_view
 
         teacher, _ = self.oracle.predict(obs, episode_start=episode_start)
         teacher = np.clip(teacher, -1.0, 1.0)
@@ -102,14 +102,17 @@ class _Flyer:
             b, _ = self.base.predict(obs, episode_start=episode_start)
             if self.observe_base:
                 x = with_view(x, self.base, b)
-            label = np.clip((teacher - b) / self.scale, -1.0, 1.0)  # the residual that flies it
+            # The residual that flies it; an entry the residual may not move (scale 0) is labelled 0.
+            scale = scale_vector(self.scale, teacher.shape[-1])
+            label = np.clip(np.divide(teacher - b, scale, out=np.zeros_like(teacher, dtype=np.float64),
+                                      where=scale > 0), -1.0, 1.0)
         self.obs.append(x.copy())
         self.labels.append(label.astype(np.float32))
         if self.act is None or self.p_oracle >= 1.0:
             return teacher, None
         own = self.act(x)
         if self.base is not None:
-            own = compose(b, own, self.scale)
+            own = compose(b, own, scale)
         pick = self.rng.random(own.shape[0]) < self.p_oracle
         return np.where(pick[:, None], teacher, own), None
 

@@ -9,7 +9,11 @@ where ``base`` is a controller of :mod:`baselines.registry` (``standoff``, ``orb
 ``kalman:accel_noise=2``, ...) and ``a`` in ``[-1, 1]`` is the network's output. A zero network
 output flies the controller itself, so training starts from the controller's level instead of
 from a random policy; ``scale`` bounds how far the network may move the controller's waypoint
-(in action units, where 1 is the full waypoint range).
+(in action units, where 1 is the full waypoint range). ``scale`` is one number for every action
+entry, or a list with one number per entry: ``scale: [0.4, 0.4, 0.0]`` lets the network move the
+hover controller's waypoint in the plane but never its altitude set point (entry 2), so the agent
+flies at the controller's altitude and its distances compare with the controller's at equal
+footprint size.
 
 The same composition is applied in training (:class:`ResidualVecEnv`, wrapping the native
 vector adapter, so SB3 sees an ordinary env whose actions are the residuals) and at evaluation
@@ -32,6 +36,7 @@ view, used only for that bootstrap).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -51,14 +56,44 @@ ESTIMATE_CLIP = 4.0
 ESTIMATE_DIM = 2
 
 
+def _parse_scale(scale: Any) -> float | list[float]:
+    """``scale`` checked: a number in ``(0, MAX_SCALE]``, or a non-empty list of numbers in
+    ``[0, MAX_SCALE]``, one per action entry, not all zero."""
+    def number(x: Any) -> bool:
+        return not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x)
+
+    if number(scale) and 0 < scale <= MAX_SCALE:
+        return float(scale)
+    if (isinstance(scale, (list, tuple)) and scale and all(number(x) and 0 <= x <= MAX_SCALE for x in scale)
+            and any(x > 0 for x in scale)):
+        return [float(x) for x in scale]
+    raise ValueError(f"invalid residual scale={scale!r}: must be a number in (0, {MAX_SCALE}] or a list "
+                     f"of numbers in [0, {MAX_SCALE}], one per action entry, not all zero")
+
+
+def scale_vector(scale: float | list[float], action_dim: int) -> np.ndarray:
+    """``scale`` as an ``(action_dim,)`` float64 array.
+
+    Raises:
+        ValueError: if a per-entry ``scale`` list does not have ``action_dim`` entries.
+    """
+    if isinstance(scale, (list, tuple, np.ndarray)):
+        if len(scale) != action_dim:
+            raise ValueError(f"invalid residual scale={list(scale)!r}: it has {len(scale)} entries and "
+                             f"the env's action has {action_dim}")
+        return np.asarray(scale, dtype=np.float64)
+    return np.full(action_dim, float(scale))
+
+
 def parse_residual(value: Any) -> dict[str, Any] | None:
-    """The checked ``residual`` setting, ``{"base": spec, "scale": float, "observe_base": bool}``,
-    or ``None``.
+    """The checked ``residual`` setting, ``{"base": spec, "scale": float or list of floats,
+    "observe_base": bool}``, or ``None``.
 
     Args:
         value: ``None`` (no residual) or a mapping with ``base`` (a classical controller spec of
-            :mod:`baselines.registry`, not a learned run), ``scale`` (``0 < scale <= 2``) and
-            optionally ``observe_base`` (bool, default False: see the module docstring).
+            :mod:`baselines.registry`, not a learned run), ``scale`` (``0 < scale <= 2``, or one
+            number in ``[0, 2]`` per action entry, not all zero) and optionally ``observe_base``
+            (bool, default False: see the module docstring).
 
     Raises:
         ValueError: naming ``residual`` and the bad entry.
@@ -76,13 +111,11 @@ def parse_residual(value: Any) -> dict[str, Any] | None:
     if not isinstance(base, str) or is_run_path(base) or base.partition(":")[0] not in POLICIES:
         raise ValueError(f"invalid residual base={base!r}: must be a classical controller "
                          f"({', '.join(POLICIES)}, optionally NAME:key=value)")
-    scale = value.get("scale")
-    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0 < scale <= MAX_SCALE:
-        raise ValueError(f"invalid residual scale={scale!r}: must be a number in (0, {MAX_SCALE}]")
+    scale = _parse_scale(value.get("scale"))
     observe = value.get("observe_base", False)
     if not isinstance(observe, bool):
         raise ValueError(f"invalid residual observe_base={observe!r}: must be true or false")
-    return {"base": base, "scale": float(scale), "observe_base": observe}
+    return {"base": base, "scale": scale, "observe_base": observe}
 
 
 def extra_obs_dim(observe_base: bool, action_dim: int) -> int:
@@ -90,8 +123,9 @@ def extra_obs_dim(observe_base: bool, action_dim: int) -> int:
     return action_dim + ESTIMATE_DIM if observe_base else 0
 
 
-def compose(base_action: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
-    """The env action: the controller's action moved by ``scale`` times the residual, clipped."""
+def compose(base_action: np.ndarray, residual: np.ndarray, scale: float | np.ndarray) -> np.ndarray:
+    """The env action: the controller's action moved by ``scale`` times the residual, clipped
+    (``scale``: a number, or one per action entry)."""
     return np.clip(base_action + scale * np.asarray(residual, dtype=np.float64), -1.0, 1.0)
 
 
@@ -126,14 +160,18 @@ class ResidualVecEnv(VecEnvWrapper):
     Args:
         venv: a :class:`train.vec_adapter.ChaseVecEnv` (or any SB3 ``VecEnv`` of chase envs).
         base: controller spec of :mod:`baselines.registry`.
-        scale: residual scale (see :func:`parse_residual`).
+        scale: residual scale, a number or one per action entry (see :func:`parse_residual`).
         observe_base: append the controller's action and prey estimate to the observations
             (see the module docstring).
+
+    Raises:
+        ValueError: if a per-entry ``scale`` does not match the action's length.
     """
 
-    def __init__(self, venv, base: str, scale: float, observe_base: bool = False) -> None:
+    def __init__(self, venv, base: str, scale: float | list[float], observe_base: bool = False) -> None:
         from baselines.registry import make_policy
 
+        self.scale = scale_vector(scale, int(venv.action_space.shape[0]))  # before any state is built
         space = observed_space(venv.observation_space, venv.action_space) if observe_base else None
         super().__init__(venv, observation_space=space)
         subs = getattr(venv, "venvs", None)
@@ -141,7 +179,6 @@ class ResidualVecEnv(VecEnvWrapper):
             self._parts = [(make_policy(base, venv), slice(0, venv.num_envs))]
         else:
             self._parts = [(make_policy(base, v), sl) for v, sl in zip(subs, venv.slices, strict=True)]
-        self.scale = float(scale)
         self.observe_base = bool(observe_base)
         self._base: np.ndarray | None = None  # the controllers' actions for the last observations
         self._view: np.ndarray | None = None  # and what the network sees of them
@@ -191,14 +228,17 @@ class ResidualPolicy:
     Args:
         learned: the :class:`train.agent.LearnedPolicy` of the residual network.
         base: the controller, built for the env the policy acts in.
-        scale: residual scale.
+        scale: residual scale, a number or one per action entry.
         observe_base: whether the network observes the controller (see the module docstring).
+
+    Raises:
+        ValueError: if a per-entry ``scale`` does not match the model's action length.
     """
 
-    def __init__(self, learned, base, scale: float, observe_base: bool = False) -> None:
+    def __init__(self, learned, base, scale: float | list[float], observe_base: bool = False) -> None:
+        self.scale = scale_vector(scale, int(learned.model.action_space.shape[0]))
         self.learned = learned
         self.base = base
-        self.scale = float(scale)
         self.observe_base = bool(observe_base)
         self.config = learned.config
         self.run_dir = learned.run_dir
@@ -227,7 +267,8 @@ class ResidualPolicy:
         return compose(base, res, self.scale).astype(np.float32), state
 
     def __repr__(self) -> str:
-        return f"ResidualPolicy({self.name!r}, base={self.base!r}, scale={self.scale})"
+        scale = self.scale[0] if np.all(self.scale == self.scale[0]) else self.scale.tolist()
+        return f"ResidualPolicy({self.name!r}, base={self.base!r}, scale={scale})"
 
 
 def wrap_loaded(policy, env, config: Mapping[str, Any]):

@@ -40,6 +40,7 @@ from train import rundir
 from train.common import (
     ALGOS,
     OFF_POLICY,
+    action_size,
     airframe_of,
     algo_class,
     check_env_kwargs,
@@ -58,7 +59,7 @@ from train.hyperparams import (
     yaml_env_kwargs,
 )
 from train.residual import KEY as RESIDUAL
-from train.residual import ResidualVecEnv, parse_residual
+from train.residual import ResidualVecEnv, parse_residual, scale_vector
 from train.vec_adapter import mix_groups
 from train.warmup import KEY as WARMUP
 from train.warmup import CriticWarmup, parse_warmup
@@ -171,11 +172,13 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     build_algo_kwargs(hp)
     normalize_kwargs(hp)
     build_callbacks(hp)
-    parse_residual(hp.get(RESIDUAL))
+    res = parse_residual(hp.get(RESIDUAL))
     parse_warmup(hp.get(WARMUP), algo, hp["n_timesteps"])
     groups = mix_groups(env_kwargs, hp.get("env_mix"))
     for g in groups:
         check_env_kwargs(full, g)
+        if res is not None:  # a per-entry scale fits the env's action
+            scale_vector(res["scale"], action_size(full, g))
     if len(groups) > min(n_envs, freqs["eval_episodes"]):
         raise ValueError(f"env_mix has {len(groups)} settings: use at least as many --n-envs and "
                          "--eval-episodes, or train on one setting with --params env_mix=null")

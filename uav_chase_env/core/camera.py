@@ -65,6 +65,9 @@ NADIR = (0.0, 0.0, -1.0)
 #: Gimbal state columns: pan [rad], tilt [rad], their rates over the last step [rad/s].
 GIMBAL_STATE = 4
 
+#: Action entries per camera: the waypoint (3), and with the gimbal its pointing set point (2).
+ACTION_SIZES = {"nadir": 3, "body": 3, "gimbal": 5}
+
 _TWO_PI = 2.0 * math.pi
 
 

@@ -28,7 +28,7 @@ import numpy as np
 from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core import buildings, observation, params, reward, rng, scenarios, sensing
 from uav_chase_env.core import step as model_step
-from uav_chase_env.core.camera import NADIR, sight_cols
+from uav_chase_env.core.camera import ACTION_SIZES, NADIR, sight_cols
 from uav_chase_env.core.chaser import waypoint_to_action_cols
 from uav_chase_env.core.observation import N_INFO_BOOL, N_INFO_FLOAT, B, F
 from uav_chase_env.core.ops import NUMPY, SCALAR
@@ -111,7 +111,7 @@ class Model:
         # The camera: action entries (3, or 5 with the gimbal's set point) and observation
         # entries of its state (core.observation.CAMERA_NAMES).
         self.gimbal = cfg.camera == "gimbal"
-        self.act_dim = 5 if self.gimbal else 3
+        self.act_dim = ACTION_SIZES[cfg.camera]
         self.n_cam = len(observation.camera_names(cfg.camera))
         # Buildings: footprints fixed by the config, heights drawn per episode.
         self.footprints = buildings.footprints(buildings.grid_of(cfg))
