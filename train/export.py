@@ -6,15 +6,16 @@ Usage::
 
 ``DEST`` receives only ``model.zip``, ``vecnormalize.pkl`` and ``config.yml``; the config gains
 ``command`` (the training command lines from ``command.txt``), ``export_command``, ``source_run``
-and, with ``--best``, the timestep at which the EvalCallback selected the model. With
-``--checkpoint STEPS`` the model is the CheckpointCallback's save after ``STEPS`` env steps
-(``RUN_DIR/checkpoints/model_<STEPS>_steps.zip`` and its statistics), with the run's config and
-``checkpoint_timesteps: STEPS``: how a run's checkpoints are scored one by one on validation
-seeds. This is how
+and, with ``--best``, the timestep at which the EvalCallback selected the model. This is how
 ``train/pretrained/<env id>/`` is produced (see docs/training.md). ``export_command`` marks the
 folder as an export (:data:`train.rundir.SNAPSHOT_KEYS`): ``train.train --resume`` refuses it
 and ``--init-from`` fine-tunes from it into a new run. ``DEST`` may be an earlier export (it is
 replaced), never a training run or the exported folder itself.
+
+With ``--checkpoint STEPS`` the model is the CheckpointCallback's save after ``STEPS`` env steps
+(``RUN_DIR/checkpoints/model_<STEPS>_steps.zip`` and its statistics) and the config is the run's,
+with ``checkpoint_timesteps: STEPS``: how a run's checkpoints are scored one by one on
+validation seeds.
 """
 
 from __future__ import annotations
