@@ -251,7 +251,7 @@ def test_the_planar_hover_residual_on_the_default_reward_is_behind_kalman_nowher
     assert all(r["agent_loss"] < r["best_loss"] for r in fresh_rows if r["verdict"] != "even")
     for result in (held, fresh):
         _assert_closer_than_kalman_at_its_altitude(result, name)
-        for where, setting in result["settings"].items():  # Kalman's altitude, to a few cm
+        for where, setting in result["settings"].items():  # Kalman's altitude, to 0.1 m
             agent, kalman = setting["policies"][f"learned:{name}"], setting["policies"]["kalman"]
             assert abs(agent["mean_altitude"] - kalman["mean_altitude"]) < 0.1, where
     cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
