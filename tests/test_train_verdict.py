@@ -111,15 +111,20 @@ def test_paired_margin_from_the_per_episode_fractions():
         verdict(_result(pol(ours), orbit=pol(base[:5])))
 
 
-def _fresh_seed_rows(name: str) -> list[dict]:
-    """The verdict rows of agent ``name`` on the 200 fresh seeds 1050-1249, after checking that
-    its published verdict file and docs/training.md show exactly them."""
+def _fresh_seeds(name: str) -> tuple[dict, list[dict]]:
+    """The comparison of agent ``name`` on the 200 fresh seeds 1050-1249 and its verdict rows,
+    after checking that its published verdict file and docs/training.md show exactly them."""
     result, rows = _published(f"fresh_seeds_{name}")
     assert result["seed"] == 1050 and result["episodes"] == 200
     text = markdown_table(rows)
     assert (DOCS / f"results/verdict_fresh_seeds_{name}.md").read_text() == text
     assert text in (DOCS / "training.md").read_text()
-    return rows
+    return result, rows
+
+
+def _fresh_seed_rows(name: str) -> list[dict]:
+    """The verdict rows of :func:`_fresh_seeds`."""
+    return _fresh_seeds(name)[1]
 
 
 def _assert_residual_on_the_default_reward(name: str, base: str) -> None:
@@ -224,11 +229,11 @@ def test_the_hover_residual_with_the_fov_cost_beats_kalman_wherever_kalman_loses
     name = "HoverChase-v0-residual-kalman-fov-cost"
     held, held_rows = _published(f"learned_vs_classical_{name}")
     assert not [r for r in held_rows if r["verdict"] in ("behind", "loss")]
-    fresh_rows = _fresh_seed_rows(name)
+    fresh, fresh_rows = _fresh_seeds(name)
     words = {r["setting"]: r["verdict"] for r in fresh_rows}
     assert {k: w for k, w in words.items() if w != "even"} == {"dropout": "win", "combined": "win"}
     assert all(r["agent_loss"] < r["best_loss"] for r in fresh_rows if r["verdict"] == "win")
-    for result in (held, _published(f"fresh_seeds_{name}")[0]):
+    for result in (held, fresh):
         _assert_closer_than_kalman_at_its_altitude(result, name)
     cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
     assert cfg["hyperparams"]["residual"] == {"base": "kalman", "scale": 0.4}
@@ -243,8 +248,7 @@ def test_the_planar_hover_residual_on_the_default_reward_is_behind_kalman_nowher
     # altitude (the residual never moves the altitude set point), with a higher return.
     name = "HoverChase-v0-residual-kalman-planar"
     held, held_rows = _published(f"learned_vs_classical_{name}")
-    fresh, fresh_rows = _published(f"fresh_seeds_{name}")
-    _fresh_seed_rows(name)  # the published fresh-seed table is this file's
+    fresh, fresh_rows = _fresh_seeds(name)
     for rows in (held_rows, fresh_rows):
         assert not [r for r in rows if r["verdict"] in ("behind", "loss")]
         assert {r["setting"] for r in rows if r["verdict"] != "even"} == {"dropout", "combined"}
