@@ -94,21 +94,14 @@ def parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
     return out
 
 
-def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> None:
-    """Validate env kwargs against the config (ValueError naming the bad field)."""
+def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]):
+    """Validate env kwargs against the config (ValueError naming the bad field); returns the
+    validated :class:`uav_chase_env.config.ChaseConfig`."""
     from uav_chase_env.config import ChaseConfig
 
     if "airframe" in env_kwargs:
         raise ValueError("env kwarg 'airframe' is set by the env id; pick the id instead")
-    ChaseConfig.from_kwargs(airframe=airframe_of(env_id), **env_kwargs)
-
-
-def action_size(env_id: str, env_kwargs: dict[str, Any]) -> int:
-    """Entries of the action of ``env_id`` with ``env_kwargs`` (3, or 5 with the gimbal camera)."""
-    from uav_chase_env.config import ChaseConfig
-    from uav_chase_env.core.camera import ACTION_SIZES
-
-    return ACTION_SIZES[ChaseConfig.from_kwargs(airframe=airframe_of(env_id), **env_kwargs).camera]
+    return ChaseConfig.from_kwargs(airframe=airframe_of(env_id), **env_kwargs)
 
 
 def training_seeds(seed: int, n_envs: int, block: int = 0) -> list[int]:

@@ -40,7 +40,6 @@ from train import rundir
 from train.common import (
     ALGOS,
     OFF_POLICY,
-    action_size,
     airframe_of,
     algo_class,
     check_env_kwargs,
@@ -175,10 +174,12 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     res = parse_residual(hp.get(RESIDUAL))
     parse_warmup(hp.get(WARMUP), algo, hp["n_timesteps"])
     groups = mix_groups(env_kwargs, hp.get("env_mix"))
+    from uav_chase_env.core.camera import ACTION_SIZES
+
     for g in groups:
-        check_env_kwargs(full, g)
+        cfg = check_env_kwargs(full, g)
         if res is not None:  # a per-entry scale fits the env's action
-            scale_vector(res["scale"], action_size(full, g))
+            scale_vector(res["scale"], ACTION_SIZES[cfg.camera])
     if len(groups) > min(n_envs, freqs["eval_episodes"]):
         raise ValueError(f"env_mix has {len(groups)} settings: use at least as many --n-envs and "
                          "--eval-episodes, or train on one setting with --params env_mix=null")
