@@ -123,19 +123,27 @@ def load_run(run_dir: str | Path, env=None) -> LearnedPolicy:
     d = Path(run_dir)
     if not d.is_dir():
         raise ValueError(f"run folder {d} does not exist")
-    cfg = rundir.read_config(d)
-    model_path = d / rundir.MODEL
+    return load_files(d / rundir.MODEL, d / rundir.VECNORM, rundir.read_config(d), d, env)
+
+
+def load_files(model_path: Path, vn_path: Path, cfg: dict[str, Any], where: Path, env=None) -> LearnedPolicy:
+    """A run's model and statistics files (a folder's, or one of its checkpoints) with its
+    config as a policy, as :func:`load_run` returns it.
+
+    Raises:
+        ValueError: a file is missing (``vn_path`` only matters if the run normalised) or
+            corrupt, or ``env`` does not match the model.
+    """
     if not model_path.is_file():
         raise ValueError(f"{model_path} does not exist (the run saved no model)")
-    vn_path = None
-    if cfg.get("normalize", True) is not False:
-        vn_path = d / rundir.VECNORM
-        if not vn_path.is_file():
-            raise ValueError(f"{vn_path} does not exist (the run was trained with VecNormalize)")
+    if cfg.get("normalize", True) is False:
+        vn_path = None
+    elif not vn_path.is_file():
+        raise ValueError(f"{vn_path} does not exist (the run was trained with VecNormalize)")
     from train.residual import wrap_loaded
 
     # A residual run's network only corrects a controller: the policy is the composition.
-    return wrap_loaded(_policy(model_path, vn_path, cfg, d, env), env, cfg)
+    return wrap_loaded(_policy(model_path, vn_path, cfg, where, env), env, cfg)
 
 
 def load_agent(path: str | Path, env=None, env_id: str | None = None) -> LearnedPolicy:

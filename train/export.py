@@ -57,7 +57,7 @@ def export_run(run_dir: str | Path, dest: str | Path, best: bool = False,
                export_command: str | None = None, checkpoint: int | None = None) -> Path:
     """Write the agent folder ``dest`` from ``run_dir`` (``run_dir/best`` with ``best=True``,
     the checkpoint after ``checkpoint`` env steps if given)."""
-    from train.agent import _policy, load_run
+    from train.agent import load_files, load_run
 
     run = Path(run_dir)
     if best and checkpoint is not None:
@@ -68,10 +68,7 @@ def export_run(run_dir: str | Path, dest: str | Path, best: bool = False,
         load_run(src)  # validates every file (clear ValueError if missing/corrupt)
     else:
         files = checkpoint_files(run, checkpoint)
-        cfg = rundir.read_config(run)
-        if cfg.get("normalize", True) is not False and not files[1].is_file():
-            raise ValueError(f"{files[1]} does not exist (the run was trained with VecNormalize)")
-        _policy(files[0], files[1] if files[1].is_file() else None, cfg, run, None)  # loads, or a clear error
+        load_files(*files, rundir.read_config(run), run)  # validates both files, as load_run does
     out = Path(dest)
     if out.resolve() == src.resolve() or out.resolve() == run.resolve():
         raise ValueError(f"{dest} is the folder being exported: export into another folder")
