@@ -49,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env", default="FixedWingChase-v0")
     p.add_argument("--env-kwargs", nargs="*", default=["camera=gimbal"], metavar="KEY=VALUE")
     p.add_argument("--policy", nargs="+", default=["paper", "kalman", "naive", "orbit", "standoff",
-                                                   "train/pretrained/FixedWingChase-v0-gimbal"])
+                                                   "train/pretrained/FixedWingChase-v0-gimbal",
+                                                   "train/pretrained/FixedWingChase-v0-gimbal-residual-standoff"])
     p.add_argument("--episodes", type=positive_int, default=20)
     p.add_argument("--seed", type=nonnegative_int, default=1000)
     args = p.parse_args(argv)
