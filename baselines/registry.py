@@ -3,7 +3,7 @@
 A spec is one of
 
 * a controller name, ``paper``, ``naive``, ``kalman``, ``orbit`` or ``standoff``, optionally with keyword
-  arguments, ``NAME:key=value[,key=value...]`` (values parsed with ``yaml.safe_load``), e.g.
+  arguments, ``NAME:key=value[,key=value...]`` (values parsed as YAML, ``yaml_value``), e.g.
   ``paper:gamma=5`` or ``kalman:accel_noise=2``;
 * the path of a trained agent (anything with a path separator, or an existing path): a
   ``train.train`` run directory, an rl-baselines3-zoo run folder ``logs/<algo>/<env>_<N>/`` (or a
@@ -21,6 +21,7 @@ time it meets a run directory. So ``baselines`` never imports ``train``: ``train
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable
 from importlib import metadata
 from typing import Any
@@ -131,8 +132,26 @@ def policy_label(spec: str) -> str:
     return spec
 
 
+class _ValueLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading exponent floats without a dot or a signed exponent
+    (``5e-2``, ``1e6``, ``2.5E3``) as numbers, as YAML 1.2 does; YAML 1.1 reads them as
+    strings, so ``dt=5e-2`` on a command line would be refused as "not a number"."""
+
+
+_ValueLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
+def yaml_value(raw: str) -> Any:
+    """One command-line value as YAML (scalars and flow collections: ``true``, ``1e-3``,
+    ``[1, 2]``, ``{a: 1}``), exponent floats included (:class:`_ValueLoader`)."""
+    return yaml.load(raw, Loader=_ValueLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
 def parse_assignments(items: list[str] | str, what: str) -> dict[str, Any]:
-    """``["key=value", ...]`` (or ``"k=v,k=v"``) -> dict, values through ``yaml.safe_load``.
+    """``["key=value", ...]`` (or ``"k=v,k=v"``) -> dict, values through :func:`yaml_value`.
 
     Raises:
         ValueError: on an item without ``=``, an empty key, or an unparsable value.
@@ -146,7 +165,7 @@ def parse_assignments(items: list[str] | str, what: str) -> dict[str, Any]:
         if not sep or not key:
             raise ValueError(f"bad {what} {item!r}: expected key=value")
         try:
-            out[key] = yaml.safe_load(raw) if raw.strip() else None
+            out[key] = yaml_value(raw) if raw.strip() else None
         except yaml.YAMLError as exc:
             first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise ValueError(f"bad {what} {item!r}: cannot parse the value ({first})") from None

@@ -53,6 +53,8 @@ def test_defaults_are_the_papers():
         ({"accel_max": "fast"}, "accel_max"),
         ({"fov_gated": "yes"}, "fov_gated"),
         ({"lost_time": 0.0}, "lost_time"),
+        ({"init_heading_range": 181.0}, "init_heading_range"),
+        ({"reward_weights": {"in_view": True}}, "reward_weights"),
         ({"prey_trajectory": [[0, 0], [1, 1]]}, "prey_trajectory"),
     ],
 )
@@ -85,6 +87,12 @@ def test_config_is_frozen_and_round_trips():
     again = ChaseConfig(**d)
     assert again.to_dict() == d
     assert d["scenario_options"]["v_max"] == 15.0 and d["scenario_options"]["n_components"] == 4
+
+
+def test_numpy_scalars_are_numbers_in_reward_weights():
+    cfg = ChaseConfig.from_kwargs("hover", reward_weights={"in_view": np.float32(0.5), "altitude": np.int64(0)})
+    assert cfg.reward_weights["in_view"] == 0.5 and type(cfg.reward_weights["in_view"]) is float
+    assert cfg.reward_weights["altitude"] == 0.0
 
 
 def test_reward_weights_merge_with_defaults():

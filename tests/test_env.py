@@ -201,6 +201,9 @@ def test_waypoint_action_helpers(env_id):
     np.testing.assert_allclose(u.waypoint_to_action([12.0, -30.0, 40.0], origin=(0, 0)), a, atol=1e-6)
     with pytest.raises(ValueError, match="waypoint"):
         u.waypoint_to_action([1.0, np.nan, 30.0])
+    for bad in ((np.nan, 0.0), (1.0, 2.0, 3.0), "xy"):
+        with pytest.raises(ValueError, match="origin"):
+            u.waypoint_to_action(wp, origin=bad)
 
 
 def test_zero_delay_noise_free_tracking_converges_at_eigenvalue_rate():

@@ -77,6 +77,25 @@ def test_seed_list_and_replay_option():
         vec.reset(seed=[1, 2, 3])
 
 
+@pytest.mark.parametrize("seed", [1.5, True, "5", {1, 2}, -1, [1, 2.5], [1, True], [1, -2], np.zeros((2, 1), int)])
+def test_bad_seeds_are_refused_and_change_nothing(seed):
+    vec, twin = UAVChaseVectorEnv(num_envs=2), UAVChaseVectorEnv(num_envs=2)
+    vec.reset(seed=3)
+    twin.reset(seed=3)
+    with pytest.raises(ValueError, match="seed"):
+        vec.reset(seed=seed)
+    a = np.full((2, 3), 0.3)
+    np.testing.assert_array_equal(vec.step(a)[0], twin.step(a)[0])
+
+
+def test_seed_arrays_and_numpy_integers_seed_as_ints():
+    vec = UAVChaseVectorEnv(num_envs=2)
+    obs, _ = vec.reset(seed=np.array([5, 9]))
+    np.testing.assert_array_equal(obs, vec.reset(seed=[5, 9])[0])
+    np.testing.assert_array_equal(obs, vec.reset(seed=(np.int64(5), 9))[0])
+    np.testing.assert_array_equal(vec.reset(seed=np.int32(5))[0], vec.reset(seed=5)[0])
+
+
 def test_reset_mask_in_disabled_mode():
     vec = UAVChaseVectorEnv(num_envs=3, autoreset_mode="Disabled", episode_seconds=1.0)
     vec.reset(seed=0)
@@ -132,6 +151,11 @@ def test_waypoint_helpers_batched():
     a = vec.waypoint_to_action(wp)
     assert a.shape == (3, 3) and a.dtype == np.float32
     np.testing.assert_allclose(vec.action_to_waypoint(a), wp, atol=1e-4)
+    rel = vec.waypoint_to_action(wp - np.c_[info["chaser_pos"][:, :2], np.zeros(3)], origin=(0.0, 0.0))
+    np.testing.assert_allclose(rel, a, atol=1e-6)
+    for bad, why in (((np.nan, 0.0), "NaN or inf"), ((1.0, 2.0, 3.0), r"shape \(3,\)"), ("xy", "origin")):
+        with pytest.raises(ValueError, match=why):
+            vec.waypoint_to_action(wp, origin=bad)
 
 
 def test_state_memory_is_linear_in_n():

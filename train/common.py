@@ -17,6 +17,7 @@ from typing import Any
 import yaml
 
 # The seed ranges live with the evaluation code (re-exported here for train's modules).
+from baselines.registry import yaml_value
 from baselines.seeds import EVAL_SEED_START, HELDOUT_SEED_START, TRAIN_SEED_END  # noqa: F401
 
 ALGOS = ("ppo", "sac", "td3", "a2c", "tqc", "crossq", "recurrent_ppo")
@@ -88,7 +89,7 @@ def parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
         if not sep or not key:
             raise ValueError(f"invalid env kwarg {item!r}: expected key=value")
         try:
-            out[key] = yaml.safe_load(raw)
+            out[key] = yaml_value(raw)
         except yaml.YAMLError:
             raise ValueError(f"invalid env kwarg {item!r}: cannot parse the value {raw!r}") from None
     return out

@@ -148,7 +148,7 @@ class ChaseConfig:
         replay_speed_max: fastest plausible prey [m/s]: a replayed track whose consecutive
             samples imply a higher speed (a jump, a unit error) is refused, naming the sample.
         init_offset: chaser start offset from the prey, uniform in a disc of this radius [m].
-        init_heading_range: chaser start heading offset from the prey's, uniform +- [deg].
+        init_heading_range: chaser start heading offset from the prey's, uniform +- [deg], <= 180.
         init_speed_range: chaser start speed offset from the prey's, uniform +- [m/s].
         wind_speed: mean wind [m/s], random direction per episode; drifts the chaser.
         gust_std: standard deviation of gusts around the mean wind [m/s].
@@ -359,6 +359,8 @@ class ChaseConfig:
                      "gust_std", "obs_age_cap"):
             if getattr(self, name) < 0:
                 raise bad(name, "must be >= 0")
+        if self.init_heading_range > 180.0:
+            raise bad("init_heading_range", "must be <= 180 deg (+-180 already covers every heading)")
         if self.lost_time <= 0:
             raise bad("lost_time", "must be > 0 (use inf to never terminate)")
         for name in ("obs_pos_bound", "obs_vel_bound", "replay_speed_max"):
@@ -383,7 +385,8 @@ class ChaseConfig:
                                         f"terms are {REWARD_TERMS}")
         weights = dict(DEFAULT_REWARD_WEIGHTS)
         for k, w in self.reward_weights.items():
-            if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w):
+            if isinstance(w, (bool, np.bool_)) or not isinstance(w, (int, float, np.integer, np.floating)) \
+                    or not math.isfinite(w):
                 raise bad("reward_weights", f"weight of {k!r} must be a finite number")
             weights[k] = float(w)
         object.__setattr__(self, "reward_weights", FrozenMap(weights))

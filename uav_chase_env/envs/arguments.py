@@ -66,3 +66,21 @@ def reset_options(options: Any, config: ChaseConfig, known: tuple[str, ...],
             "or reset(options={'prey_trajectory': ...})"
         )
     return options, track
+
+
+def waypoint_origin(origin: Any, n: int) -> np.ndarray:
+    """``waypoint_to_action``'s ``origin``: a finite planar point ``(2,)``, or ``(n, 2)`` (one per
+    sub-env), as an ``(n, 2)`` float64 array.
+
+    Raises:
+        ValueError: ``origin`` is not numeric, has another shape, or is not finite.
+    """
+    try:
+        o = np.asarray(origin, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"origin must be a finite planar point (x, y) [m], got {origin!r}") from None
+    if o.shape not in ((2,), (n, 2)) or not np.isfinite(o).all():
+        want = "(2,)" if n == 1 else f"(2,) or ({n}, 2)"
+        why = "NaN or inf" if o.shape in ((2,), (n, 2)) else f"shape {o.shape}"
+        raise ValueError(f"origin must be a finite {want} array [m], got {why}")
+    return np.broadcast_to(o, (n, 2))

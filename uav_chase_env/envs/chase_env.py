@@ -241,7 +241,7 @@ class UAVChaseEnv(gym.Env):
         wp = np.asarray(waypoint_xyz, dtype=np.float64)
         if wp.shape != (3,) or not np.isfinite(wp).all():
             raise ValueError(f"waypoint_xyz must be a finite (3,) array, got shape {wp.shape}")
-        o = self._state.chaser_pos[:, :2] if origin is None else np.asarray(origin, np.float64).reshape(1, 2)
+        o = self._state.chaser_pos[:, :2] if origin is None else arguments.waypoint_origin(origin, 1)
         return chaser.waypoint_to_action(wp[None], o, self._model.params)[0].astype(np.float32)
 
     # ------------------------------------------------------------------ introspection

@@ -15,6 +15,11 @@ from uav_chase_env.core import chaser, observation, reward, rng, sim
 from uav_chase_env.envs import arguments
 
 
+def _is_seed_int(s: Any) -> bool:
+    """An integer seed: Python's or NumPy's, never a bool (``True`` is an ``int`` to Python)."""
+    return isinstance(s, (int, np.integer)) and not isinstance(s, (bool, np.bool_))
+
+
 class UAVChaseVectorEnv(VectorEnv):
     """``num_envs`` chases stepped together with batched NumPy (``uav_chase_env.core.sim``).
 
@@ -101,12 +106,21 @@ class UAVChaseVectorEnv(VectorEnv):
         n = self.num_envs
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        elif _is_seed_int(seed):
+            if seed < 0:
+                raise ValueError(f"invalid seed {seed}: must be >= 0")
             seeds = [int(seed) + i for i in range(n)]
-        else:
+        elif isinstance(seed, (list, tuple)) or (isinstance(seed, np.ndarray) and seed.ndim == 1):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"invalid seed: a list of {len(seeds)} seeds for {n} sub-envs")
+            for i, s in enumerate(seeds):
+                if s is not None and not (_is_seed_int(s) and s >= 0):
+                    raise ValueError(f"invalid seed[{i}]={s!r}: each seed must be None or an integer >= 0")
+            seeds = [None if s is None else int(s) for s in seeds]
+        else:
+            raise ValueError(f"invalid seed {seed!r}: must be None, an integer >= 0 or a list of {n} "
+                             "such seeds (one per sub-env)")
         # One generator per sub-env, seeded as a single env's would be: sub-env i is a single
         # env reset with seeds[i]. Only on (re)seeding, never on the hot path.
         gens = [seeding.np_random(s)[0] for s in seeds]
@@ -272,8 +286,8 @@ class UAVChaseVectorEnv(VectorEnv):
         wp = np.asarray(waypoints, dtype=np.float64)
         if wp.shape != (self.num_envs, 3) or not np.isfinite(wp).all():
             raise ValueError(f"waypoints must be a finite ({self.num_envs}, 3) array, got {wp.shape}")
-        o = self._state.chaser_pos[:, :2] if origin is None else np.broadcast_to(
-            np.asarray(origin, np.float64), (self.num_envs, 2))
+        n = self.num_envs
+        o = self._state.chaser_pos[:, :2] if origin is None else arguments.waypoint_origin(origin, n)
         return chaser.waypoint_to_action(wp, o, self._model.params).astype(np.float32)
 
     @property
