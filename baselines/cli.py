@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+from pathlib import Path
 
 EXIT_BAD_INPUT = 2
 
@@ -44,6 +46,45 @@ def nonnegative_int(s: str) -> int:
 def positive_float(s: str) -> float:
     """``argparse`` type: a finite number > 0."""
     return _number(s, float, lambda v: math.isfinite(v) and v > 0, "a finite number > 0")
+
+
+def check_output_file(path: str | os.PathLike, what: str) -> None:
+    """``ValueError`` unless a file can be written at ``path``: not a folder, in an existing
+    folder this process may write in. Called before the work whose result the file will hold,
+    so a typo in the path never throws that work away."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{what} {path}: is a folder, expected a file name")
+    parent = p.parent  # Path("x.md").parent is Path("."), which exists
+    if not parent.is_dir():
+        raise ValueError(f"{what} {path}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise ValueError(f"{what} {path}: not writable")
+
+
+def check_output_dir(path: str | os.PathLike, what: str) -> None:
+    """``ValueError`` unless ``path`` is a folder or can be created as one (with its parents):
+    nothing on the way may be a file. Creates nothing; :func:`make_output_dir` does."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"{what} {path}: is a file, not a folder")
+    existing = p
+    while not existing.exists():  # the deepest existing ancestor ("." or "/" at worst)
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ValueError(f"{what} {path}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {path}: cannot create folders in {existing} (not writable)")
+
+
+def make_output_dir(path: str | os.PathLike, what: str) -> Path:
+    """``mkdir -p path``, an ``OSError`` (which need not name the path) as a ``ValueError`` that does."""
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{what} {path}: cannot create the folder ({exc.strerror or exc})") from None
+    return p
 
 
 def one_line_errors(body, errors: tuple = (ValueError, TypeError, OSError)) -> int:

@@ -457,3 +457,100 @@ def test_batch_refuses_to_step_an_ended_game():
     b.step(ca, pa)
     with pytest.raises(ValueError, match="prey action"):
         b.check_actions(np.zeros((2, 3)), np.zeros((2, 3)))
+
+
+# --------------------------------------------------------------------------- audit: bad input
+def test_game_refuses_the_gimbal_camera():
+    # The gimbal's action has 5 entries, the game's chasers 3: refused before anything runs.
+    for make in (lambda: pe.parallel_env(camera="gimbal"), lambda: pe.batch(2, camera="gimbal"),
+                 lambda: pe.as_chaser_env(EvasivePrey(), camera="gimbal", backend="numpy")):
+        with pytest.raises(ValueError, match="camera='gimbal'"):
+            make()
+    assert pe.parallel_env(camera="body", backend="numpy").action_space("chaser_0").shape == (3,)
+
+
+class _RandomPrey:
+    """A stateful fixed prey: every call draws from its own generator."""
+
+    def __init__(self) -> None:
+        self.rng = np.random.default_rng(0)
+
+    def __call__(self, obs):
+        return self.rng.uniform(-1, 1, (len(obs), 2))
+
+
+@pytest.mark.parametrize("side", ["prey", "chaser"])
+def test_a_rejected_view_step_leaves_no_trace(side):
+    from baselines.policies import PaperController
+
+    def make():
+        if side == "prey":
+            return pe.as_prey_env(PaperController(ChaseConfig.from_kwargs("hover")), backend="numpy")
+        return pe.as_chaser_env(_RandomPrey(), backend="numpy")
+
+    env, twin = make(), make()
+    n = env.action_space.shape[0]
+    rs = np.random.default_rng(1)
+    outs = [e.reset(seed=3)[0] for e in (env, twin)]
+    for i in range(15):
+        if i == 5:  # the bad action: refused before the fixed side acts
+            with pytest.raises(ValueError, match=f"invalid {side} action"):
+                env.step([np.nan] + [0.0] * (n - 1))
+        a = rs.uniform(-1, 1, n)
+        outs = [e.step(a) for e in (env, twin)]
+        np.testing.assert_array_equal(outs[0][0], outs[1][0])
+        assert outs[0][1:4] == outs[1][1:4]
+
+
+def test_game_argument_caps():
+    from uav_chase_env.games.batch import MAX_CHASERS
+
+    for kw, field in ((dict(prey_sensing_delay=1e300), "prey_sensing_delay"),
+                      (dict(prey_sensing_delay=1e9), "prey_sensing_delay"),
+                      (dict(scenario_options="x"), "scenario_options"),
+                      (dict(num_chasers=10**9), "num_chasers"),
+                      (dict(num_chasers=MAX_CHASERS + 1), "num_chasers")):
+        with pytest.raises(ValueError, match=f"invalid {field}="):
+            pe.parallel_env(backend="numpy", **kw)
+        with pytest.raises(ValueError, match=f"invalid {field}="):
+            pe.batch(2, backend="numpy", **kw)
+    assert pe.batch(1, backend="numpy", num_chasers=MAX_CHASERS).k == MAX_CHASERS
+
+
+def test_game_seeds_are_the_single_envs():
+    env, twin = _game(), _game()
+    env.reset(seed=4)
+    before = env.state().copy()
+    for bad in (1.5, "5", True, np.bool_(True), np.float64(2.7), -1, np.zeros((2, 1), int)):
+        with pytest.raises(ValueError, match="invalid seed="):
+            env.reset(seed=bad)
+    np.testing.assert_array_equal(env.state(), before)  # nothing changed
+    np.testing.assert_array_equal(env.reset(seed=np.int64(7))[0]["prey_0"], twin.reset(seed=7)[0]["prey_0"])
+    b = pe.batch(2, backend="numpy")
+    with pytest.raises(ValueError, match=r"invalid seed\[1\]=2.5"):
+        b.reset(np.arange(2), [1, 2.5])
+    b.reset(np.arange(2), np.array([5, 9]))  # one seed per game, as the vector env takes them
+    obs = b.chaser_obs()
+    b.reset(np.arange(2), [5, 9])
+    np.testing.assert_array_equal(b.chaser_obs(), obs)
+    from uav_chase_env.games.policies import StraightPrey
+
+    side = pe.as_chaser_env(StraightPrey(), backend="numpy")
+    with pytest.raises(ValueError, match="invalid seed="):
+        side.reset(seed=1.5)
+    np.testing.assert_array_equal(side.reset(seed=np.int64(7))[0], twin.reset(seed=7)[0]["chaser_0"])
+
+
+def test_batch_reset_checks_games_before_any_change():
+    b = pe.batch(3, backend="numpy")
+    b.reset(np.arange(3), seed=0)
+    b.step(*b.check_actions(np.zeros((3, 3)), np.zeros((3, 2))))
+    keys, t, obs = b._base_keys.copy(), b.state.t.copy(), b.chaser_obs()
+    for bad in (np.array([5]), [-1], [1.5], [True], [[0]], [1, 1], 0):
+        with pytest.raises(ValueError, match="invalid games="):
+            b.reset(bad, seed=0)
+    np.testing.assert_array_equal(b._base_keys, keys)  # not re-seeded
+    np.testing.assert_array_equal(b.state.t, t)
+    np.testing.assert_array_equal(b.chaser_obs(), obs)
+    b.reset([2])  # a list of indices is fine
+    assert b.state.t.tolist() == [1, 1, 0]

@@ -121,3 +121,13 @@ def test_the_escape_plot_runs_on_two_short_episodes(tmp_path):
     assert all(ep["seconds"] <= 2.0 + 1e-9 for ep in facts["plotted"])
     assert (tmp_path / "game_escape_fixed_wing_free.png").stat().st_size > 1000
     assert main(["--pair", str(pair), "--chaser", "naive", "--out", str(tmp_path)]) == 2
+
+
+def test_the_study_refuses_an_out_under_a_file_before_running(tmp_path, capsys):
+    file = tmp_path / "file"
+    file.write_text("keep")
+    for out in (file, file / "results"):
+        assert game_study.main(["--pair", str(PAIRS_DIR / "hover_free"), "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and "--out" in err and len(err.strip().splitlines()) == 1
+    assert file.read_text() == "keep"

@@ -85,3 +85,30 @@ def test_a_chaser_init_without_an_agent_exits_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "--chaser-init" in err and "model.zip" in err
     assert not out.exists()
+
+
+def _one_error_line(capsys, *words):
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and len(err.strip().splitlines()) == 1, err
+    assert all(w in err for w in words), err
+
+
+@pytest.mark.parametrize("kwarg, word", [("camera=gimbal", "camera"), ("num_chasers=2", "num_chasers"),
+                                         ("scenario_options=x", "scenario_options")])
+def test_a_game_the_run_cannot_play_exits_2_before_writing(tmp_path, capsys, kwarg, word):
+    out = tmp_path / "pe"
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--env-kwargs", kwarg]) == 2
+    _one_error_line(capsys, word)
+    assert not out.exists()  # no selfplay.yml left behind
+
+
+def test_output_paths_under_a_file_exit_2_before_training(tmp_path, capsys):
+    file = tmp_path / "file"
+    file.write_text("keep")
+    out = tmp_path / "pe"
+    for flags, flag in ((["--out", str(file)], "--out"), (["--out", str(file / "pe")], "--out"),
+                        (["--out", str(out), "--export", str(file)], "--export"),
+                        (["--out", str(out), "--export", str(file / "pair")], "--export")):
+        assert selfplay.main([*TINY, "--rounds", "1", *flags]) == 2
+        _one_error_line(capsys, flag, str(file))
+    assert file.read_text() == "keep" and not out.exists()  # checked before anything was written

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from baselines.cli import EXIT_BAD_INPUT, ArgumentParser, positive_int
+from baselines.cli import ArgumentParser, check_output_dir, one_line_errors, positive_int
 from baselines.metrics import ci95_interval
 from baselines.seeds import HELDOUT_SEED_START
 from train.selfplay import PAIR_FILES, FrozenModel, _policy, classical_chasers, scripted_preys
@@ -197,15 +197,17 @@ def build_parser() -> ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
+
+    def body() -> int:
+        out = Path(args.out)
+        check_output_dir(out, "--out")  # before the study, not after it
         study = run_study(Path(args.pair), args.episodes, args.backend)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    for path in write(study, Path(args.out)):
-        print(f"wrote {path}")
-    print(to_markdown(study), end="")
-    return 0
+        for path in write(study, out):
+            print(f"wrote {path}")
+        print(to_markdown(study), end="")
+        return 0
+
+    return one_line_errors(body)
 
 
 if __name__ == "__main__":

@@ -32,7 +32,14 @@ from typing import Any
 
 import yaml
 
-from baselines.cli import EXIT_BAD_INPUT, ArgumentParser, nonnegative_int, positive_int
+from baselines.cli import (
+    ArgumentParser,
+    check_output_dir,
+    make_output_dir,
+    nonnegative_int,
+    one_line_errors,
+    positive_int,
+)
 from baselines.seeds import HELDOUT_SEED_START
 from train.common import parse_env_kwargs, training_seeds
 
@@ -267,6 +274,12 @@ def run(args) -> dict:
         if missing:
             raise ValueError(f"invalid --chaser-init {args.chaser_init}: no {' or '.join(missing)} in it")
     out = Path(args.out)
+    check_output_dir(out, "--out")
+    if args.export is not None:
+        check_output_dir(args.export, "--export")  # now, not after the training
+    if settings["env_kwargs"].get("num_chasers", 1) != 1:
+        raise ValueError(f"invalid --env-kwargs num_chasers={settings['env_kwargs']['num_chasers']!r}: "
+                         "self-play trains one chaser per game")
     saved = out / "selfplay.yml"
     if saved.exists():
         old = yaml.safe_load(saved.read_text())
@@ -276,7 +289,7 @@ def run(args) -> dict:
                              "resume it with the same settings or pick another folder")
     # Validate the game arguments before anything is written.
     pe.batch(1, **_game_kwargs(settings))
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out, "--out")
     saved.write_text(yaml.safe_dump({**settings, "rounds": args.rounds}, sort_keys=False))
     results_path = out / "results.json"
     results = json.loads(results_path.read_text()) if results_path.exists() else {}
@@ -300,15 +313,15 @@ def run(args) -> dict:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
+
+    def body() -> int:
         results = run(args)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    for c in results["chasers"]:
-        cells = "  ".join(f"{p}={results['in_view'][c][p]:.3f}" for p in results["preys"])
-        print(f"{c:>12}: {cells}")
-    return 0
+        for c in results["chasers"]:
+            cells = "  ".join(f"{p}={results['in_view'][c][p]:.3f}" for p in results["preys"])
+            print(f"{c:>12}: {cells}")
+        return 0
+
+    return one_line_errors(body)
 
 
 if __name__ == "__main__":

@@ -84,3 +84,22 @@ def waypoint_origin(origin: Any, n: int) -> np.ndarray:
         why = "NaN or inf" if o.shape in ((2,), (n, 2)) else f"shape {o.shape}"
         raise ValueError(f"origin must be a finite {want} array [m], got {why}")
     return np.broadcast_to(o, (n, 2))
+
+
+def is_seed_int(s: Any) -> bool:
+    """An integer seed: Python's or NumPy's, never a bool (``True`` is an ``int`` to Python)."""
+    return isinstance(s, (int, np.integer)) and not isinstance(s, (bool, np.bool_))
+
+
+def check_seed(seed: Any, name: str = "seed") -> int | None:
+    """A seed as the chase envs take it: ``None`` or an integer >= 0 (a NumPy integer too, not
+    a bool), as an ``int``.
+
+    Raises:
+        ValueError: anything else (a float, a string, a bool, a negative number), naming ``name``.
+    """
+    if seed is None:
+        return None
+    if not is_seed_int(seed) or seed < 0:
+        raise ValueError(f"invalid {name}={seed!r}: must be None or an integer >= 0")
+    return int(seed)

@@ -15,11 +15,6 @@ from uav_chase_env.core import chaser, observation, reward, rng, sim
 from uav_chase_env.envs import arguments
 
 
-def _is_seed_int(s: Any) -> bool:
-    """An integer seed: Python's or NumPy's, never a bool (``True`` is an ``int`` to Python)."""
-    return isinstance(s, (int, np.integer)) and not isinstance(s, (bool, np.bool_))
-
-
 class UAVChaseVectorEnv(VectorEnv):
     """``num_envs`` chases stepped together with batched NumPy (``uav_chase_env.core.sim``).
 
@@ -106,18 +101,13 @@ class UAVChaseVectorEnv(VectorEnv):
         n = self.num_envs
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif _is_seed_int(seed):
-            if seed < 0:
-                raise ValueError(f"invalid seed {seed}: must be >= 0")
-            seeds = [int(seed) + i for i in range(n)]
+        elif arguments.is_seed_int(seed):
+            first = arguments.check_seed(seed)
+            seeds = [first + i for i in range(n)]
         elif isinstance(seed, (list, tuple)) or (isinstance(seed, np.ndarray) and seed.ndim == 1):
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"invalid seed: a list of {len(seeds)} seeds for {n} sub-envs")
-            for i, s in enumerate(seeds):
-                if s is not None and not (_is_seed_int(s) and s >= 0):
-                    raise ValueError(f"invalid seed[{i}]={s!r}: each seed must be None or an integer >= 0")
-            seeds = [None if s is None else int(s) for s in seeds]
+            if len(seed) != n:
+                raise ValueError(f"invalid seed: a list of {len(seed)} seeds for {n} sub-envs")
+            seeds = [arguments.check_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]
         else:
             raise ValueError(f"invalid seed {seed!r}: must be None, an integer >= 0 or a list of {n} "
                              "such seeds (one per sub-env)")

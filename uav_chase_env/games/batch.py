@@ -24,8 +24,15 @@ from gymnasium.utils import seeding
 
 from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core import rng, sim
+from uav_chase_env.core.camera import ACTION_SIZES
 from uav_chase_env.core.sim import _real_array, check_action
-from uav_chase_env.games.prey_view import PreyView
+from uav_chase_env.envs.arguments import check_seed
+from uav_chase_env.games.prey_view import PreyView, check_sensing
+
+#: Most chasers one game may have. The cost of a game grows faster than its chaser count (each
+#: chaser observes all its teammates, the prey all the chasers), and a typo such as
+#: ``num_chasers=10**9`` would otherwise ask for gigabytes before anything is checked.
+MAX_CHASERS = 32
 
 
 def check_prey_action(action: Any, n: int, batched: bool) -> np.ndarray:
@@ -44,6 +51,35 @@ def check_prey_action(action: Any, n: int, batched: bool) -> np.ndarray:
     return np.clip(a, -1.0, 1.0).reshape(n, 2)
 
 
+def check_count(name: str, value: Any, cap: int | None = None) -> int:
+    """``value`` as an ``int`` after checking it is an integer in ``[1, cap]``.
+
+    Raises:
+        ValueError: a bool, a non-integer, or a value out of range, naming ``name``.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"invalid {name}={value!r}: must be an integer >= 1")
+    if cap is not None and value > cap:
+        raise ValueError(f"invalid {name}={value!r}: at most {cap}")
+    return int(value)
+
+
+def check_game_config(cfg: ChaseConfig) -> None:
+    """Refuse a chase configuration a game cannot run.
+
+    Raises:
+        ValueError: a scenario other than ``"controlled"`` (the prey is an agent), or a camera
+            whose action is not the game's 3 entries (the gimbal's 5 would be read past the
+            end of the chasers' actions).
+    """
+    if cfg.scenario != "controlled":
+        raise ValueError(f"invalid scenario={cfg.scenario!r}: a game's prey is an agent "
+                         "(scenario 'controlled')")
+    if ACTION_SIZES[cfg.camera] != 3:
+        raise ValueError(f"invalid camera={cfg.camera!r}: a game's chasers act with 3 entries; "
+                         "use camera 'nadir' or 'body'")
+
+
 _TERM = "reward_terms/"  # prefix of the reward terms in the kept info
 
 
@@ -53,24 +89,23 @@ class GameBatch:
     Args:
         cfg: the chase configuration; its scenario must be ``"controlled"``.
         num_games: games stepped together (G >= 1).
-        num_chasers: chasers per game (k >= 1).
-        prey_sensing_delay: how old the prey's view of the chasers is [s] (rounded to steps).
+        num_chasers: chasers per game (1 <= k <= :data:`MAX_CHASERS`).
+        prey_sensing_delay: how old the prey's view of the chasers is [s] (rounded to steps; at
+            most ``EPISODE_STEPS_CAP`` steps, as ``delay``).
         prey_sensing_noise_var: variance of the noise on each coordinate of that view [m^2].
 
     Raises:
-        ValueError: a bad count, a config of another scenario or a bad sensing value.
+        ValueError: a bad count, a config a game cannot run (:func:`check_game_config`) or a
+            bad sensing value, before anything is allocated.
     """
 
     def __init__(self, cfg: ChaseConfig, num_games: int, num_chasers: int,
                  prey_sensing_delay: float = 0.5, prey_sensing_noise_var: float = 5.0) -> None:
-        for name, value in (("num_games", num_games), ("num_chasers", num_chasers)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"invalid {name}={value!r}: must be an integer >= 1")
-        if cfg.scenario != "controlled":
-            raise ValueError(f"invalid scenario={cfg.scenario!r}: a game's prey is an agent "
-                             "(scenario 'controlled')")
+        self.G = check_count("num_games", num_games)
+        self.k = check_count("num_chasers", num_chasers, MAX_CHASERS)
+        check_game_config(cfg)
+        check_sensing(prey_sensing_delay, prey_sensing_noise_var, cfg.dt)
         self.cfg = cfg
-        self.G, self.k = int(num_games), int(num_chasers)
         self.model = sim.Model(cfg)
         self.state = sim.ChaseState(self.model, self.G * self.k)
         self.prey_view = PreyView(cfg, self.G, self.k, prey_sensing_delay, prey_sensing_noise_var)
@@ -97,16 +132,25 @@ class GameBatch:
         self.prey_view.seed(np.array([row[self.k] for row in keys], dtype=np.uint64))
         self._episode[:] = 0
 
-    def reset(self, games: np.ndarray, seed: int | list[int] | None = None) -> None:
+    def reset(self, games: Any, seed: int | list[int | None] | np.ndarray | None = None) -> None:
         """Start new episodes of ``games`` (indices); ``seed`` re-seeds every game first
-        (game ``g`` from ``seed + g``, the vector env's convention, or from ``seed[g]``)."""
-        games = np.asarray(games, dtype=np.int64)
-        if isinstance(seed, (list, tuple)):
+        (game ``g`` from ``seed + g``, the vector env's convention, or from ``seed[g]``: a list,
+        tuple or 1-D array of one seed per game).
+
+        Raises:
+            ValueError: ``games`` is not a 1-D array of distinct game indices, or a bad seed
+                (``envs.arguments.check_seed``, a list of another length): both before any state changes.
+        """
+        games = self._check_games(games)
+        if isinstance(seed, (list, tuple)) or (isinstance(seed, np.ndarray) and seed.ndim == 1):
             if len(seed) != self.G:
                 raise ValueError(f"invalid seed: {len(seed)} seeds for {self.G} games")
-            self.seed(list(seed))
-        elif seed is not None or self._base_keys is None:
-            self.seed([None if seed is None else int(seed) + g for g in range(self.G)])
+            seeds = [check_seed(s, f"seed[{g}]") for g, s in enumerate(seed)]
+        else:
+            seed = check_seed(seed)
+            seeds = None if seed is None else [seed + g for g in range(self.G)]
+        if seeds is not None or self._base_keys is None:
+            self.seed(seeds if seeds is not None else [None] * self.G)
         else:
             self._episode[games] += np.uint64(1)
         sub = (games[:, None] * self.k + np.arange(self.k)).reshape(-1)
@@ -117,23 +161,45 @@ class GameBatch:
         self.prey_view.reset(games, self._episode[games], self.chaser_states())
         self.ended[games] = False
 
+    def _check_games(self, games: Any) -> np.ndarray:
+        """``games`` as an ``int64`` array after checking it holds distinct indices in [0, G)
+        (a negative index would wrap to another game, a float be truncated to one)."""
+        a = np.asarray(games)
+        if a.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"invalid games={games!r}: must be a 1-D array of integer game indices")
+        if a.min() < 0 or a.max() >= self.G or np.unique(a).size != a.size:
+            raise ValueError(f"invalid games={games!r}: must be distinct game indices in [0, {self.G})")
+        return a.astype(np.int64)
+
     # ------------------------------------------------------------------ step
-    def check_actions(self, chaser_actions: Any, prey_actions: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Validated, clipped ``(G k, 3)`` chaser and ``(G, 2)`` prey actions (before any state
-        changes).
+    def check_chaser_actions(self, actions: Any) -> np.ndarray:
+        """Validated, clipped ``(G k, 3)`` chaser actions.
 
         Raises:
             ValueError: a wrong shape, NaN / inf or a non-numeric dtype, naming the side.
         """
         try:
-            ca = check_action(chaser_actions, self.G * self.k, True)
+            return check_action(actions, self.G * self.k, True)
         except ValueError as e:
             raise ValueError(f"invalid chaser action: {e}") from None
+
+    def check_prey_actions(self, actions: Any) -> np.ndarray:
+        """Validated, clipped ``(G, 2)`` prey actions.
+
+        Raises:
+            ValueError: a wrong shape, NaN / inf or a non-numeric dtype, naming the side.
+        """
         try:
-            pa = check_prey_action(prey_actions, self.G, True)
+            return check_prey_action(actions, self.G, True)
         except ValueError as e:
             raise ValueError(f"invalid prey action: {e}") from None
-        return ca, pa
+
+    def check_actions(self, chaser_actions: Any, prey_actions: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Validated, clipped ``(G k, 3)`` chaser and ``(G, 2)`` prey actions (before any state
+        changes; :meth:`check_chaser_actions`, :meth:`check_prey_actions`)."""
+        return self.check_chaser_actions(chaser_actions), self.check_prey_actions(prey_actions)
 
     def step(self, chaser_actions: np.ndarray, prey_actions: np.ndarray):
         """Step every game with validated actions (:meth:`check_actions`).

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -11,7 +12,13 @@ from pettingzoo import ParallelEnv
 
 from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core.sim import check_action
-from uav_chase_env.games.batch import GameBatch, check_prey_action
+from uav_chase_env.games.batch import (
+    MAX_CHASERS,
+    GameBatch,
+    check_count,
+    check_game_config,
+    check_prey_action,
+)
 
 #: The prey's dynamics: ``"road"`` (on the road grid, ``core.prey.road_prey_cols``) or
 #: ``"free"`` (a planar double integrator in the map).
@@ -24,7 +31,9 @@ def game_config(airframe: str, prey_dynamics: str, fields: dict[str, Any]) -> Ch
 
     Raises:
         ValueError: unknown ``prey_dynamics``, a ``scenario`` or ``prey_trajectory`` field (the
-            game fixes the prey), or an invalid field.
+            game fixes the prey), ``scenario_options`` that is not a mapping, a camera the game
+            cannot run (:func:`~uav_chase_env.games.batch.check_game_config`: the gimbal), or an
+            invalid field.
     """
     if prey_dynamics not in PREY_DYNAMICS:
         raise ValueError(f"invalid prey_dynamics={prey_dynamics!r}: must be one of {PREY_DYNAMICS}")
@@ -32,12 +41,17 @@ def game_config(airframe: str, prey_dynamics: str, fields: dict[str, Any]) -> Ch
         if name in fields:
             raise ValueError(f"invalid {name}=...: the game's prey is an agent (its scenario is "
                              "'controlled'); set its limits with scenario_options")
-    options = dict(fields.pop("scenario_options", None) or {})
+    options = fields.pop("scenario_options", None)
+    if options is not None and not isinstance(options, Mapping):
+        raise ValueError(f"invalid scenario_options={options!r}: must be a mapping of option names to values")
+    options = dict(options or {})
     if "road" in options:
         raise ValueError("invalid scenario_options['road']: set by prey_dynamics")
     options["road"] = prey_dynamics == "road"
-    return ChaseConfig.from_kwargs(airframe=airframe, scenario="controlled", scenario_options=options,
-                                   **fields)
+    cfg = ChaseConfig.from_kwargs(airframe=airframe, scenario="controlled", scenario_options=options,
+                                  **fields)
+    check_game_config(cfg)
+    return cfg
 
 
 class PursuitEvasionParallelEnv(ParallelEnv):
@@ -55,7 +69,7 @@ class PursuitEvasionParallelEnv(ParallelEnv):
     Args:
         airframe: ``"hover"`` or ``"fixed_wing"``.
         prey_dynamics: ``"road"`` or ``"free"``.
-        num_chasers: k >= 1.
+        num_chasers: 1 <= k <= ``games.batch.MAX_CHASERS``.
         render_mode: ``None``, ``"rgb_array"`` or ``"human"``: the chase renderer's view of
             ``chaser_0`` and the prey (its teammates are not drawn); needs the ``render`` extra.
         prey_sensing_delay: [s]; prey_sensing_noise_var: [m^2] (``games.prey_view``).
@@ -75,15 +89,14 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"invalid render_mode={render_mode!r}: must be one of "
                              f"{self.metadata['render_modes']} or None")
-        if isinstance(num_chasers, bool) or not isinstance(num_chasers, (int, np.integer)) or num_chasers < 1:
-            raise ValueError(f"invalid num_chasers={num_chasers!r}: must be an integer >= 1")
+        num_chasers = check_count("num_chasers", num_chasers, MAX_CHASERS)
         cfg = game_config(airframe, prey_dynamics, fields)
         self.config = cfg
         self.prey_dynamics = prey_dynamics
         self.render_mode = render_mode
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / cfg.dt)))
         self._renderer = None
-        self.game = GameBatch(cfg, 1, int(num_chasers), prey_sensing_delay, prey_sensing_noise_var)
+        self.game = GameBatch(cfg, 1, num_chasers, prey_sensing_delay, prey_sensing_noise_var)
         k = self.game.k
         self.chasers = [f"chaser_{j}" for j in range(k)]
         self.possible_agents = self.chasers + ["prey_0"]

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from uav_chase_env.config import ChaseConfig
+from uav_chase_env.config import EPISODE_STEPS_CAP, ChaseConfig
 from uav_chase_env.core import params, rng
 from uav_chase_env.core.ops import NUMPY
 from uav_chase_env.core.prey import road_frame_cols
@@ -36,18 +36,24 @@ OWN, PER_CHASER = 4, 6
 _SALTS = np.array([rng.stream_salt(rng.Stream.PREY_SENSE), rng.stream_salt(rng.Stream.PREY_SENSE_B)])
 
 
-def check_sensing(delay: float, noise_var: float) -> tuple[float, float]:
-    """Validated ``(prey_sensing_delay, prey_sensing_noise_var)`` as floats.
+def check_sensing(delay: float, noise_var: float, dt: float) -> tuple[float, float]:
+    """Validated ``(prey_sensing_delay, prey_sensing_noise_var)`` as floats (``dt``: the step [s]).
 
     Raises:
-        ValueError: either is not a finite number >= 0, naming it.
+        ValueError: either is not a finite number >= 0, or the delay is more than
+            ``EPISODE_STEPS_CAP`` steps (the cap of the chase's ``delay``: the view keeps a ring
+            of that many steps), naming it.
     """
     out = []
     for name, value in (("prey_sensing_delay", delay), ("prey_sensing_noise_var", noise_var)):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
                 or not math.isfinite(value) or value < 0:
             raise ValueError(f"invalid {name}={value!r}: must be a finite number >= 0")
         out.append(float(value))
+    steps = out[0] / dt
+    if steps > EPISODE_STEPS_CAP + 0.5:
+        raise ValueError(f"invalid prey_sensing_delay={delay!r}: prey_sensing_delay / dt = {steps:.4g} "
+                         f"steps; at most {EPISODE_STEPS_CAP}")
     return out[0], out[1]
 
 
@@ -56,7 +62,7 @@ class PreyView:
 
     def __init__(self, cfg: ChaseConfig, num_games: int, num_chasers: int, delay: float,
                  noise_var: float) -> None:
-        delay, noise_var = check_sensing(delay, noise_var)
+        delay, noise_var = check_sensing(delay, noise_var, cfg.dt)
         self.G, self.k = num_games, num_chasers
         self.n = int(round(delay / cfg.dt))  # [steps]
         self.std = math.sqrt(noise_var)  # [m]

@@ -20,6 +20,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
+from uav_chase_env.envs.arguments import check_seed
 from uav_chase_env.games.batch import GameBatch
 from uav_chase_env.games.parallel import game_config
 from uav_chase_env.games.policies import BatchPolicy
@@ -91,14 +92,16 @@ class SideVectorEnv(gym.vector.VectorEnv):
         if not self._ready:
             raise RuntimeError("call reset() before step()")
         b = self.batch
-        own = np.asarray(actions)
-        co, po = b.chaser_obs(), b.prey_obs()
+        # The learner's actions first: the fixed side's policies may keep state (a controller's
+        # estimator), so they act only once the step is known to go ahead.
         if self.side == "chaser":
-            pa = self.others[0].act(b, po, self._start)
-            ca, pa = b.check_actions(own, pa)
+            ca = b.check_chaser_actions(actions)
+            pa = b.check_prey_actions(self.others[0].act(b, b.prey_obs(), self._start))
         else:
+            pa = b.check_prey_actions(actions)
+            co = b.chaser_obs()
             ca = np.stack([pol.act(b, co[:, j], self._start) for j, pol in enumerate(self.others)], 1)
-            ca, pa = b.check_actions(ca.reshape(-1, 3), own)
+            ca = b.check_chaser_actions(ca.reshape(-1, 3))
         self._start[:] = False
         rew, prey_rew, term, trunc = b.step(ca, pa)
         in_view = b.in_view.copy()
@@ -143,8 +146,9 @@ class SideEnv(gym.Env):
         self.action_space = self.venv.single_action_space
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        seed = check_seed(seed)  # gym.Env takes no NumPy integer, the game does
+        obs, infos = self.venv.reset(seed=seed, options=options)  # checks all before any change
         super().reset(seed=seed)
-        obs, infos = self.venv.reset(seed=seed, options=options)
         return obs[0], {"in_view": bool(infos["in_view"][0])}
 
     def step(self, action: Any):
