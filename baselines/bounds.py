@@ -5,6 +5,8 @@ Usage::
     python -m baselines.bounds --env FixedWingChase-v0 --episodes N --seed S \\
         [--env-kwargs key=value ...] [--plan-seconds 20] [--replan-seconds 0.5] [--json PATH]
 
+``--plan-seconds`` is at most the episode's horizon (or the default 20 s if that is longer).
+
 Neither number is a policy's score; both use ground truth no policy has.
 
 * ``bound`` (the **oracle reference**): the episodes of :class:`baselines.oracle.OraclePlanner`,
@@ -44,7 +46,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from baselines.cli import ArgumentParser, one_line_errors, positive_int
+from baselines.cli import ArgumentParser, check_output_file, one_line_errors, positive_int
 from baselines.evaluate import (
     DEFAULT_CHUNK,
     episode_seeds,
@@ -118,6 +120,49 @@ def reachable_in_view(env: Any) -> np.ndarray:
     return ok & (k[None, :] <= s.ep_len[:, None])
 
 
+def _run_kwargs(env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The env kwargs the oracle's episodes run with: the NumPy backend, whose column functions
+    the planner rolls out (``threads`` means nothing there)."""
+    run_kwargs = {k: v for k, v in (env_kwargs or {}).items() if k != "threads"}
+    run_kwargs["backend"] = "numpy"
+    return run_kwargs
+
+
+def check_oracle_setting(env_id: str, env_kwargs: dict[str, Any] | None = None,
+                         plan_seconds: float = DEFAULT_PLAN_SECONDS) -> None:
+    """Refuse, before any episode runs, a setting the planner cannot fly.
+
+    The planner (:class:`baselines.oracle.OraclePlanner`) plans the 3-entry waypoint action with
+    the nadir footprint as its in-view test, so it cannot point a gimbal (whose action has 5
+    entries). A rollout longer than the episode scores nothing past its end but costs memory in
+    proportion (``--plan-seconds 1e9`` would ask for tens of GiB), so ``plan_seconds`` is at most
+    the episode's horizon, or the default :data:`~baselines.oracle.DEFAULT_PLAN_SECONDS` when that
+    is longer (the default always runs, also on a short episode).
+
+    Raises:
+        ValueError: bad env id or env kwargs, ``camera="gimbal"``, or ``plan_seconds`` not a
+            number in ``(0, horizon]``.
+    """
+    env = make_eval_env(resolve_env_id(env_id), 1, _run_kwargs(env_kwargs))
+    try:
+        u = env.unwrapped
+        cfg = u.config
+        steps = min(cfg.n_steps, u.max_episode_steps) if u.max_episode_steps else cfg.n_steps
+    finally:
+        env.close()
+    if cfg.camera == "gimbal":
+        raise ValueError("camera='gimbal' is not supported by the oracle: the clairvoyant planner "
+                         "(baselines.oracle) steers the waypoint of the nadir or body camera only and "
+                         "cannot point a gimbal; use camera=nadir or camera=body")
+    horizon = steps * cfg.dt
+    cap = max(horizon, DEFAULT_PLAN_SECONDS)
+    if isinstance(plan_seconds, bool) or not isinstance(plan_seconds, (int, float)) \
+            or not 0 < plan_seconds <= cap:
+        raise ValueError(f"invalid plan_seconds={plan_seconds!r} (--plan-seconds): must be > 0 and at "
+                         f"most {cap:g} s, the longer of the episode's horizon ({horizon:g} s; a "
+                         f"rollout scores nothing past it) and the default {DEFAULT_PLAN_SECONDS:g} s")
+
+
 def oracle_bound(
     env_id: str,
     episodes: int,
@@ -185,10 +230,9 @@ def oracle_episodes(
             raise ValueError(f"invalid {name}={v!r}: must be an integer >= 1")
     if not variants:
         raise ValueError("invalid variants=(): at least one planner run is needed")
-    env_kwargs = dict(env_kwargs or {})
+    check_oracle_setting(full_id, env_kwargs, plan_seconds)
     # The planner's rollouts are the NumPy column functions: step the episodes with them too.
-    run_kwargs = {k: v for k, v in env_kwargs.items() if k != "threads"}
-    run_kwargs["backend"] = "numpy"
+    run_kwargs = _run_kwargs(env_kwargs)
     seeds = episode_seeds(seed, episodes)
     eps: list[EpisodeData] = []
     chosen: list[int] = []
@@ -256,6 +300,8 @@ def main(argv: list[str] | None = None) -> int:
 
     def run() -> int:
         env_kwargs = parse_assignments(args.env_kwargs, "--env-kwargs entry")
+        if args.json:
+            check_output_file(args.json, "--json")
         t0 = time.perf_counter()
         result = oracle_bound(args.env, args.episodes, args.seed, env_kwargs,
                               plan_seconds=args.plan_seconds, replan_seconds=args.replan_seconds,

@@ -36,7 +36,14 @@ from typing import Any
 
 import numpy as np
 
-from baselines.cli import ArgumentParser, nonnegative_int, one_line_errors, positive_float, positive_int
+from baselines.cli import (
+    ArgumentParser,
+    check_output_file,
+    nonnegative_int,
+    one_line_errors,
+    positive_float,
+    positive_int,
+)
 from baselines.evaluate import episode_seeds, policy_episodes, resolve_env_id, run_header
 from baselines.metrics import EpisodeData, clean, mean_ci95
 from baselines.registry import parse_assignments
@@ -102,6 +109,10 @@ def study(env_id: str, policy_specs: list[str], episodes: int, seed: int,
     with ``bound`` the oracle's episodes too, under ``baselines.bounds.BOUND_LABEL``."""
     full_id = resolve_env_id(env_id)
     env_kwargs = dict(env_kwargs or {})
+    if bound:  # before the policies' episodes, which a setting the oracle cannot fly would waste
+        from baselines.bounds import check_oracle_setting
+
+        check_oracle_setting(full_id, env_kwargs)
     out = {label: summarize_losses(eps, slow, window)
            for label, eps, _ in policy_episodes(full_id, policy_specs, episodes, seed, env_kwargs)}
     if bound:
@@ -145,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
 
     def run() -> int:
+        if args.json:
+            check_output_file(args.json, "--json")
         res = study(args.env, args.policies, args.episodes, args.seed,
                     parse_assignments(args.env_kwargs, "--env-kwargs entry"),
                     args.slow, args.window, args.bound)

@@ -14,6 +14,13 @@ FIXED = "uav_chase_env/FixedWingChase-v0"
 IDS = (HOVER, FIXED)
 
 
+def one_line_error(capsys) -> str:
+    """What a CLI wrote to stderr, after checking it is the one ``error:`` line (no traceback)."""
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and "\n" not in err, err
+    return err
+
+
 @pytest.fixture(params=IDS, ids=["hover", "fixed_wing"])
 def env_id(request):
     return request.param

@@ -7,10 +7,13 @@ import json
 import numpy as np
 import pytest
 
-from baselines.bounds import main, oracle_bound, reachable_in_view
+from baselines.bounds import check_oracle_setting, main, oracle_bound, reachable_in_view
 from baselines.evaluate import evaluate_policies, make_eval_env, run_episodes
+from baselines.losses import main as losses_main
 from baselines.oracle import OraclePlanner
 from baselines.registry import POLICIES, make_policy
+
+from .conftest import one_line_error
 
 # Short episodes and a short rollout keep the tests fast; a short lost_time makes losses happen.
 SHORT = {"episode_seconds": 12.0, "lost_time": 1.0}
@@ -153,3 +156,31 @@ def test_the_real_command_line_exits_2_without_traceback():
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "evasive" in lines[0]
+
+
+@pytest.mark.parametrize("value", ["1e9", "nan", "41"])
+def test_a_rollout_longer_than_the_episode_is_refused(capsys, value):
+    assert main(["--env", "HoverChase-v0", "--episodes", "1", "--plan-seconds", value]) == 2
+    err = one_line_error(capsys)
+    assert "plan_seconds" in err and "at most 40 s" in err and "horizon (40 s" in err
+
+
+def test_the_default_rollout_is_allowed_on_a_short_episode():
+    check_oracle_setting("HoverChase-v0", {"episode_seconds": 2.0})  # 20 s default > 2 s episode
+    with pytest.raises(ValueError, match="at most 20 s"):
+        check_oracle_setting("HoverChase-v0", {"episode_seconds": 2.0}, plan_seconds=21.0)
+
+
+@pytest.mark.parametrize("main,argv", [
+    (main, ["--env", "FixedWingChase-v0", "--episodes", "1"]),
+    (losses_main, ["--env", "HoverChase-v0", "--policy", "paper", "--episodes", "1", "--bound"]),
+])
+def test_the_oracle_refuses_the_gimbal_camera(capsys, main, argv):
+    assert main([*argv, "--env-kwargs", "camera=gimbal"]) == 2
+    err = one_line_error(capsys)
+    assert "camera='gimbal' is not supported by the oracle" in err and "camera=body" in err
+
+
+def test_a_json_path_that_is_a_folder_is_refused_before_planning(tmp_path, capsys):
+    assert main(["--env", "HoverChase-v0", "--episodes", "1", "--json", str(tmp_path)]) == 2
+    assert f"--json {tmp_path}: is a folder" in one_line_error(capsys)

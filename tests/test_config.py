@@ -90,7 +90,8 @@ def test_config_is_frozen_and_round_trips():
 
 
 def test_numpy_scalars_are_numbers_in_reward_weights():
-    cfg = ChaseConfig.from_kwargs("hover", reward_weights={"in_view": np.float32(0.5), "altitude": np.int64(0)})
+    weights = {"in_view": np.float32(0.5), "altitude": np.int64(0)}
+    cfg = ChaseConfig.from_kwargs("hover", reward_weights=weights)
     assert cfg.reward_weights["in_view"] == 0.5 and type(cfg.reward_weights["in_view"]) is float
     assert cfg.reward_weights["altitude"] == 0.0
 

@@ -23,6 +23,8 @@ from train.enjoy import main as enjoy_main
 from train.hyperparams import HYPERPARAMS_DIR, build_algo_kwargs, load_hyperparams
 from train.zoo_cli import main as zoo_main
 
+from .conftest import one_line_error
+
 exp_manager = pytest.importorskip("rl_zoo3.exp_manager", reason="rl_zoo3 is in the zoo extra")
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -168,3 +170,16 @@ def test_zoo_run_folders_are_read_safely_and_refused_clearly(tmp_path):
     evil_args.write_text("!!python/object/apply:os.system ['true']\n")
     with pytest.raises(ValueError, match="corrupt"):
         find_zoo_run(evil)
+
+
+def test_zoo_cli_help_is_not_an_error(capsys):
+    assert zoo_main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert "python -m train.zoo_cli COMMAND" in out
+
+
+def test_zoo_cli_turns_the_zoos_argument_checks_into_one_line(tmp_path, capsys):
+    logs = tmp_path / "logs"
+    assert zoo_main(["enjoy", "--algo", "ppo", "--env", "uav_chase_env/HoverChase-v0", "-f", str(logs)]) == 2
+    err = one_line_error(capsys)  # the zoo's `assert os.path.isdir(log_path), "..."`
+    assert err.startswith("error: rl_zoo3.enjoy:") and f"{logs / 'ppo'} folder was not found" in err

@@ -16,6 +16,8 @@ from train.sweeps import grid as G
 from train.sweeps import tables
 from train.sweeps.train_sweep import make_trial, route, trial_state
 
+from .conftest import one_line_error
+
 FAST_ENV = ["episode_seconds=3"]
 
 
@@ -218,16 +220,52 @@ def test_eval_sweep_writes_tables_and_a_rerun_skips_finished_cells(ray_2cpu, tmp
 
 def test_eval_sweep_failed_cell_is_reported_not_fatal(ray_2cpu, tmp_path, capsys):
     out = tmp_path / "ev"
-    # 0.05 s is not a whole multiple of dt = 0.1 s: that cell's env cannot be built
-    rc = sweep.main(_eval_argv(out, ["delay=0.05,0.5"], heatmaps=("none",)))
-    assert rc == 1
+    # Both cells are valid configs (a bad value is refused before Ray starts, below), but the
+    # shipped agent reads 56-entry observations: with history_len=9 (62 entries) its cell fails
+    # when evaluated, and the other cell still runs.
+    argv = ["eval", "--env", "HoverChase-v0", "--policy", "paper", "train/pretrained/HoverChase-v0",
+            "--grid", "history_len=9,8", "--env-kwargs", *FAST_ENV, "--episodes", "2", "--seed", "7",
+            "--out", str(out), "--heatmap-metrics", "none"]
+    assert sweep.main(argv) == 1
     err = capsys.readouterr().err
-    assert "FAILED cell delay=0.05" in err and "whole multiple of dt" in err
+    assert "FAILED cell history_len=9" in err and "56-dim observations" in err
     fails = json.loads((out / "failures.json").read_text())["failures"]
-    assert [f["cell_id"] for f in fails] == ["delay=0.05"] and "delay" in fails[0]["error"]
+    assert [f["cell_id"] for f in fails] == ["history_len=9"] and "62" in fails[0]["error"]
     rows = read_csv(out / "results.csv")
-    assert [r["delay"] for r in rows] == ["0.5", "0.5"]
-    assert not (out / "cells" / "delay=0.05.json").exists()
+    assert [r["history_len"] for r in rows] == ["8", "8"]
+    assert not (out / "cells" / "history_len=9.json").exists()
+
+
+@pytest.fixture
+def no_ray(monkeypatch):
+    """Fail if the sweep gets as far as starting Ray."""
+    import train.sweeps.eval_sweep as es
+
+    def never(*a, **k):
+        raise AssertionError("Ray was started")
+
+    monkeypatch.setattr(es, "ray_session", never)
+
+
+def _quick_eval_argv(out, *grid):
+    return ["eval", "--env", "HoverChase-v0", "--policy", "paper", "--episodes", "1", "--out", str(out),
+            "--grid", *grid]
+
+
+def test_sweep_eval_refuses_a_bad_grid_value_before_ray(no_ray, tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert sweep.main(_quick_eval_argv(out, "delay=0,nope")) == 2
+    err = one_line_error(capsys)
+    assert "grid cell delay=nope" in err and "delay='nope'" in err
+    assert not out.exists()
+
+
+def test_sweep_eval_refuses_an_out_that_is_a_file(no_ray, tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    assert sweep.main(_quick_eval_argv(afile, "delay=0")) == 2
+    assert f"--out {afile}: is a file" in one_line_error(capsys)
+    assert afile.read_text() == "mine"
 
 
 def test_train_sweep_summary_over_seeds_and_rerun_skips_finished_trials(ray_2cpu, tmp_path, capsys):

@@ -11,6 +11,8 @@ from train.export import checkpoint_steps, export_run
 from train.export import main as export_main
 from train.train import main as train_main
 
+from .conftest import one_line_error
+
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
@@ -147,3 +149,54 @@ def test_compare_numeric_flags(capsys, argv):
     with pytest.raises(SystemExit) as e:
         compare_main(["--env", "HoverChase-v0", "--agent", "x", *argv])
     assert e.value.code == 2 and argv[0] in capsys.readouterr().err
+
+
+def test_export_into_a_file_is_one_line_before_loading_the_run(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    # RUN_DIR need not exist: DEST is checked first, before the model is loaded.
+    assert export_main([str(tmp_path / "no_run"), str(afile)]) == 2
+    assert f"DEST {afile}: is a file" in one_line_error(capsys)
+    assert afile.read_text() == "mine"
+
+
+def test_compare_refuses_a_classical_agent(capsys):
+    from train.compare import main as compare_main
+
+    assert compare_main(["--env", "HoverChase-v0", "--agent", "naive", "--policies", "paper",
+                         "--episodes", "2", "--settings", "default"]) == 2
+    assert "--agent 'naive' is not a run folder" in one_line_error(capsys)
+
+
+@pytest.mark.parametrize("flag,target,words", [
+    ("--json", "DIR", "is a folder"), ("--markdown", "/nonexistent/x.md", "/nonexistent does not exist")])
+def test_compare_checks_its_outputs_before_comparing(flag, target, words, tmp_path, capsys, monkeypatch):
+    import train.compare as tc
+
+    def never(*a, **k):
+        raise AssertionError("compared before checking the outputs")
+
+    monkeypatch.setattr(tc, "compare", never)
+    target = str(tmp_path) if target == "DIR" else target
+    assert tc.main(["--env", "HoverChase-v0", "--agent", "runs/x", flag, target]) == 2
+    err = one_line_error(capsys)
+    assert f"{flag} {target}" in err and words in err
+
+
+def test_compare_defaults_to_the_policies_of_the_airframe(tiny_run):
+    from train.compare import default_policies
+
+    assert default_policies("HoverChase-v0") == ["paper", "kalman", "naive"]
+    fw = ["paper", "kalman", "naive", "orbit", "standoff"]
+    assert default_policies("uav_chase_env/FixedWingChase-v0") == fw
+    res = compare("HoverChase-v0", str(tiny_run), episodes=2, seed=1000, settings=["default"],
+                  extra_kwargs={"episode_seconds": 1.0})  # no orbit: it needs a fixed wing
+    assert list(res["settings"]["default"]["policies"]) == ["learned:run", "paper", "kalman", "naive"]
+
+
+def test_compare_bound_refuses_the_gimbal_before_evaluating(capsys):
+    from train.compare import main as compare_main
+
+    assert compare_main(["--env", "HoverChase-v0", "--agent", "runs/x", "--bound", "--episodes", "2",
+                         "--settings", "default", "--env-kwargs", "camera=gimbal"]) == 2
+    assert "camera='gimbal' is not supported by the oracle" in one_line_error(capsys)

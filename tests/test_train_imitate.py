@@ -108,3 +108,11 @@ def test_a_flyer_labels_zero_where_its_per_entry_scale_is_zero():
     labels = np.concatenate(fly.labels)
     assert np.all(labels[:, 2] == 0) and np.all(np.isfinite(labels)) and np.any(labels[:, :2] != 0)
     env.close()
+
+
+def test_the_gimbal_camera_is_refused_before_a_folder_exists(tmp_path, capsys):
+    run = tmp_path / "imit"
+    assert main(["--env", ENV, "--out", str(run), "--env-kwargs", "camera=gimbal"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "camera='gimbal' is not supported by the oracle" in err[0]
+    assert not run.exists()  # not even command.txt

@@ -13,6 +13,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from train import rundir
 from train.train import EXIT_INTERRUPTED, main
 
+from .conftest import one_line_error
+
 TINY = {
     "ppo": ["n_steps=64", "batch_size=64", "n_epochs=1", "env_mix=null", "policy_kwargs={net_arch: [16]}"],
     "sac": ["learning_starts=64", "batch_size=32", "buffer_size=2000", "policy_kwargs={net_arch: [16]}"],
@@ -362,3 +364,46 @@ def test_sigterm_during_set_up_leaves_no_half_run(tmp_path):
     assert proc.returncode == EXIT_INTERRUPTED, err
     assert "interrupted during set-up" in err and "Traceback" not in err
     assert not run.exists()
+
+
+@pytest.mark.parametrize("where", ["file", "under_a_file", "proc"])
+def test_an_out_that_cannot_be_a_folder_is_one_line_and_creates_nothing(where, tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    out = {"file": afile, "under_a_file": afile / "run", "proc": "/proc/no_such_pid/run"}[where]
+    assert main(tiny_argv("ppo", out)) == 2
+    assert f"--out {out}" in one_line_error(capsys)
+    assert afile.read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_a_hyperparameter_file_that_is_a_folder_is_one_line(tmp_path, capsys):
+    assert main([*tiny_argv("ppo", tmp_path / "r"), "--hyperparams", str(tmp_path)]) == 2
+    assert "is a folder" in one_line_error(capsys)
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("params,words", [
+    (["n_timesteps=1e400"], "n_timesteps=inf"),
+    (["n_timesteps=.nan"], "n_timesteps=nan"),
+    (["n_timesteps=1.5"], "n_timesteps=1.5"),
+    (["n_envs=nope"], "n_envs='nope'"),  # refused even though --n-envs replaces it
+])
+def test_integer_hyperparameters_are_checked_by_name_before_a_folder_exists(params, words, tmp_path,
+                                                                           capsys):
+    argv = ["--algo", "ppo", "--env", "HoverChase-v0", "--n-envs", "2", "--out", str(tmp_path / "r"),
+            "--params", *TINY["ppo"], *params]
+    assert main(argv) == 2
+    err = one_line_error(capsys)
+    assert words in err and "integer >= 1" in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_zoo_style_float_budget_is_taken_as_an_integer():
+    from train.train import _check_counts
+
+    hp = {"n_timesteps": "1e6", "n_envs": 4}
+    _check_counts(hp)
+    assert hp == {"n_timesteps": 1_000_000, "n_envs": 4} and isinstance(hp["n_timesteps"], int)
+    hp = {"n_timesteps": 2.0e5}
+    _check_counts(hp)
+    assert hp["n_timesteps"] == 200_000 and isinstance(hp["n_timesteps"], int)

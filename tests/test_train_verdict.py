@@ -261,3 +261,50 @@ def test_the_planar_hover_residual_on_the_default_reward_is_behind_kalman_nowher
     cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
     assert cfg["hyperparams"]["residual"] == {"base": "kalman", "scale": [0.4, 0.4, 0.0]}
     _assert_residual_on_the_default_reward(name, "kalman")
+
+
+def _doctored(tmp_path, edit) -> Path:
+    """A copy of a published comparison with ``edit(result)`` applied."""
+    result = json.loads((DOCS / "results" / "learned_vs_classical_HoverChase-v0.json").read_text())
+    result = edit(result)
+    f = tmp_path / "doctored.json"
+    f.write_text(json.dumps(result))  # json writes NaN as NaN, which json.load reads back
+    return f
+
+
+def _set(path, value):
+    def edit(result):
+        node = result
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+        return result
+    return edit
+
+
+PAPER = ("settings", "default", "policies", "paper")
+
+
+@pytest.mark.parametrize("edit,words", [
+    (_set(("settings",), [1]), "'settings' must be a non-empty mapping"),
+    (_set(("settings",), {}), "got an empty one"),
+    (_set((*PAPER, "in_view_ci95"), [0.1]), "setting 'default', policy 'paper': in_view_ci95 must be"),
+    (_set((*PAPER, "in_view_ci95"), None), "policy 'paper' has no in_view_ci95"),
+    (_set(("settings", "delay", "policies", "learned:HoverChase-v0", "in_view_fraction"), float("nan")),
+     "setting 'delay', policy 'learned:HoverChase-v0': in_view_fraction must be a finite number"),
+    (_set((*PAPER, "mean_norm_distance"), "far"), "mean_norm_distance must be a finite number"),
+    (_set(("settings", "default"), {"policies": [1]}), "setting 'default' must be a mapping with 'policies'"),
+    (lambda r: [r], "expected a train.compare result"),
+])
+def test_a_malformed_comparison_is_one_line_naming_the_setting_and_key(tmp_path, capsys, edit, words):
+    f = _doctored(tmp_path, edit)
+    assert main([str(f), "--markdown", str(tmp_path / "v.md")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: {f}: ") and "\n" not in err and words in err, err
+    assert not (tmp_path / "v.md").exists()
+
+
+def test_an_unwritable_markdown_is_refused_before_reading(tmp_path, capsys):
+    assert main([str(tmp_path / "missing.json"), "--markdown", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: --markdown {tmp_path}: is a folder, expected a file name"

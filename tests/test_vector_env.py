@@ -77,7 +77,8 @@ def test_seed_list_and_replay_option():
         vec.reset(seed=[1, 2, 3])
 
 
-@pytest.mark.parametrize("seed", [1.5, True, "5", {1, 2}, -1, [1, 2.5], [1, True], [1, -2], np.zeros((2, 1), int)])
+@pytest.mark.parametrize("seed", [1.5, True, "5", {1, 2}, -1, [1, 2.5], [1, True], [1, -2],
+                                  np.zeros((2, 1), int)])
 def test_bad_seeds_are_refused_and_change_nothing(seed):
     vec, twin = UAVChaseVectorEnv(num_envs=2), UAVChaseVectorEnv(num_envs=2)
     vec.reset(seed=3)

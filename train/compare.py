@@ -4,9 +4,11 @@ Usage::
 
     python -m train.compare --env HoverChase-v0 --agent train/pretrained/HoverChase-v0 \\
         [--episodes 50] [--seed 1000] [--settings default delay noise dropout fov_gated] \\
-        [--policies paper kalman naive orbit] [--bound] [--json out.json] [--markdown out.md]
+        [--policies paper kalman naive ...] [--bound] [--json out.json] [--markdown out.md]
 
-Every setting is one ``baselines.evaluate.evaluate_policies`` call (same seeds and metrics for
+``--policies`` defaults to the classical controllers that fly the env's airframe
+(:func:`default_policies`: orbit and standoff only for the fixed wing). Every setting is one
+``baselines.evaluate.evaluate_policies`` call (same seeds and metrics for
 every policy). The seeds must be held out: in ``[HELDOUT_SEED_START, EVAL_SEED_START)``, i.e.
 never used for training (``< 1000``) nor for model selection (``>= 10000``). The markdown table
 marks whether the agent beats the paper controller on both in-view fraction (higher or equal)
@@ -31,8 +33,9 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from baselines.cli import ArgumentParser, nonnegative_int, positive_int
-from train.common import EVAL_SEED_START, HELDOUT_SEED_START, parse_env_kwargs
+from baselines.cli import ArgumentParser, check_output_file, nonnegative_int, one_line_errors, positive_int
+from baselines.registry import policy_label
+from train.common import EVAL_SEED_START, HELDOUT_SEED_START, airframe_of, parse_env_kwargs
 
 #: The harder settings of the results tables (env kwargs on top of the defaults).
 SETTINGS: dict[str, dict[str, Any]] = {
@@ -54,8 +57,19 @@ SETTINGS: dict[str, dict[str, Any]] = {
 BOUND_ROW = "bound"
 
 
+#: The classical controllers each airframe is compared with by default: all that fly it (orbit
+#: and standoff hold a fixed wing's minimum airspeed round the prey; a hover chaser has none).
+DEFAULT_POLICIES = {"hover": ("paper", "kalman", "naive"),
+                    "fixed_wing": ("paper", "kalman", "naive", "orbit", "standoff")}
+
+
+def default_policies(env: str) -> list[str]:
+    """The classical controllers that fly ``env``'s airframe (:data:`DEFAULT_POLICIES`)."""
+    return list(DEFAULT_POLICIES[airframe_of(env)])
+
+
 def compare(env: str, agent: str, episodes: int, seed: int, settings: Sequence[str],
-            policies: Sequence[str], extra_kwargs: dict[str, Any] | None = None,
+            policies: Sequence[str] | None = None, extra_kwargs: dict[str, Any] | None = None,
             bound: bool = False) -> dict[str, Any]:
     """Run the comparison; returns ``{"env", "agent", "seeds", "settings": {name: result}}``.
 
@@ -64,13 +78,24 @@ def compare(env: str, agent: str, episodes: int, seed: int, settings: Sequence[s
     upper bound on the in-view horizon fraction).
     """
     from baselines.evaluate import evaluate_policies
+    from baselines.registry import is_run_path
 
+    if not is_run_path(agent):
+        raise ValueError(f"--agent {agent!r} is not a run folder: the agent is a learned one (a path); "
+                         "classical controllers go in --policies")
+    if policies is None:
+        policies = default_policies(env)
     if seed < HELDOUT_SEED_START or seed + episodes > EVAL_SEED_START:
         raise ValueError(f"seeds {seed}..{seed + episodes - 1} are not held out: use seeds in "
                          f"[{HELDOUT_SEED_START}, {EVAL_SEED_START})")
     unknown = [s for s in settings if s not in SETTINGS]
     if unknown:
         raise ValueError(f"unknown setting(s) {unknown}; known: {list(SETTINGS)}")
+    if bound:  # every setting before the first evaluation: the oracle cannot fly some
+        from baselines.bounds import check_oracle_setting
+
+        for name in settings:
+            check_oracle_setting(env, {**SETTINGS[name], **(extra_kwargs or {})})
     out: dict[str, Any] = {"env": env, "agent": agent, "episodes": episodes, "seed": seed, "settings": {}}
     for name in settings:
         kw = {**SETTINGS[name], **(extra_kwargs or {})}
@@ -118,7 +143,7 @@ def markdown(result: dict[str, Any]) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, s in result["settings"].items():
         pols = s["policies"]
-        learned = next(k for k in pols if k.startswith("learned:"))
+        learned = policy_label(result["agent"])
         paper = pols.get("paper")
         bound = pols.get(BOUND_ROW)
         for label, m in sorted(pols.items(), key=lambda kv: kv[0] == BOUND_ROW):
@@ -146,7 +171,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--episodes", type=positive_int, default=50)
     p.add_argument("--seed", type=nonnegative_int, default=HELDOUT_SEED_START)
     p.add_argument("--settings", nargs="+", default=list(SETTINGS))
-    p.add_argument("--policies", nargs="+", default=["paper", "kalman", "naive", "orbit"])
+    p.add_argument("--policies", nargs="+",
+                   help="classical controllers (default: those that fly the env's airframe, "
+                        "paper kalman naive, and orbit standoff for the fixed wing)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="extra env kwargs applied to every setting")
     p.add_argument("--bound", action="store_true",
@@ -154,21 +181,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--json", help="write the results here")
     p.add_argument("--markdown", help="write the markdown table here")
     args = p.parse_args(argv)
-    try:
+
+    def body() -> int:
+        # The outputs first: a bad path must not throw the whole comparison away.
+        for flag, path in (("--json", args.json), ("--markdown", args.markdown)):
+            if path:
+                check_output_file(path, flag)
         res = compare(args.env, args.agent, args.episodes, args.seed, args.settings, args.policies,
                       parse_env_kwargs(args.env_kwargs), bound=args.bound)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    table = markdown(res)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(res, f, indent=2, sort_keys=True)
-    if args.markdown:
-        with open(args.markdown, "w") as f:
-            f.write(table)
-    print(table)
-    return 0
+        table = markdown(res)
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(res, f, indent=2, sort_keys=True)
+        if args.markdown:
+            with open(args.markdown, "w") as f:
+                f.write(table)
+        print(table)
+        return 0
+
+    return one_line_errors(body, (ValueError, OSError))
 
 
 if __name__ == "__main__":

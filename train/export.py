@@ -28,7 +28,7 @@ from pathlib import Path
 
 import yaml
 
-from baselines.cli import ArgumentParser
+from baselines.cli import ArgumentParser, check_output_dir, make_output_dir, one_line_errors
 from train import rundir
 
 
@@ -62,6 +62,7 @@ def export_run(run_dir: str | Path, dest: str | Path, best: bool = False,
     run = Path(run_dir)
     if best and checkpoint is not None:
         raise ValueError("export either the best model or a checkpoint, not both")
+    check_output_dir(dest, "DEST")  # before loading the model: a bad path is the cheaper mistake
     src = run / rundir.BEST if best else run
     files = (src / rundir.MODEL, src / rundir.VECNORM)
     if checkpoint is None:
@@ -92,7 +93,7 @@ def export_run(run_dir: str | Path, dest: str | Path, best: bool = False,
     cfg["source_run"] = str(run)
     cfg["wall_seconds_total_run"] = top.get("wall_seconds")
     cfg["timesteps_total_run"] = top.get("timesteps_done")
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out, "DEST")
     for path, name in zip(files, (rundir.MODEL, rundir.VECNORM), strict=True):
         if path.is_file():
             shutil.copyfile(path, out / name)
@@ -110,13 +111,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     how.add_argument("--checkpoint", type=int, metavar="STEPS",
                      help="export the checkpoint saved after STEPS env steps (RUN_DIR/checkpoints)")
     args = p.parse_args(argv)
-    try:
+
+    def body() -> int:
         out = export_run(args.run_dir, args.dest, args.best, checkpoint=args.checkpoint)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    print(f"exported to {out}")
-    return 0
+        print(f"exported to {out}")
+        return 0
+
+    return one_line_errors(body, (ValueError, OSError))
 
 
 if __name__ == "__main__":

@@ -95,7 +95,10 @@ def _number(text: str) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def _check_value(key: str, value: Any, rule: tuple[str, float | None, float | None]) -> None:
+def check_value(key: str, value: Any, rule: tuple[str, float | None, float | None]) -> None:
+    """``ValueError`` naming ``key`` unless ``value`` meets ``rule`` ``(kind, low, high)``: kind
+    ``"int"``, ``"float"`` or ``"float>"`` (``low`` excluded), bounds otherwise inclusive, ``None``
+    for none; a value in another form the algorithm takes (a schedule string) passes."""
     kind, low, high = rule
     if _other_form(key, value):
         return
@@ -138,7 +141,7 @@ def check_hyperparams(algo: str, hp: dict[str, Any]) -> None:
             parse_schedule(key, hp[key])
     for key, rule in RULES.items():
         if key in hp and key in args:
-            _check_value(key, hp[key], rule)
+            check_value(key, hp[key], rule)
     if algo == "ppo" and isinstance(hp.get("batch_size"), int) and hp["batch_size"] < 2:
         raise ValueError(f"invalid batch_size={hp['batch_size']!r}: PPO needs >= 2 (it normalises "
                          "advantages over a batch)")

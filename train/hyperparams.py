@@ -68,6 +68,10 @@ def _read_table(file: Path) -> dict[str, Any]:
         table = yaml.safe_load(file.read_text())
     except FileNotFoundError:
         raise ValueError(f"hyperparameter file {file} does not exist") from None
+    except IsADirectoryError:
+        raise ValueError(f"hyperparameter file {file} is a folder, not a YAML file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ValueError(f"hyperparameter file {file} cannot be read: {e}") from None
     except yaml.YAMLError as e:
         raise ValueError(f"hyperparameter file {file} is not valid YAML: {e}") from None
     if not isinstance(table, dict):

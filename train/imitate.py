@@ -54,7 +54,15 @@ from typing import Any
 
 import numpy as np
 
-from baselines.cli import ArgumentParser, nonnegative_int, one_line_errors, positive_float, positive_int
+from baselines.cli import (
+    ArgumentParser,
+    check_output_dir,
+    make_output_dir,
+    nonnegative_int,
+    one_line_errors,
+    positive_float,
+    positive_int,
+)
 from train import rundir
 from train.common import check_env_kwargs, parse_env_kwargs, resolve_env_id
 
@@ -189,12 +197,16 @@ def run(args) -> int:
     hp.update(parse_env_kwargs(args.params))
     residual = parse_residual(hp.get(KEY))
     groups = [{**env_kwargs, **g} for g in mix_groups({}, hp.get("env_mix"))]
+    from baselines.bounds import check_oracle_setting
+
     for g in groups:
         check_env_kwargs(full, g)
+        check_oracle_setting(full, g)  # the teacher must fly every setting (no gimbal)
     if args.episodes * len(groups) > SEED_STRIDE:
         raise ValueError(f"invalid --episodes={args.episodes}: {len(groups)} settings x {args.episodes} "
                          f"episodes exceed the {SEED_STRIDE} seeds of an iteration")
     out = Path(args.out)
+    check_output_dir(out, "--out")
     if (out / rundir.CONFIG).exists() or (out / rundir.MODEL).exists():
         raise ValueError(f"{out} already holds a run; pick another --out")
     th.manual_seed(args.seed)
@@ -211,7 +223,7 @@ def run(args) -> int:
     venv = VecNormalize(venv, **nk)
     model = algo_class("ppo")(hp.get("policy", "MlpPolicy"), venv, seed=args.seed, device="cpu", verbose=0,
                               **build_algo_kwargs(hp))
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out, "--out")
     rundir.append_command(out, ["python", "-m", "train.imitate", *args.argv])
     t0 = time.perf_counter()
     xs, ys, history = [], [], []

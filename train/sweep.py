@@ -169,7 +169,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("error: interrupted; finished cells/trials are saved, rerun the same command to continue",
               file=sys.stderr)
         return EXIT_INTERRUPTED
-    except ValueError as e:
+    except (ValueError, OSError) as e:  # OSError: an --out the sweep cannot write in
         print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT
 

@@ -24,6 +24,7 @@ and hyperparameters (``--env-kwargs`` / ``--params`` override all but the networ
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import threading
@@ -35,7 +36,14 @@ from typing import Any
 import numpy as np
 import yaml
 
-from baselines.cli import ArgumentParser, nonnegative_int, positive_int
+from baselines.cli import (
+    ArgumentParser,
+    check_output_dir,
+    make_output_dir,
+    nonnegative_int,
+    one_line_errors,
+    positive_int,
+)
 from train import rundir
 from train.common import (
     ALGOS,
@@ -48,7 +56,7 @@ from train.common import (
     resolve_env_id,
     training_seeds,
 )
-from train.hp_check import check_hyperparams
+from train.hp_check import check_hyperparams, check_value
 from train.hyperparams import (
     build_algo_kwargs,
     build_callbacks,
@@ -154,16 +162,16 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
         env_kwargs = {**yaml_env_kwargs(hp), **cli_env_kwargs}  # the command line wins over the file
         check_env_kwargs(full, env_kwargs)
     short = resolve_env_id(full)[1]
+    # The file's and --params' values are checked even where a flag replaces them: a typo there
+    # would otherwise surface only in a later run without the flag.
+    _check_counts(hp)
     if args.n_envs is not None:
         hp["n_envs"] = args.n_envs
     if args.timesteps is not None:
         hp["n_timesteps"] = args.timesteps
-    n_envs, n_timesteps = hp.get("n_envs", 1), hp.get("n_timesteps")
-    if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
-        raise ValueError(f"invalid n_envs={n_envs!r}: must be an integer >= 1")
-    if n_timesteps is None or float(n_timesteps) < 1:
-        raise ValueError(f"invalid n_timesteps={n_timesteps!r}: must be >= 1")
-    hp["n_timesteps"] = int(float(n_timesteps))
+    if "n_timesteps" not in hp:
+        raise ValueError("no n_timesteps in the hyperparameters: pass --timesteps N")
+    n_envs = hp.get("n_envs", 1)
     freqs = {k: int(getattr(args, k) if getattr(args, k) is not None else v) for k, v in DEFAULTS.items()}
     if freqs["eval_episodes"] < 1:
         raise ValueError(f"invalid --eval-episodes={freqs['eval_episodes']}: must be >= 1")
@@ -187,6 +195,7 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError("env_mix needs --vec-env native")
     training_seeds(args.seed, n_envs)
     run_dir = Path(args.out) if args.out else rundir.default_run_dir(algo, short, args.seed)
+    check_output_dir(run_dir, "--out")
     if (run_dir / rundir.MODEL).exists() or (run_dir / rundir.CONFIG).exists():
         if (run_dir / rundir.CONFIG).is_file() and _is_snapshot(run_dir):
             raise ValueError(f"{run_dir} holds an exported or selected model, never written into: "
@@ -196,6 +205,28 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
             "hyperparams": json_safe(hp), "n_envs": n_envs, "mix": hp.get("env_mix"),
             "n_timesteps": hp["n_timesteps"], "init_from": args.init_from,
             **freqs, "run_dir": run_dir, "block": 0, "config": None}
+
+
+def _check_counts(hp: dict[str, Any]) -> None:
+    """``n_envs`` and ``n_timesteps``, where given, as integers >= 1 in place (ValueError naming
+    the key).
+
+    The zoo writes a budget as a float (``1.0e6``, ``!!float 1e6``) or a string (``"1e6"``):
+    an integral finite value of either is taken; inf, NaN or a fraction is refused.
+    """
+    for key in ("n_envs", "n_timesteps"):
+        if key not in hp:
+            continue
+        v = hp[key]
+        if key == "n_timesteps" and isinstance(v, (float, str)):
+            try:
+                f = float(v)
+            except ValueError:
+                f = math.nan
+            if math.isfinite(f) and f.is_integer():
+                v = int(f)
+        check_value(key, v, ("int", 1, None))  # hp_check's message for the algorithm's own counts
+        hp[key] = v
 
 
 def _is_snapshot(folder: Path) -> bool:
@@ -390,7 +421,7 @@ def _set_up(s: dict[str, Any], args: argparse.Namespace, argv: Sequence[str], ca
     run_dir: Path = s["run_dir"]
     hp, algo = s["hyperparams"], s["algo"]
     cls = algo_class(algo)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    make_output_dir(run_dir, "--out")
     rundir.append_command(run_dir, ["python", "-m", "train.train", *argv])
     venv, eval_env, seeds = _make_envs(s, args.vec_env)
     t_start = time.perf_counter()
@@ -567,18 +598,17 @@ def main(argv: Sequence[str] | None = None, callbacks: Sequence[Any] = ()) -> in
     """CLI entry point; ``callbacks`` are extra SB3 callbacks (tests use one to simulate Ctrl-C)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
-    try:
+
+    def body() -> int:
+        # A KeyboardInterrupt reaching one_line_errors came before the run folder was chosen:
+        # nothing to save or remove (status 130 as well).
         run_dir, interrupted = run_training(args, argv, callbacks)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:  # before the run folder was chosen: nothing to save or remove
-        print("error: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    if interrupted:
-        return EXIT_INTERRUPTED
-    print(f"run saved in {run_dir}")
-    return 0
+        if interrupted:
+            return EXIT_INTERRUPTED
+        print(f"run saved in {run_dir}")
+        return 0
+
+    return one_line_errors(body, (ValueError, OSError))
 
 
 if __name__ == "__main__":

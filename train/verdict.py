@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.cli import ArgumentParser
+from baselines.cli import ArgumentParser, check_output_file, one_line_errors
 from baselines.metrics import mean_ci95
 from train.compare import BOUND_ROW, SETTINGS
 
@@ -52,10 +52,78 @@ def _margin(a: dict[str, Any], b: dict[str, Any]) -> tuple[float, bool]:
     return math.hypot(_half(a["in_view_ci95"]), _half(b["in_view_ci95"])), False
 
 
-def verdict(result: dict[str, Any]) -> list[dict[str, Any]]:
-    """One row per setting: the agent, the best classical controller and the verdict."""
+def _number(x: Any, where: str, low: float, high: float) -> None:
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) \
+            or not low <= x <= high:
+        bounds = f" in [{low:g}, {high:g}]" if math.isfinite(high) else f" >= {low:g}"
+        raise ValueError(f"{where} must be a finite number{bounds}, got {x!r}")
+
+
+def _check_policy(p: Any, where: str) -> None:
+    """The metrics :func:`verdict` and :func:`markdown` read of one policy's entry."""
+    if not isinstance(p, dict):
+        raise ValueError(f"{where} must be a mapping of metrics, got {p!r}")
+    for key, low, high in (("in_view_fraction", 0, 1), ("loss_rate", 0, 1),
+                           ("mean_norm_distance", 0, math.inf)):
+        if key not in p:
+            raise ValueError(f"{where} has no {key!r}")
+        _number(p[key], f"{where}: {key}", low, high)
+    ci = p.get("in_view_ci95")
+    if ci is None:  # what summarize writes for a single episode
+        raise ValueError(f"{where} has no in_view_ci95 (one episode has no interval: compare at least 2)")
+    if not isinstance(ci, list) or len(ci) != 2:
+        raise ValueError(f"{where}: in_view_ci95 must be [low, high], got {ci!r}")
+    for x in ci:
+        _number(x, f"{where}: in_view_ci95", 0, 1)
+    per = p.get("in_view_per_episode")
+    if per is not None:
+        if not isinstance(per, list):
+            raise ValueError(f"{where}: in_view_per_episode must be a list, got {per!r}")
+        for x in per:
+            _number(x, f"{where}: in_view_per_episode", 0, 1)
+
+
+def check_result(result: Any) -> None:
+    """``ValueError`` naming the setting and key where ``result`` is not a ``train.compare`` JSON
+    :func:`verdict` can read (the agent's and the classical controllers' entries are checked)."""
     from baselines.registry import policy_label
 
+    if not isinstance(result, dict):
+        raise ValueError(f"expected a train.compare result (a mapping with 'agent' and 'settings'), "
+                         f"got a {type(result).__name__}")
+    agent = result.get("agent")
+    if not isinstance(agent, str) or not agent:
+        raise ValueError(f"'agent' must be the compared run folder, got {agent!r}")
+    settings = result.get("settings")
+    if not isinstance(settings, dict) or not settings:
+        got = "an empty one" if settings == {} else f"a {type(settings).__name__}"
+        raise ValueError(f"'settings' must be a non-empty mapping of setting names to results, got {got}")
+    agent_key = policy_label(agent)
+    for name, s in settings.items():
+        pols = s.get("policies") if isinstance(s, dict) else None
+        if not isinstance(pols, dict):  # a type, not the value: a whole setting is a long line
+            got = type(s.get("policies") if isinstance(s, dict) else s).__name__
+            raise ValueError(f"setting {name!r} must be a mapping with 'policies' (label -> metrics), "
+                             f"got {got}")
+        for label, p in pols.items():
+            if label == agent_key or _is_classical(label):
+                _check_policy(p, f"setting {name!r}, policy {label!r}")
+
+
+def _is_classical(label: str) -> bool:
+    return not label.startswith("learned:") and label != BOUND_ROW
+
+
+def verdict(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per setting: the agent, the best classical controller and the verdict.
+
+    Raises:
+        ValueError: ``result`` is malformed (:func:`check_result`), or a setting lacks the agent
+            or a classical controller.
+    """
+    from baselines.registry import policy_label
+
+    check_result(result)
     agent_key = policy_label(result["agent"])
     order = {k: i for i, k in enumerate(SETTINGS)}  # the JSON's keys are sorted: use the table's order
     rows = []
@@ -63,7 +131,7 @@ def verdict(result: dict[str, Any]) -> list[dict[str, Any]]:
         pols = s["policies"]
         if agent_key not in pols:
             raise ValueError(f"setting {name!r} has no entry {agent_key!r}")
-        classical = {k: v for k, v in pols.items() if not k.startswith("learned:") and k != BOUND_ROW}
+        classical = {k: v for k, v in pols.items() if _is_classical(k)}
         if not classical:
             raise ValueError(f"setting {name!r} has no classical controller to compare with")
         # Highest in-view fraction; among equals (every hover controller holds 1.000) the closest.
@@ -114,20 +182,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("json", help="a train.compare --json file")
     p.add_argument("--markdown", help="write the table here")
     args = p.parse_args(argv)
-    try:
-        with open(args.json) as f:
-            result = json.load(f)
-        rows = verdict(result)
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        what = f"missing entry {e}" if isinstance(e, KeyError) else str(e)
-        print(f"error: {args.json}: {what}", file=sys.stderr)
-        return 2
-    table = markdown(rows)
-    if args.markdown:
-        with open(args.markdown, "w") as f:
-            f.write(table)
-    print(table, end="")
-    return 0
+
+    def body() -> int:
+        if args.markdown:
+            check_output_file(args.markdown, "--markdown")
+        try:
+            with open(args.json) as f:
+                result = json.load(f)
+            table = markdown(verdict(result))
+        except (OSError, ValueError, KeyError, TypeError) as e:  # the input file's fault: name it
+            what = f"missing entry {e}" if isinstance(e, KeyError) else str(e)
+            raise ValueError(f"{args.json}: {what}") from None
+        if args.markdown:
+            with open(args.markdown, "w") as f:
+                f.write(table)
+        print(table, end="")
+        return 0
+
+    return one_line_errors(body, (ValueError, OSError))
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from baselines.cli import check_output_dir, make_output_dir
 from train.sweeps.common import (
     SweepOutcome,
     check_env_keys,
@@ -85,6 +86,24 @@ def prepare_policies(specs: Sequence[str], env_id: str, env_kwargs: Mapping[str,
         labels[label] = spec
         out.append(spec)
     return out
+
+
+def check_cells(env_id: str, fixed: Mapping[str, Any], grid_cells: Sequence[Mapping[str, Any]]) -> None:
+    """Build every cell's env configuration, so a bad grid value (``delay=nope``) fails before Ray
+    starts rather than as a failed task per cell.
+
+    Raises:
+        ValueError: naming the first cell whose configuration is invalid, and why.
+    """
+    from train.common import airframe_of
+    from uav_chase_env.config import ChaseConfig
+
+    airframe = airframe_of(env_id)
+    for c in grid_cells:
+        try:
+            ChaseConfig.from_kwargs(airframe=airframe, **{**fixed, **c})
+        except (ValueError, TypeError) as e:
+            raise ValueError(f"grid cell {cell_id(c)}: {e}") from None
 
 
 def run_fingerprints(policies: Sequence[str]) -> dict[str, str]:
@@ -186,14 +205,16 @@ def run_eval_sweep(
         raise ValueError(f"unknown heatmap metric {bad[0]!r}; choose from {', '.join(METRICS)}")
     specs = prepare_policies(policies, env_id, fixed)
     labels = [policy_label(s) for s in specs]
+    all_cells = cells(grid)
+    check_cells(env_id, fixed, all_cells)
+    check_output_dir(out_dir, "--out")
 
     out = Path(out_dir).resolve()
-    (out / CELLS).mkdir(parents=True, exist_ok=True)
+    make_output_dir(out / CELLS, "--out")
     write_json(out / "sweep.json", {"kind": "eval", "env": env_id, "policies": specs,
                                     "grid": {k: list(v) for k, v in grid.items()}, "episodes": episodes,
                                     "seed": seed, "env_kwargs": fixed})
     outcome = SweepOutcome(out_dir=out)
-    all_cells = cells(grid)
     ids = [cell_id(c) for c in all_cells]
     if len(set(ids)) != len(ids):  # guarded by parse_grid too; keep the folder consistent anyway
         raise ValueError("two grid cells map to the same id; list each value once")
