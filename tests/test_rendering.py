@@ -148,19 +148,42 @@ def test_pickle_and_deepcopy_after_rendering(how):
     twin.close()
 
 
-def test_vector_env_renders_sub_env_0():
+def test_vector_env_renders_a_frame_per_sub_env_as_the_single_env_draws_it():
     venv = gym.make_vec(HOVER, num_envs=2, vectorization_mode="vector_entry_point", render_mode="rgb_array")
     venv.reset(seed=0)
+    singles = [gym.make(HOVER, render_mode="rgb_array") for _ in range(2)]
+    for i, env in enumerate(singles):
+        env.reset(seed=i)
+    for k in range(3):  # the trails too: every step rendered, in both
+        a = np.tile([0.3, -0.2 * k, 0.0], (2, 1))
+        venv.step(a)
+        frames = venv.render()
+        assert isinstance(frames, tuple) and len(frames) == 2
+        for i, env in enumerate(singles):
+            env.step(a[i])
+            np.testing.assert_array_equal(frames[i], env.render())
     venv.unwrapped.policy_prediction = np.zeros((2, 2))
-    venv.step(venv.action_space.sample())
-    img = venv.render()
-    assert img.shape == (H, W, 3) and img.dtype == np.uint8
-    assert _near(img, rmod.PRED).sum() > 0
-    single = gym.make(HOVER, render_mode="rgb_array")
-    single.reset(seed=0)
-    assert pickle.loads(pickle.dumps(venv.unwrapped))._renderer is None
+    assert all(_near(f, rmod.PRED).sum() > 0 for f in venv.render())
+    venv.unwrapped.policy_prediction = np.zeros(2)  # one prediction: sub-env 0's
+    f0, f1 = venv.render()
+    assert _near(f0, rmod.PRED).sum() > 0 and _near(f1, rmod.PRED).sum() == 0
+    assert pickle.loads(pickle.dumps(venv.unwrapped))._renderers == {}
     venv.close()
-    assert venv.unwrapped._renderer is None
+    assert venv.unwrapped._renderers == {}
+
+
+def test_gymnasium_vector_record_video_takes_the_vector_env(tmp_path):
+    pytest.importorskip("moviepy", reason="gymnasium's RecordVideo needs moviepy")
+    from gymnasium.wrappers.vector import RecordVideo
+
+    venv = RecordVideo(gym.make_vec(HOVER, num_envs=2, vectorization_mode="vector_entry_point",
+                                    render_mode="rgb_array", max_episode_steps=6),
+                       str(tmp_path / "videos"), episode_trigger=lambda i: i == 0, disable_logger=True)
+    venv.reset(seed=0)
+    for _ in range(8):
+        venv.step(np.zeros((2, 3)))
+    venv.close()
+    assert list((tmp_path / "videos").glob("*.mp4"))
 
 
 def test_record_video_writes_a_file(tmp_path):

@@ -91,6 +91,37 @@ def test_attribute_access():
     assert v.get_attr("num_envs", indices=[1]) == [2]
 
 
+def test_attributes_and_methods_are_those_of_each_sub_envs_setting():
+    v = make_vec_env("HoverChase-v0", 4, mix=[{"delay": 0.3}, {"delay": 1.0}])
+    assert [c.delay for c in v.get_attr("config")] == [0.3, 0.3, 1.0, 1.0]
+    assert [c.delay for c in v.get_attr("config", indices=[3])] == [1.0]
+    v.set_attr("marker", 7, indices=[3])  # sub-envs 2 and 3 share one batched env
+    assert v.get_attr("marker", indices=[2, 3]) == [7, 7] and not hasattr(v.venvs[0], "marker")
+    assert v.env_method("waypoint_to_action", np.zeros((2, 3)), indices=[0, 2])[1].shape == (2, 3)
+
+
+def test_set_options_reach_the_reset_as_in_dummy():
+    track = np.stack([np.linspace(0, 100, 200), np.zeros(200)], 1)
+    obs = {}
+    for kind in ("native", "dummy"):
+        v = make_vec_env("HoverChase-v0", 2, seed=0, kind=kind)
+        v.set_options({"prey_trajectory": track})
+        obs[kind] = v.reset()
+    np.testing.assert_array_equal(obs["native"], obs["dummy"])
+    v = make_vec_env("HoverChase-v0", 4, seed=0, mix=[{}, {"delay": 1.0}])
+    v.set_options([{"prey_trajectory": track}, {}, {}, {}])  # sub-envs 0 and 1 are one batched env
+    with pytest.raises(ValueError, match="same reset options"):
+        v.reset()
+
+
+def test_images_are_one_per_sub_env():
+    v = make_vec_env("HoverChase-v0", 3, seed=0, render_mode="rgb_array", mix=[{}, {"delay": 1.0}])
+    v.reset()
+    frames = v.get_images()
+    assert len(frames) == 3 and all(f.shape == frames[0].shape and f.dtype == np.uint8 for f in frames)
+    assert v.render().ndim == 3  # SB3 tiles them
+
+
 def test_bad_arguments():
     with pytest.raises(ValueError, match="vec env kind"):
         make_vec_env("HoverChase-v0", 2, kind="ray")

@@ -60,6 +60,10 @@ def test_matches_sync_vector_env_across_autoresets(env_id, kwargs, mode, backend
             for i in np.flatnonzero(done):
                 np.testing.assert_array_equal(r1[4]["final_obs"][i], r2[4]["final_obs"][i])
                 assert r1[4]["final_info"]["distance"][i] == r2[4]["final_info"]["distance"][i]
+            for key in ("_distance", "_in_fov"):  # the final info's keys where an episode ended
+                np.testing.assert_array_equal(r1[4]["final_info"][key], r2[4]["final_info"][key])
+            np.testing.assert_array_equal(r1[4]["final_info"]["reward_terms"]["_in_view"],
+                                          r2[4]["final_info"]["reward_terms"]["_in_view"])
         ended += done.sum()
         assert vec.observation_space.contains(r1[0])
     assert ended >= 2  # the comparison crossed autoresets

@@ -49,7 +49,8 @@ class ChaseVecEnv(VecEnv):
             ``INFO_KEYS``); empty for training (fastest).
         fixed_seeds: if given, every ``reset()`` reseeds the sub-envs with these seeds, so each
             evaluation replays exactly the same episodes.
-        render_mode: ``None`` or ``"rgb_array"`` (renders sub-env 0).
+        render_mode: ``None`` or ``"rgb_array"`` (``get_images``: a frame per sub-env; ``render``:
+            SB3's tiling of them, as for ``DummyVecEnv``).
 
     Attributes:
         step_seconds: wall time spent in ``step_wait`` (the env side of training), for
@@ -81,7 +82,7 @@ class ChaseVecEnv(VecEnv):
         self.venvs = [
             gym.make_vec(full_id, num_envs=c, vectorization_mode="vector_entry_point",
                          autoreset_mode=AutoresetMode.SAME_STEP, max_episode_steps=max_episode_steps,
-                         render_mode=render_mode if g == 0 else None, **kw)
+                         render_mode=render_mode, **kw)
             for g, (c, kw) in enumerate(zip(counts, groups, strict=True))
         ]
         self.venv = self.venvs[0]
@@ -106,15 +107,28 @@ class ChaseVecEnv(VecEnv):
         seeds: list[int | None] | None = self.fixed_seeds
         if seeds is None and any(s is not None for s in self._seeds):
             seeds = list(self._seeds)
+        options = self._group_options()
         if len(self.venvs) == 1:
-            obs, _ = self.venv.reset(seed=seeds)
+            obs, _ = self.venv.reset(seed=seeds, options=options[0])
         else:
-            obs = np.concatenate([v.reset(seed=None if seeds is None else seeds[sl])[0]
-                                  for v, sl in zip(self.venvs, self.slices, strict=True)])
+            obs = np.concatenate([v.reset(seed=None if seeds is None else seeds[sl], options=opt)[0]
+                                  for v, sl, opt in zip(self.venvs, self.slices, options, strict=True)])
         self._reset_seeds()
         self._reset_options()
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
+
+    def _group_options(self) -> list[dict[str, Any] | None]:
+        """Each group's reset options from ``set_options`` (SB3 keeps one dict per sub-env): the
+        vector env takes one dict for all its sub-envs, so a group's sub-envs must agree."""
+        out = []
+        for g, sl in enumerate(self.slices):
+            opts = self._options[sl]
+            if not all(_same_options(o, opts[0]) for o in opts[1:]):
+                raise ValueError(f"set_options: the sub-envs {sl.start}..{sl.stop - 1} share one batched "
+                                 f"env (setting {g} of the mix) and take the same reset options")
+            out.append(dict(opts[0]) if opts[0] else None)
+        return out
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = actions
@@ -171,31 +185,46 @@ class ChaseVecEnv(VecEnv):
         for v in self.venvs:
             v.close()
 
-    def render(self, mode: str | None = None):
-        return self.venv.render()
-
-    def get_images(self):
-        return [self.venv.render()] + [None] * (self.num_envs - 1)
+    def get_images(self) -> list[np.ndarray | None]:
+        """A frame per sub-env (``None`` each without a render mode); SB3's ``render`` tiles them."""
+        if self.render_mode is None:
+            return [None] * self.num_envs
+        return [frame for v in self.venvs for frame in v.render()]
 
     # ------------------------------------------------------------------ attribute access
-    # The sub-envs share one batched object, so attributes and methods are the vector env's,
-    # replicated per requested index.
+    # The sub-envs of a mix's setting share one batched object: an attribute or a method of
+    # sub-env i is that of the vector env of i's setting (one call per setting asked for).
+    def _groups_of(self, indices) -> list[tuple[int, int]]:
+        """``(index, group)`` of each requested sub-env."""
+        starts = [sl.start for sl in self.slices]
+        return [(i, int(np.searchsorted(starts, i, side="right")) - 1) for i in self._get_indices(indices)]
+
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
         if attr_name == "render_mode":
-            value = self.render_mode
-        else:
-            value = getattr(self.venv, attr_name)
-        return [value for _ in self._get_indices(indices)]
+            return [self.render_mode for _ in self._get_indices(indices)]
+        return [getattr(self.venvs[g], attr_name) for _, g in self._groups_of(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
-        setattr(self.venv, attr_name, value)
+        """Set ``attr_name`` on the vector env of each requested sub-env's setting (so on every
+        sub-env of those settings: they share it)."""
+        for g in sorted({g for _, g in self._groups_of(indices)}):
+            setattr(self.venvs[g], attr_name, value)
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-        return [result for _ in self._get_indices(indices)]
+        """Call ``method_name`` once on the vector env of each setting asked for; each requested
+        sub-env gets its setting's result."""
+        pairs = self._groups_of(indices)
+        results = {g: getattr(self.venvs[g], method_name)(*method_args, **method_kwargs)
+                   for g in sorted({g for _, g in pairs})}
+        return [results[g] for _, g in pairs]
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
+
+
+def _same_options(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Two reset-option dicts hold the same values (arrays compared by value)."""
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
 
 
 def mix_groups(env_kwargs: dict[str, Any] | None,

@@ -26,7 +26,7 @@ class UAVChaseVectorEnv(VectorEnv):
 
     Args:
         num_envs: number of sub-envs N.
-        render_mode: ``None`` or ``"rgb_array"`` (renders sub-env 0).
+        render_mode: ``None`` or ``"rgb_array"`` (:meth:`render`: a frame per sub-env).
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an
             episode ends returns the reset observation with reward 0), ``SAME_STEP`` (the ending
             step returns the reset observation; the last one is in ``info["final_obs"]`` and the
@@ -93,7 +93,7 @@ class UAVChaseVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._obs = np.empty((self.num_envs, m.obs_dim), dtype=np.float32)
         self._masks = np.ones(self.num_envs, dtype=bool)
-        self._renderer = None
+        self._renderers: dict[int, Any] = {}  # sub-env -> its ChaseRenderer, made on first render
         self._started = False
 
     # ------------------------------------------------------------------ seeding
@@ -151,8 +151,7 @@ class UAVChaseVectorEnv(VectorEnv):
         sim.reset(self._state, self._model, idx, keys, self._track)
         if self.max_episode_steps is not None:
             self._state.ep_len[idx] = np.minimum(self._state.ep_len[idx], self.max_episode_steps)
-        if self._renderer is not None and 0 in idx:
-            self._renderer.reset()
+        self._reset_renderers(idx)
 
     def step(self, actions):
         if not self._started:
@@ -169,8 +168,7 @@ class UAVChaseVectorEnv(VectorEnv):
             pending = self._autoreset
             rew, term, trunc, info, self._autoreset = sim.step_autoreset(
                 st, m, a, pending, self._base_keys, self._episode, self.max_episode_steps, self._track)
-            if self._renderer is not None and pending[0]:
-                self._renderer.reset()
+            self._reset_renderers(np.flatnonzero(pending) if self._renderers else ())
             return sim.observe(st, m), rew, term, trunc, self._add_masks(info)
         if m.numba and mode == AutoresetMode.SAME_STEP:
             return self._step_same_compiled(a)
@@ -193,19 +191,21 @@ class UAVChaseVectorEnv(VectorEnv):
         elif mode == AutoresetMode.SAME_STEP:
             done = term | trunc
             obs = sim.observe(st, m)
-            info = self._add_masks(info)
             if done.any():
                 idx = np.flatnonzero(done)
                 final_obs = np.full(self.num_envs, None, dtype=object)
                 for i in idx:  # object array of the finished sub-envs' last observations
                     final_obs[i] = obs[i].copy()
-                final_info = _copy_info(info)
+                final_info = self._add_masks(_copy_info(info), done.copy())
                 self._episode[idx] += np.uint64(1)
                 self._reset_subset(idx)
                 _overwrite(info, sim.reset_info(st, m, idx), idx)
                 obs[idx] = sim.observe(st, m, out=self._obs)[idx]
+                info = self._add_masks(info)
                 info["final_obs"], info["_final_obs"] = final_obs, done.copy()
                 info["final_info"], info["_final_info"] = final_info, done.copy()
+            else:
+                info = self._add_masks(info)
         else:
             obs = sim.observe(st, m)
             info = self._add_masks(info)
@@ -236,8 +236,7 @@ class UAVChaseVectorEnv(VectorEnv):
         st, m = self._state, self._model
         fout, bout, done, ffin, bfin, final_obs = sim.step_same_step(
             st, m, a, self._base_keys, self._episode, self.max_episode_steps, self._track)
-        if self._renderer is not None and done[0]:
-            self._renderer.reset()
+        self._reset_renderers(np.flatnonzero(done) if self._renderers else ())
         F, B = observation.F, observation.B
         return (sim.observe(st, m), ffin[:, F["reward"]], bfin[:, B["terminated"]], bfin[:, B["truncated"]],
                 fout, bout, ffin, bfin, final_obs)
@@ -253,13 +252,15 @@ class UAVChaseVectorEnv(VectorEnv):
             for i in np.flatnonzero(done).tolist():
                 ended[i] = final_obs[i]
             info["final_obs"], info["_final_obs"] = ended, done.copy()
-            info["final_info"] = self._add_masks(observation.info_dict(ffin, bfin, reward.TERMS))
+            info["final_info"] = self._add_masks(observation.info_dict(ffin, bfin, reward.TERMS), done.copy())
             info["_final_info"] = done.copy()
         return obs, rew, term, trunc, info
 
-    def _add_masks(self, info: dict[str, Any]) -> dict[str, Any]:
-        """Gymnasium's ``_key`` masks (every sub-env has every key), added in place."""
-        masks = self._masks
+    def _add_masks(self, info: dict[str, Any], masks: np.ndarray | None = None) -> dict[str, Any]:
+        """Gymnasium's ``_key`` masks, added in place: ``masks`` (every sub-env has every key by
+        default; a ``final_info`` has its keys where an episode ended, as Gymnasium's vector envs
+        mark them)."""
+        masks = self._masks if masks is None else masks
         terms = info["reward_terms"]
         info.update([("_" + key, masks) for key in info])
         terms.update([("_" + key, masks) for key in terms])
@@ -301,56 +302,74 @@ class UAVChaseVectorEnv(VectorEnv):
     def state(self) -> sim.ChaseState:
         return self._state
 
-    def render(self):
-        """Draw sub-env 0 (``rgb_array``: an ``(H, W, 3)`` uint8 frame).
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """A frame per sub-env (``rgb_array``: a tuple of ``num_envs`` ``(H, W, 3)`` uint8 frames,
+        as Gymnasium's vector envs return them), each sub-env drawn as the single env draws it.
 
-        An optional attribute ``policy_prediction`` (``(N, 2)`` chaser-relative predicted prey
-        positions, or ``None``) is drawn for sub-env 0, as in the single env.
+        An optional attribute ``policy_prediction`` is drawn as in the single env: ``(N, 2)``
+        chaser-relative predicted prey positions, one per sub-env, or any other shape the single
+        env takes (``(2,)``, ``(k, 2)``), drawn for sub-env 0.
         """
         if self.render_mode is None:
             return None
         if not self._started:
             raise RuntimeError("call reset() before render()")
-        from uav_chase_env.rendering.frame import camera_frame, world_prediction
-
-        if self._renderer is None:
-            from uav_chase_env.rendering import ChaseRenderer
-
-            self._renderer = ChaseRenderer(self.config, self.render_mode)
-            self._renderer.reset()
-        s, m = self._state, self._model
-        step = int(s.t[0])
-        i = m.P + step
-        slots = observation.slot_view(sim.observe(s, m)[0], m.H)
-        valid = slots[:, 4] > 0
+        obs = sim.observe(self._state, self._model)
         pred = getattr(self, "policy_prediction", None)
+        preds: list = [None] * self.num_envs
         if pred is not None:
             pred = np.asarray(pred, dtype=np.float64)
-            pred = pred[0] if pred.ndim == 2 and pred.shape[0] == self.num_envs else pred
-        return self._renderer.render({
+            if pred.shape == (self.num_envs, 2):
+                preds = list(pred)
+            else:
+                preds[0] = pred
+        return tuple(self._render_one(i, obs[i], preds[i]) for i in range(self.num_envs))
+
+    def _render_one(self, i: int, obs: np.ndarray, pred: np.ndarray | None) -> np.ndarray:
+        """Sub-env ``i``'s frame (``obs``: its observation; ``pred``: its prediction or None)."""
+        from uav_chase_env.rendering.frame import camera_frame, world_prediction
+
+        renderer = self._renderers.get(i)
+        if renderer is None:
+            from uav_chase_env.rendering import ChaseRenderer
+
+            renderer = self._renderers[i] = ChaseRenderer(self.config, self.render_mode)
+        s, m = self._state, self._model
+        step = int(s.t[i])
+        k = m.P + step
+        slots = observation.slot_view(obs, m.H)
+        valid = slots[:, 4] > 0
+        return renderer.render({
             "t": float(step * m.dt),
             "step": step,
-            "chaser_pos": s.chaser_pos[0].copy(),
-            "chaser_vel": s.chaser_vel[0].copy(),
-            "prey_pos": s.prey_pos[0, i % s.W].copy(),
-            "prey_track": sim.full_track(s, m, 0)[m.P: m.P + int(s.ep_len[0]) + 1],
-            "measurements": slots[:, :2][valid] + s.chaser_pos[0, :2],
+            "chaser_pos": s.chaser_pos[i].copy(),
+            "chaser_vel": s.chaser_vel[i].copy(),
+            "prey_pos": s.prey_pos[i, k % s.W].copy(),
+            "prey_track": sim.full_track(s, m, i)[m.P: m.P + int(s.ep_len[i]) + 1],
+            "measurements": slots[:, :2][valid] + s.chaser_pos[i, :2],
             "measurement_ages": slots[:, 5][valid].astype(np.float64),
-            "fov_radius": float(s.chaser_pos[0, 2] * m.tan),
-            "in_fov": bool(s.in_fov_hist[0, i % s.W]),
-            "waypoint": s.waypoint[0].copy(),
-            "prediction": world_prediction(pred, s.chaser_pos[0]),
-            **camera_frame(s, m, 0),
+            "fov_radius": float(s.chaser_pos[i, 2] * m.tan),
+            "in_fov": bool(s.in_fov_hist[i, k % s.W]),
+            "waypoint": s.waypoint[i].copy(),
+            "prediction": world_prediction(pred, s.chaser_pos[i]),
+            **camera_frame(s, m, i),
         })
 
+    def _reset_renderers(self, idx) -> None:
+        """Forget the trails of sub-envs ``idx`` (their episodes start again)."""
+        for i in idx:
+            renderer = self._renderers.get(int(i))
+            if renderer is not None:
+                renderer.reset()
+
     def close_extras(self, **kwargs: Any) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers = {}
 
     def __getstate__(self) -> dict[str, Any]:
         d = self.__dict__.copy()
-        d["_renderer"] = None
+        d["_renderers"] = {}
         return d
 
 

@@ -11,7 +11,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from uav_chase_env.config import ChaseConfig
-from uav_chase_env.core.sim import check_action
+from uav_chase_env.core.sim import Model, check_action
 from uav_chase_env.games.batch import (
     MAX_CHASERS,
     GameBatch,
@@ -54,6 +54,34 @@ def game_config(airframe: str, prey_dynamics: str, fields: dict[str, Any]) -> Ch
     return cfg
 
 
+#: Relative widening of the speed caps and the chasers' reach in :func:`state_bounds`: a speed
+#: cap applied by scaling (``v * cap / |v|``) may land one rounding step above the cap.
+_STATE_MARGIN = 1e-6
+
+
+def state_bounds(model: Model, num_chasers: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` float64 bounds every :meth:`PursuitEvasionParallelEnv.state` lies in.
+
+    The prey stays in its map (``|x|, |y| <= bound``, its speed at most ``v_max``). A chaser
+    starts within ``init_offset`` of the prey's start (the origin) and moves per step at most
+    ``dt`` times its airspeed (at most ``speed_max``) plus the wind (per axis at most
+    ``wind_speed + sqrt(6) gust_std``: ``core.sim._draw_wind``'s mean plus three sinusoids of
+    amplitude ``sqrt(2/3) gust_std``), for at most the horizon's ``K`` steps; its altitude stays in
+    ``[alt_min, alt_max]``, its horizontal velocity within ``speed_max`` (the wind drifts its
+    position, not its velocity) and its vertical speed within ``climb_rate_max``.
+    """
+    p, cfg = model.params, model.cfg
+    m = 1.0 + _STATE_MARGIN
+    wind = cfg.wind_speed + np.sqrt(6.0) * cfg.gust_std
+    reach = (p.init_offset + model.K * p.dt * (p.v_max + wind)) * m
+    prey_hi = [p.pc_bound, p.pc_bound, p.pc_v_max * m, p.pc_v_max * m]
+    chaser_lo = [-reach, -reach, p.z_lo, -p.v_max * m, -p.v_max * m, -p.climb_max]
+    chaser_hi = [reach, reach, p.z_hi, p.v_max * m, p.v_max * m, p.climb_max]
+    low = np.array([-b for b in prey_hi] + chaser_lo * num_chasers, dtype=np.float64)
+    high = np.array(prey_hi + chaser_hi * num_chasers, dtype=np.float64)
+    return low, high
+
+
 class PursuitEvasionParallelEnv(ParallelEnv):
     """k UAV chasers against one ground prey, all acting at once (see ``docs/game.md``).
 
@@ -64,7 +92,9 @@ class PursuitEvasionParallelEnv(ParallelEnv):
     intersection: left / straight / right by thirds)`` (``"road"``), its observation
     ``uav_chase_env.games.prey_view``, its reward ``-1`` per step in view of any chaser. Every
     agent's episode ends together: terminated when no chaser has seen the prey for
-    ``lost_time`` (the prey wins), truncated at the horizon.
+    ``lost_time`` (the prey wins), truncated at the horizon (``episode_seconds``) or after
+    ``max_cycles`` steps, whichever comes first. :meth:`state` is the true state, in
+    ``state_space`` (:func:`state_bounds`).
 
     Args:
         airframe: ``"hover"`` or ``"fixed_wing"``.
@@ -73,6 +103,9 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         render_mode: ``None``, ``"rgb_array"`` or ``"human"``: the chase renderer's view of
             ``chaser_0`` and the prey (its teammates are not drawn); needs the ``render`` extra.
         prey_sensing_delay: [s]; prey_sensing_noise_var: [m^2] (``games.prey_view``).
+        max_cycles: ``None`` (the default: the horizon alone ends an episode) or an integer
+            >= 1: the episode is also truncated after that many steps (PettingZoo's
+            ``max_cycles``).
         **fields: ``ChaseConfig`` fields (``scenario_options`` sets the prey's ``accel_max``,
             ``v_max``, ``cruise_speed``, ``bound``, ``block``, ``v_turn``: ``core.prey``).
 
@@ -85,11 +118,13 @@ class PursuitEvasionParallelEnv(ParallelEnv):
 
     def __init__(self, airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,
                  render_mode: str | None = None, prey_sensing_delay: float = 0.5,
-                 prey_sensing_noise_var: float = 5.0, **fields: Any) -> None:
+                 prey_sensing_noise_var: float = 5.0, max_cycles: int | None = None,
+                 **fields: Any) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"invalid render_mode={render_mode!r}: must be one of "
                              f"{self.metadata['render_modes']} or None")
         num_chasers = check_count("num_chasers", num_chasers, MAX_CHASERS)
+        self.max_cycles = None if max_cycles is None else check_count("max_cycles", max_cycles)
         cfg = game_config(airframe, prey_dynamics, fields)
         self.config = cfg
         self.prey_dynamics = prey_dynamics
@@ -112,6 +147,8 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         for j, a in enumerate(self.chasers):  # distinct spaces: seeding one does not seed another
             if j:
                 self._obs_spaces[a] = spaces.Box(g.chaser_low, g.chaser_high, dtype=np.float32)
+        # An attribute (PettingZoo's convention): parallel_to_aec copies it to the AEC env.
+        self.state_space = spaces.Box(*state_bounds(g.model, k), dtype=np.float64)
 
     def observation_space(self, agent: str) -> spaces.Box:
         return self._obs_spaces[self._known(agent)]
@@ -147,6 +184,8 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         rewards = {a: float(rew[0, j]) for j, a in enumerate(self.chasers)}
         rewards["prey_0"] = float(prey_rew[0])
         done_t, done_tr = bool(term[0]), bool(trunc[0])
+        if self.max_cycles is not None and int(g.state.t[0]) >= self.max_cycles:
+            done_tr = True
         terminations = dict.fromkeys(self.agents, done_t)
         truncations = dict.fromkeys(self.agents, done_tr)
         obs, infos = self._observations(), self._infos()
@@ -210,7 +249,8 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         return infos
 
     def state(self) -> np.ndarray:
-        """The true state: the prey's ``(x, y, vx, vy)`` and each chaser's position and velocity."""
+        """The true state, float64 in ``state_space``: the prey's ``(x, y, vx, vy)`` [m, m/s],
+        then each chaser's position ``(x, y, z)`` and velocity ``(vx, vy, vz)``."""
         return np.concatenate([self.game.prey_state()[0], self.game.chaser_states()[0].reshape(-1)])
 
     def close(self) -> None:

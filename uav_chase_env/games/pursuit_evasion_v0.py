@@ -1,15 +1,17 @@
 """``pursuit_evasion_v0``: UAV chasers against a ground prey that learns to escape.
 
-``parallel_env(...)`` is the PettingZoo ``ParallelEnv``
-(:class:`~uav_chase_env.games.parallel.PursuitEvasionParallelEnv`), ``env(...)`` its AEC form
-through PettingZoo's converter; see ``docs/game.md``.
+PettingZoo's factories: ``parallel_env(...)`` is the ``ParallelEnv``
+(:class:`~uav_chase_env.games.parallel.PursuitEvasionParallelEnv`), ``raw_env(...)`` its
+unwrapped AEC form (PettingZoo's ``parallel_to_aec_wrapper``) and ``env(...)`` that AEC env
+wrapped (``OrderEnforcingWrapper``, as ``parallel_to_aec`` does); see ``docs/game.md``.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from pettingzoo.utils.conversions import parallel_to_aec
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from uav_chase_env.games.batch import GameBatch
 from uav_chase_env.games.parallel import PREY_DYNAMICS, PursuitEvasionParallelEnv, game_config
@@ -20,19 +22,32 @@ __all__ = ["PREY_DYNAMICS", "as_chaser_env", "as_prey_env", "batch", "env", "gam
 
 
 def parallel_env(airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,
-                 render_mode: str | None = None, **kwargs: Any) -> PursuitEvasionParallelEnv:
-    """The game as a PettingZoo ``ParallelEnv`` (arguments: ``PursuitEvasionParallelEnv``)."""
+                 render_mode: str | None = None, *, max_cycles: int | None = None,
+                 **kwargs: Any) -> PursuitEvasionParallelEnv:
+    """The game as a PettingZoo ``ParallelEnv`` (arguments: ``PursuitEvasionParallelEnv``).
+
+    ``max_cycles``: ``None`` (the default: an episode ends at the horizon ``episode_seconds``
+    or when the prey escapes) or an integer >= 1: every agent is also truncated after that many
+    steps (PettingZoo's convention). Anything else raises ``ValueError`` naming it.
+    """
     return PursuitEvasionParallelEnv(airframe=airframe, prey_dynamics=prey_dynamics,
-                                     num_chasers=num_chasers, render_mode=render_mode, **kwargs)
+                                     num_chasers=num_chasers, render_mode=render_mode,
+                                     max_cycles=max_cycles, **kwargs)
 
 
-raw_env = parallel_env
+def raw_env(*, max_cycles: int | None = None, **kwargs: Any) -> parallel_to_aec_wrapper:
+    """The game as an unwrapped PettingZoo ``AECEnv``: :func:`parallel_env` through PettingZoo's
+    ``parallel_to_aec_wrapper`` (agents act in turn: the chasers, then the prey; the step
+    happens when the last one has acted). Arguments (``max_cycles`` too) as for
+    :func:`parallel_env`."""
+    return parallel_to_aec_wrapper(parallel_env(max_cycles=max_cycles, **kwargs))
 
 
-def env(**kwargs: Any):
-    """The game as a PettingZoo ``AECEnv`` (agents act in turn: the chasers, then the prey;
-    the step happens when the last one has acted)."""
-    return parallel_to_aec(parallel_env(**kwargs))
+def env(*, max_cycles: int | None = None, **kwargs: Any) -> OrderEnforcingWrapper:
+    """The game as a PettingZoo ``AECEnv``: :func:`raw_env` in PettingZoo's
+    ``OrderEnforcingWrapper`` (what ``parallel_to_aec`` returns). Arguments (``max_cycles``
+    too) as for :func:`parallel_env`."""
+    return OrderEnforcingWrapper(raw_env(max_cycles=max_cycles, **kwargs))
 
 
 def batch(num_games: int, airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,

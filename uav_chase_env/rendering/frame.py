@@ -1,6 +1,6 @@
 """The frame dict the envs hand to the renderer, and the helpers that build parts of it.
 
-A frame describes one step of sub-env 0, every position in world metres:
+A frame describes one step of one (sub-)env, every position in world metres:
 
 | key | value |
 |---|---|
