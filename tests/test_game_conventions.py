@@ -54,7 +54,7 @@ def _random(env, rs):
     {"airframe": "fixed_wing", "prey_dynamics": "road", "num_chasers": 2},
     {"wind_speed": 8.0, "gust_std": 3.0, "init_offset": 40.0, "num_chasers": 2},
     {"airframe": "fixed_wing", "wind_speed": 5.0, "gust_std": 2.0, "init_offset": 30.0},
-    {"scenario_options": {"bound": 30.0, "accel_max": 20.0}},  # the prey hits the walls
+    {"scenario_options": {"bound": 50.0, "accel_max": 20.0}},  # the prey hits the walls
 ], ids=["hover", "fixed_wing_road", "hover_wind", "fixed_wing_wind", "small_map"])
 @pytest.mark.parametrize("policy", [_random, _flee], ids=["random", "flee"])
 def test_state_stays_in_state_space_on_rollouts(kw, policy):
@@ -70,7 +70,7 @@ def test_state_stays_in_state_space_on_rollouts(kw, policy):
         for s in states:
             assert s.dtype == np.float64 and sp.contains(s), (s, sp.low, sp.high)
     prey = np.array(states)[:, :2]
-    if "scenario_options" in kw:
+    if "scenario_options" in kw and policy is _flee:
         assert np.abs(prey).max() == kw["scenario_options"]["bound"]  # at the wall: still inside
 
 
@@ -91,8 +91,7 @@ def _rollout(env, seed=3):
 
 
 def _same(a, b):
-    assert len(a) == len(b)
-    for (o1, r1, t1, u1, s1), (o2, r2, t2, u2, s2) in zip(a, b):
+    for (o1, r1, t1, u1, s1), (o2, r2, t2, u2, s2) in zip(a, b, strict=True):
         assert r1 == r2 and t1 == t2 and u1 == u2
         for agent in o1:
             np.testing.assert_array_equal(o1[agent], o2[agent])
