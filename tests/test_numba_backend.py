@@ -89,6 +89,26 @@ def test_agrees_with_the_numpy_reference(env_id, kwargs):
     np.testing.assert_allclose(fast["obs"], ref["obs"], rtol=1e-6, atol=1e-6)  # float32 entries
 
 
+def test_an_evasive_prey_that_stops_under_the_chaser_agrees_too():
+    """Tracked closely (the paper controller), the evasive prey brakes to a stop and then flees
+    with the chaser right behind it: a tie in the side it flees to, which rounding used to
+    break differently in each backend (seed 1019 parted by 0.14 m)."""
+    from baselines.registry import make_policy
+
+    for seed in (1005, 1019):
+        tracks = {}
+        for backend in ("numpy", "numba"):
+            env = gym.make(HOVER, scenario="evasive", backend=backend)
+            policy, (obs, _) = make_policy("paper", env), env.reset(seed=seed)
+            tracks[backend] = []
+            for _ in range(250):
+                obs, _, term, trunc, info = env.step(policy.predict(obs, deterministic=True)[0])
+                tracks[backend].append(np.r_[info["prey_pos"], info["prey_vel"], info["chaser_pos"]])
+                if term or trunc:
+                    break
+        np.testing.assert_allclose(tracks["numba"], tracks["numpy"], rtol=RTOL, atol=ATOL)
+
+
 @pytest.mark.parametrize("how", ["pickle", "deepcopy"])
 def test_copies_continue_identically(how):
     env = gym.make(FIXED, backend="numba", dropout_prob=0.1)

@@ -315,18 +315,24 @@ def evasive_accel_cols(xp, ppx, ppy, pvx, pvy, cx, cy, time, w_freq, w_phase, pr
     fx = xp.where(moving, pvx / safe, dx / dsafe)
     fy = xp.where(moving, pvy / safe, dy / dsafe)
     lx, ly = -fy, fx
-    side = xp.where(lx * dx + ly * dy >= 0, 1.0, -1.0)
+    # Flee to the side the chaser is not on. A stopped prey heads straight away from the chaser,
+    # so the chaser is exactly behind it and the side a tie (the product is 0 up to rounding):
+    # ties go left (+1), as exact arithmetic has it, so that rounding never picks the side.
+    side = xp.where(lx * dx + ly * dy < -1e-9 * dsafe, -1.0, 1.0)
     # Cruise: hold cruise speed, weave gently.
     c_fwd = xp.clip(cruise_speed - speed, -1.0, 1.0) * 0.5 * a_max
     c_left = 0.4 * a_max * xp.sin(w_freq * time + w_phase)
     cruise_x, cruise_y = c_fwd * fx + c_left * lx, c_fwd * fy + c_left * ly
     flee_x = a_max * (0.8 * side * lx + 0.6 * fx)
     flee_y = a_max * (0.8 * side * ly + 0.6 * fy)
-    b = -xp.minimum(a_max, speed / 0.1)
+    # Brake: against the velocity, at most a_max, stopping within 0.1 s. Written along the
+    # velocity itself (not its direction), so a prey that has (nearly) stopped comes to rest
+    # instead of being pushed along the fallback heading by its leftover rounding.
+    tb = xp.maximum(speed / a_max, 0.1)
     react = dist < react_radius
     brake = dist < brake_radius
-    ax = xp.where(brake, b * fx, xp.where(react, flee_x, cruise_x))
-    ay = xp.where(brake, b * fy, xp.where(react, flee_y, cruise_y))
+    ax = xp.where(brake, -pvx / tb, xp.where(react, flee_x, cruise_x))
+    ay = xp.where(brake, -pvy / tb, xp.where(react, flee_y, cruise_y))
     return ax, ay
 
 
