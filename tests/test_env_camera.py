@@ -320,7 +320,9 @@ def test_envs_render_the_camera_and_buildings():
     venv = UAVChaseVectorEnv(2, render_mode="rgb_array", camera="body", occlusion=True)
     venv.reset(seed=0)
     venv.step(np.ones((2, 3)))
-    assert venv.render().shape == (400, 640, 3)
+    frames = venv.render()  # one per sub-env, each with its own buildings
+    assert len(frames) == 2 and all(f.shape == (400, 640, 3) for f in frames)
+    assert not np.array_equal(frames[0], frames[1])
 
 
 def test_registered_ids_take_the_camera_fields():
