@@ -12,11 +12,12 @@ from uav_chase_env.core import scenarios
 
 
 def build_config(config: ChaseConfig | None, airframe: str | None, kwargs: dict[str, Any]) -> ChaseConfig:
-    """The env's config from ``config=`` and/or keyword fields; the id's airframe holds.
+    """The env's config from ``config=`` and/or keyword fields, for ``airframe``.
 
-    A registered id passes its ``airframe``. A ``config`` built for another airframe is refused
-    rather than converted: the airframe also sets defaults (the speed limits) that the config
-    already carries, so a silent switch would give a chaser that neither id describes.
+    A registered id passes its ``airframe`` (a keyword ``gym.make`` lets a caller override). A
+    ``config`` built for another airframe is refused rather than converted: the airframe also
+    sets defaults (the speed limits) that the config already carries, so a silent switch would
+    give a chaser that neither id describes.
 
     Raises:
         ValueError: ``config`` is not a :class:`ChaseConfig`, its airframe contradicts

@@ -116,9 +116,10 @@ class UAVChaseEnv(gym.Env):
     :class:`uav_chase_env.config.ChaseConfig` (``dt``, ``delay``, ``pos_noise_var``,
     ``vel_noise_var``, ``scenario``, ``scenario_options``, ``dropout_prob``, ``fov_gated``, ...)
     or ``config=ChaseConfig(...)``; ``render_mode`` in ``{None, "rgb_array", "human"}``. Unknown
-    keys and invalid values raise ``ValueError`` naming the field. The id fixes the airframe: a
-    ``config`` of the other airframe is refused (``ValueError``), never converted; build it with
-    ``ChaseConfig.from_kwargs("fixed_wing", ...)`` for ``FixedWingChase-v0``. Limits that
+    keys and invalid values raise ``ValueError`` naming the field. The id sets the airframe (its
+    registered ``airframe`` keyword, which ``gym.make`` lets a caller override like any registered
+    keyword); a ``config`` of the other airframe is refused (``ValueError``), never converted;
+    build it with ``ChaseConfig.from_kwargs("fixed_wing", ...)`` for ``FixedWingChase-v0``. Limits that
     protect memory, checked before anything is allocated: at most
     ``uav_chase_env.config.EPISODE_STEPS_CAP`` steps per episode (``episode_seconds / dt``), as
     many steps of ``delay`` and of ``delay_jitter``, and a per-sub-env state of at most

@@ -41,7 +41,7 @@ class UAVChaseVectorEnv(VectorEnv):
     ``info`` holds the single env's keys as ``(N, ...)`` arrays (with Gymnasium's ``_key``
     masks, all True). ``reset(options={"prey_trajectory": track})`` replays ``track`` in the
     reset sub-envs and in their later autoresets, whatever the scenario. Arguments,
-    options and actions are validated as in the single env (the id's airframe holds; options
+    options and actions are validated as in the single env (a config of the other airframe is refused; options
     must be a dict; actions must be real numbers).
     """
 
