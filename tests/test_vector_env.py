@@ -194,3 +194,25 @@ def test_vector_reset_options_and_airframe_are_validated():
         gym.make_vec(FIXED, num_envs=2, vectorization_mode="vector_entry_point", config=ChaseConfig())
     with pytest.raises(ValueError, match="episode_seconds"):
         gym.make_vec(HOVER, num_envs=2, vectorization_mode="vector_entry_point", dt=1e-7)
+
+
+@pytest.mark.parametrize("backend", ["numpy", pytest.param("numba", marks=_NUMBA)])
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED],
+                         ids=["next", "same", "disabled"])
+def test_a_track_given_to_some_sub_envs_stays_theirs(mode, backend):
+    """Replaying a track in the sub-envs of a masked reset leaves the others on their route,
+    through their later resets and autoresets (as SyncVectorEnv's single envs do)."""
+    track = np.c_[np.arange(15.0), np.zeros(15)]  # 14 steps
+    vec, sync = _pair(HOVER, {"episode_seconds": 3.0, "backend": backend}, mode, 3)
+    for env in (vec, sync):
+        env.reset(seed=0)
+        env.reset(options={"reset_mask": np.array([True, False, False]), "prey_trajectory": track})
+    for k in range(70):
+        a = np.full((3, 3), 0.1 * (k % 3), dtype=np.float32)
+        r1, r2 = vec.step(a), sync.step(a)
+        for x, y in zip(r1[:4], r2[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        done = r1[2] | r1[3]
+        if mode == AutoresetMode.DISABLED and done.any():
+            for env in (vec, sync):
+                env.reset(options={"reset_mask": done})

@@ -231,23 +231,21 @@ class ChaseState:
 
 
 def step_autoreset(state: ChaseState, model: Model, action: np.ndarray, pending: np.ndarray,
-                   base_keys: np.ndarray, episode: np.ndarray, max_episode_steps: int | None,
-                   track: np.ndarray | None):
+                   base_keys: np.ndarray, episode: np.ndarray):
     """The compiled backend's step with the next-step autoreset of the sub-envs ``pending``
     marks in the same call (see ``numba_kernels.sim.step_autoreset``)."""
     if not model.numba:
         raise ValueError("step_autoreset needs backend='numba'")
-    return _compiled().step_autoreset(state, model, action, pending, base_keys, episode,
-                                      max_episode_steps, track)
+    return _compiled().step_autoreset(state, model, action, pending, base_keys, episode)
 
 
 def step_same_step(state: ChaseState, model: Model, action: np.ndarray, base_keys: np.ndarray,
-                   episode: np.ndarray, max_episode_steps: int | None, track: np.ndarray | None):
+                   episode: np.ndarray):
     """The compiled backend's step with the same-step autoreset of the sub-envs whose episode
     ends, in the same call (see ``numba_kernels.sim.step_same_step``)."""
     if not model.numba:
         raise ValueError("step_same_step needs backend='numba'")
-    return _compiled().step_same_step(state, model, action, base_keys, episode, max_episode_steps, track)
+    return _compiled().step_same_step(state, model, action, base_keys, episode)
 
 
 _COMPILED_SIM = None

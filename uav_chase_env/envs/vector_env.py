@@ -89,7 +89,8 @@ class UAVChaseVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._base_keys: np.ndarray | None = None
         self._episode = np.zeros(self.num_envs, dtype=np.uint64)
-        self._track = config.prey_trajectory
+        # Each sub-env's replayed track (None: its scenario's route), kept for its autoresets.
+        self._tracks: list[np.ndarray | None] = [config.prey_trajectory] * self.num_envs
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._obs = np.empty((self.num_envs, m.obs_dim), dtype=np.float32)
         self._masks = np.ones(self.num_envs, dtype=bool)
@@ -120,8 +121,12 @@ class UAVChaseVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        given = isinstance(options, dict) and "prey_trajectory" in options
+        # Without the option each reset sub-env keeps its own track (any one of them stands for
+        # them in the check that the replay scenario has one).
+        known = next((t for t in self._tracks if t is not None), None)
         options, track = arguments.reset_options(options, self.config, ("prey_trajectory", "reset_mask"),
-                                                 self._track)
+                                                 known)
         mask = options.pop("reset_mask", None)
         if mask is not None:
             mask = np.asarray(mask)
@@ -138,7 +143,9 @@ class UAVChaseVectorEnv(VectorEnv):
             self._seed(seed)
         else:
             self._episode[idx] += np.uint64(1)
-        self._track = track
+        if given:
+            for i in idx.tolist():
+                self._tracks[i] = track
         self._reset_subset(idx)
         self._autoreset[idx] = False
         self._started = True
@@ -147,8 +154,14 @@ class UAVChaseVectorEnv(VectorEnv):
         return self._obs.copy(), info
 
     def _reset_subset(self, idx: np.ndarray) -> None:
+        """New episodes for sub-envs ``idx``, each with its own track (one reset per track)."""
         keys = rng.episode_keys(self._base_keys[idx], self._episode[idx])
-        sim.reset(self._state, self._model, idx, keys, self._track)
+        groups: dict[int, list[int]] = {}
+        for pos, i in enumerate(idx.tolist()):
+            groups.setdefault(id(self._tracks[i]), []).append(pos)
+        for positions in groups.values():
+            sub = idx[positions]
+            sim.reset(self._state, self._model, sub, keys[positions], self._tracks[int(sub[0])])
         if self.max_episode_steps is not None:
             self._state.ep_len[idx] = np.minimum(self._state.ep_len[idx], self.max_episode_steps)
         self._reset_renderers(idx)
@@ -167,7 +180,7 @@ class UAVChaseVectorEnv(VectorEnv):
             # The step and the resets of the sub-envs that ended last step: one compiled call.
             pending = self._autoreset
             rew, term, trunc, info, self._autoreset = sim.step_autoreset(
-                st, m, a, pending, self._base_keys, self._episode, self.max_episode_steps, self._track)
+                st, m, a, pending, self._base_keys, self._episode)
             self._reset_renderers(np.flatnonzero(pending) if self._renderers else ())
             return sim.observe(st, m), rew, term, trunc, self._add_masks(info)
         if m.numba and mode == AutoresetMode.SAME_STEP:
@@ -235,7 +248,7 @@ class UAVChaseVectorEnv(VectorEnv):
         """:meth:`same_step_blocks` of checked actions ``a``."""
         st, m = self._state, self._model
         fout, bout, done, ffin, bfin, final_obs = sim.step_same_step(
-            st, m, a, self._base_keys, self._episode, self.max_episode_steps, self._track)
+            st, m, a, self._base_keys, self._episode)
         self._reset_renderers(np.flatnonzero(done) if self._renderers else ())
         F, B = observation.F, observation.B
         return (sim.observe(st, m), ffin[:, F["reward"]], bfin[:, B["terminated"]], bfin[:, B["truncated"]],

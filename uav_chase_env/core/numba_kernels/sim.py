@@ -420,9 +420,9 @@ def _threads_for(cm: Compiled, n: int, min_n: int = PARALLEL_MIN_ENVS) -> bool:
     return False
 
 
-def _episode_setup(state, m, track: np.ndarray | None, cap: int | None) -> tuple[int, int]:
-    """What the sub-envs reset now share: their horizon (capped at ``cap``) and the replay
-    table of ``track`` (-1 without one); the route arrays are allocated at the first reset."""
+def _episode_setup(state, m, track: np.ndarray | None) -> tuple[int, int]:
+    """What the sub-envs an explicit reset starts share: their horizon and the replay table of
+    ``track`` (-1 without one); the route arrays are allocated at the first reset."""
     replay_new = -1
     if m.lazy:
         if track is None:
@@ -436,8 +436,6 @@ def _episode_setup(state, m, track: np.ndarray | None, cap: int | None) -> tuple
         else:
             replay_new = ref._replay_table(state, m, track)
     ep_len_new = m.K if track is None else min(m.K, track.shape[0] - 1)
-    if cap is not None:
-        ep_len_new = min(ep_len_new, int(cap))
     return ep_len_new, replay_new
 
 
@@ -602,12 +600,13 @@ def _chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys,
         else:
             continue
         if mode != INFO:
-            if next_episode:
+            if next_episode:  # an autoreset: the next episode replays what the last one did
                 episode[i] += np.uint64(1)
                 k = episode_key(base_keys[i], episode[i])
+                ep_len_i, replay_i = S.istate[i, C_EP_LEN], S.istate[i, C_REPLAY_ID]
             else:
-                k = keys[i]
-            _reset_one(i, k, ep_len_new, replay_new, S, p, g, h, tables, R, sopt, plan, low, high,
+                k, ep_len_i, replay_i = keys[i], ep_len_new, replay_new
+            _reset_one(i, k, ep_len_i, replay_i, S, p, g, h, tables, R, sopt, plan, low, high,
                        prey_scratch, pre, noise_scratch)
         if mode != RESET:
             _reset_info_row(i, i, fout, bout, S, p, g, h)
@@ -728,7 +727,7 @@ def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | N
         )
     all_keys = np.zeros(state.n, dtype=np.uint64)
     all_keys[idx] = keys
-    ep_len_new, replay_new = _episode_setup(state, m, track, None)
+    ep_len_new, replay_new = _episode_setup(state, m, track)
     _own_obs_buffer(state)
     _run(state, m, RESET, idx.shape[0], _NO_ACTION, *_NO_BLOCKS, np.empty(state.n, dtype=np.bool_),
          _mask(state.n, idx), all_keys, _NO_KEYS, _NO_KEYS, ep_len_new, replay_new, PARALLEL_MIN_RESETS)
@@ -760,19 +759,17 @@ def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
     """Run the step: the float and bool info blocks ``(N, N_INFO_FLOAT)``, ``(N, N_INFO_BOOL)``
     and whether each sub-env's episode ended.
 
-    ``autoreset``: ``(pending, base_keys, episode, max_episode_steps, track)``: without
+    ``autoreset``: ``(pending, base_keys, episode)``: without
     ``final``, resets the sub-envs ``pending`` marks instead of stepping them (see
     :func:`step_autoreset`); with ``final`` (``(ffin, bfin, final_obs)``, shaped like the
     blocks and the observations; ``pending`` unused), resets the sub-envs whose episode ends
     now, after their step, and writes their step's rows into ``final`` (see
-    :func:`step_same_step`)."""
+    :func:`step_same_step`). An autoreset starts the sub-env's next episode as its last one
+    started: the same horizon and the same replayed track, or none."""
     m = model
     n = state.n
-    if autoreset is None:
-        pending, base, episode, ep_len_new, replay_new = _NO_PENDING, _NO_KEYS, _NO_KEYS, 0, -1
-    else:
-        pending, base, episode, cap, track = autoreset
-        ep_len_new, replay_new = _episode_setup(state, m, track, cap)
+    pending, base, episode = (_NO_PENDING, _NO_KEYS, _NO_KEYS) if autoreset is None else autoreset
+    ep_len_new, replay_new = 0, -1  # (an explicit reset's; an autoreset keeps the sub-env's own)
     fout = np.empty((n, N_INFO_FLOAT))
     bout = np.empty((n, N_INFO_BOOL), dtype=np.bool_)
     done = np.empty(n, dtype=np.bool_)
@@ -840,30 +837,29 @@ def step(state, model, action: np.ndarray):
 
 
 def step_autoreset(state, model, action: np.ndarray, pending: np.ndarray, base_keys: np.ndarray,
-                   episode: np.ndarray, max_episode_steps: int | None, track: np.ndarray | None):
+                   episode: np.ndarray):
     """:func:`step` with the vector env's next-step autoreset in the same compiled call: the
     sub-envs ``pending`` marks are reset instead of stepped (their ``episode`` counters
-    advanced, keys ``rng.episode_keys(base_keys, episode)``, horizon capped at
-    ``max_episode_steps``), and their rows of the info hold their reset info with zero reward
+    advanced, keys ``rng.episode_keys(base_keys, episode)``, the horizon and replayed track of
+    their last episode), and their rows of the info hold their reset info with zero reward
     and flags: what stepping every sub-env and then resetting these would return.
 
     Returns:
         reward, terminated, truncated, the info arrays, and terminated or truncated (a new
         array: the next step's ``pending``).
     """
-    fout, bout, done = step_arrays(state, model, action, (pending, base_keys, episode,
-                                                          max_episode_steps, track))
+    fout, bout, done = step_arrays(state, model, action, (pending, base_keys, episode))
     _draw_wind(state, model, np.flatnonzero(pending))
     info = observation.info_dict(fout, bout, reward.TERMS)
     return fout[:, F_REW], bout[:, B_TERM], bout[:, B_TRUNC], info, done
 
 
-def step_same_step(state, model, action: np.ndarray, base_keys: np.ndarray, episode: np.ndarray,
-                   max_episode_steps: int | None, track: np.ndarray | None):
+def step_same_step(state, model, action: np.ndarray, base_keys: np.ndarray, episode: np.ndarray):
     """The step with the vector env's same-step autoreset in the same compiled call: every
     sub-env is stepped, and those whose episode ends are reset right after (their ``episode``
-    counters advanced, keys ``rng.episode_keys(base_keys, episode)``, horizon capped at
-    ``max_episode_steps``): what stepping every sub-env and then resetting the ended ones gives.
+    counters advanced, keys ``rng.episode_keys(base_keys, episode)``, the horizon and replayed
+    track of their last episode): what stepping every sub-env and then resetting the ended ones
+    gives.
 
     Returns:
         ``(fout, bout, done, ffin, bfin, final_obs)``: the info blocks (the reset info in the
@@ -874,8 +870,8 @@ def step_same_step(state, model, action: np.ndarray, base_keys: np.ndarray, epis
     n = state.n
     ffin, bfin = np.empty((n, N_INFO_FLOAT)), np.empty((n, N_INFO_BOOL), dtype=np.bool_)
     fobs = np.empty_like(state.obs_buf)
-    fout, bout, done = step_arrays(state, model, action, (_NO_PENDING, base_keys, episode, max_episode_steps,
-                                                          track), (ffin, bfin, fobs))
+    fout, bout, done = step_arrays(state, model, action, (_NO_PENDING, base_keys, episode),
+                                   (ffin, bfin, fobs))
     if done.any():
         keep = ~done
         ffin[keep] = fout[keep]
