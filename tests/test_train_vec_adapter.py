@@ -165,3 +165,13 @@ def test_compiled_blocks_path_matches_the_numpy_step(env_id):
                 assert a["TimeLimit.truncated"] == b["TimeLimit.truncated"]
         ended += int(d1.sum())
     assert ended >= 6  # the comparison crossed episode ends
+
+
+@pytest.mark.parametrize("kind", ["native", "dummy"])
+def test_a_time_limit_among_the_env_kwargs_truncates_as_in_gym_make(kind):
+    v = make_vec_env("HoverChase-v0", 2, seed=0, env_kwargs={"max_episode_steps": 10}, kind=kind)
+    v.reset()
+    for t in range(1, 11):
+        _, _, done, infos = v.step(np.zeros((2, 3), np.float32))
+        assert done.all() == (t == 10)
+    assert infos[0]["TimeLimit.truncated"] is True

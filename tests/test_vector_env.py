@@ -119,6 +119,24 @@ def test_reset_mask_in_disabled_mode():
     np.testing.assert_array_equal(obs[0], so)
 
 
+@pytest.mark.parametrize("backend", ["numpy", pytest.param("numba", marks=_NUMBA)])
+def test_a_terminated_sub_env_waits_for_its_reset_in_disabled_mode(backend):
+    """Not only a truncated one: stepping a sub-env whose prey was lost is refused too, as the
+    single env refuses a step after its episode ended."""
+    vec = UAVChaseVectorEnv(num_envs=2, autoreset_mode="Disabled", lost_time=0.5, backend=backend)
+    vec.reset(seed=0)
+    away = np.array([[1.0, 1.0, -1.0], [0.0, 0.0, 0.0]], np.float32)  # sub-env 0 flies off, low
+    for _ in range(300):
+        _, _, term, trunc, _ = vec.step(away)
+        if term[0]:
+            break
+    assert term[0] and not trunc[0] and not term[1]
+    with pytest.raises(RuntimeError, match=r"sub-envs \[0\] have ended.*reset them first"):
+        vec.step(away)
+    vec.reset(options={"reset_mask": np.array([True, False])})
+    vec.step(away)
+
+
 _LAST_INF = np.zeros((4, 3), dtype=np.float32)
 _LAST_INF[3, 2] = np.inf
 

@@ -57,7 +57,10 @@ def evaluate_on_seeds(policy, env_id: str, env_kwargs: dict[str, Any],
         alt_sum += np.where(alive, info["chaser_pos"][:, 2], 0.0)
         d_sum += np.where(alive, info["distance"], 0.0)
         lost |= alive & term
-        alive &= ~(term | trunc)
+        ended = term | trunc
+        alive &= ~ended
+        if ended.any() and alive.any():  # a finished sub-env waits for a reset: give it one (ignored)
+            obs, _ = env.reset(options={"reset_mask": ended})
     env.close()
     frac = in_view / np.maximum(length, 1)
     nd = nd_sum / np.maximum(length, 1)

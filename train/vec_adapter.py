@@ -79,11 +79,13 @@ class ChaseVecEnv(VecEnv):
         if len(groups) > num_envs:
             raise ValueError(f"{len(groups)} env settings need at least as many sub-envs, got {num_envs}")
         counts = split_counts(num_envs, len(groups))
+        # ``max_episode_steps`` among the env kwargs (as gym.make takes it, so the dummy kinds
+        # too) is the time limit of that setting's sub-envs.
         self.venvs = [
             gym.make_vec(full_id, num_envs=c, vectorization_mode="vector_entry_point",
-                         autoreset_mode=AutoresetMode.SAME_STEP, max_episode_steps=max_episode_steps,
-                         render_mode=render_mode, **kw)
-            for g, (c, kw) in enumerate(zip(counts, groups, strict=True))
+                         autoreset_mode=AutoresetMode.SAME_STEP,
+                         **{"max_episode_steps": max_episode_steps, **kw}, render_mode=render_mode)
+            for c, kw in zip(counts, groups, strict=True)
         ]
         self.venv = self.venvs[0]
         starts = np.cumsum([0, *counts])

@@ -92,6 +92,7 @@ class UAVChaseVectorEnv(VectorEnv):
         # Each sub-env's replayed track (None: its scenario's route), kept for its autoresets.
         self._tracks: list[np.ndarray | None] = [config.prey_trajectory] * self.num_envs
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._ended = np.zeros(self.num_envs, dtype=bool)  # DISABLED: ended, not yet reset
         self._obs = np.empty((self.num_envs, m.obs_dim), dtype=np.float32)
         self._masks = np.ones(self.num_envs, dtype=bool)
         self._renderers: dict[int, Any] = {}  # sub-env -> its ChaseRenderer, made on first render
@@ -148,6 +149,7 @@ class UAVChaseVectorEnv(VectorEnv):
                 self._tracks[i] = track
         self._reset_subset(idx)
         self._autoreset[idx] = False
+        self._ended[idx] = False
         self._started = True
         sim.observe(self._state, self._model, out=self._obs)
         info = self._add_masks(sim.reset_info(self._state, self._model))
@@ -172,9 +174,10 @@ class UAVChaseVectorEnv(VectorEnv):
         a = sim.check_action(actions, self.num_envs, batched=True, compiled=self._model.numba,
                              dim=self._model.act_dim)
         st, m = self._state, self._model
-        if self.autoreset_mode == AutoresetMode.DISABLED and (st.t >= st.ep_len).any():
-            bad = np.flatnonzero(st.t >= st.ep_len).tolist()
-            raise RuntimeError(f"sub-envs {bad} are past the end of their episode: reset them first")
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._ended.any():
+            bad = np.flatnonzero(self._ended).tolist()
+            raise RuntimeError(f"sub-envs {bad} have ended (terminated or truncated): reset them first "
+                               "(reset(options={'reset_mask': mask}))")
         mode = self.autoreset_mode
         if m.numba and mode == AutoresetMode.NEXT_STEP:
             # The step and the resets of the sub-envs that ended last step: one compiled call.
@@ -219,7 +222,8 @@ class UAVChaseVectorEnv(VectorEnv):
                 info["final_info"], info["_final_info"] = final_info, done.copy()
             else:
                 info = self._add_masks(info)
-        else:
+        else:  # DISABLED: the sub-envs that ended wait for a reset
+            self._ended |= term | trunc
             obs = sim.observe(st, m)
             info = self._add_masks(info)
         return obs, rew, term, trunc, info
