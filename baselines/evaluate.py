@@ -123,8 +123,11 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
             bar.update(active + int(((horizon - k - 1) * ended).sum()))
         if done.all():
             break
-        if ended.any():
-            obs, _ = env.reset(options={"reset_mask": ended})
+        # Every sub-env whose episode just ended waits for a reset, whether the episode was
+        # recorded or one of the ignored ones run after it.
+        restart = term | trunc
+        if restart.any():
+            obs, _ = env.reset(options={"reset_mask": restart})
     episodes = []
     for j in range(n):
         L = int(length[j])

@@ -118,7 +118,7 @@ def reset_in_step_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> fl
         marks = [np.zeros(n, dtype=bool) for _ in range(16)]  # a new scatter each step
         for mk in marks:
             mk[g.choice(n, count, replace=False)] = True
-        return lambda: [compiled_sim.step_arrays(st, m, a, (mk, base, episode, None, None)) for mk in marks]
+        return lambda: [compiled_sim.step_arrays(st, m, a, (mk, base, episode)) for mk in marks]
 
     runs = {0: steps(0), k: steps(k)}
     for run in runs.values():
