@@ -51,6 +51,7 @@ from baselines.evaluate import (
     DEFAULT_CHUNK,
     episode_seeds,
     format_table,
+    horizon_steps,
     make_eval_env,
     resolve_env_id,
     run_episodes,
@@ -145,9 +146,7 @@ def check_oracle_setting(env_id: str, env_kwargs: dict[str, Any] | None = None,
     """
     env = make_eval_env(resolve_env_id(env_id), 1, _run_kwargs(env_kwargs))
     try:
-        u = env.unwrapped
-        cfg = u.config
-        steps = min(cfg.n_steps, u.max_episode_steps) if u.max_episode_steps else cfg.n_steps
+        cfg, steps = env.unwrapped.config, horizon_steps(env)
     finally:
         env.close()
     if cfg.camera == "gimbal":

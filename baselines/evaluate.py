@@ -70,10 +70,20 @@ def make_eval_env(env_id: str, num_envs: int, env_kwargs: dict[str, Any] | None 
     )
 
 
-def _horizon(env) -> int:
+def horizon_steps(env) -> int:
+    """Steps of an episode of ``env``: the config's horizon, or ``max_episode_steps`` if shorter."""
     u = env.unwrapped
     k = u.config.n_steps
     return min(k, u.max_episode_steps) if u.max_episode_steps else k
+
+
+def restart_ended(env, obs: np.ndarray, ended: np.ndarray) -> np.ndarray:
+    """The observations after resetting the sub-envs ``ended`` marks, of a vector env whose
+    autoreset is disabled (it refuses to step them until then); their new episodes are for the
+    caller to ignore, so that the other sub-envs can go on."""
+    if ended.any():
+        obs, _ = env.reset(options={"reset_mask": ended})
+    return obs
 
 
 def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[EpisodeData], int]:
@@ -87,7 +97,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
     n = env.num_envs
     if len(seeds) != n:
         raise ValueError(f"{len(seeds)} seeds for {n} sub-envs")
-    horizon = _horizon(env)
+    horizon = horizon_steps(env)
     dt = env.unwrapped.config.dt
     obs, _ = env.reset(seed=list(seeds))
     # Each sub-env's own horizon: a replayed track shorter than max_episode_steps ends earlier.
@@ -123,11 +133,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
             bar.update(active + int(((horizon - k - 1) * ended).sum()))
         if done.all():
             break
-        # Every sub-env whose episode just ended waits for a reset, whether the episode was
-        # recorded or one of the ignored ones run after it.
-        restart = term | trunc
-        if restart.any():
-            obs, _ = env.reset(options={"reset_mask": restart})
+        obs = restart_ended(env, obs, term | trunc)  # recorded or ignored episodes alike
     episodes = []
     for j in range(n):
         L = int(length[j])
@@ -249,7 +255,7 @@ def policy_episodes(env_id: str, policy_specs: list[str], episodes: int, seed: i
 
     try:
         first = env_for(len(chunks[0]))
-        horizon = _horizon(first)
+        horizon = horizon_steps(first)
         policies = [make_policy(spec, first) for spec in policy_specs]
         for label, policy in zip(labels, policies, strict=True):
             bar = _progress_bar(label, episodes * horizon) if progress else None

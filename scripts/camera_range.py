@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from baselines.cli import ArgumentParser, nonnegative_int, positive_int
-from baselines.evaluate import make_eval_env
+from baselines.evaluate import make_eval_env, restart_ended
 from baselines.registry import make_policy, parse_assignments, policy_label
 
 
@@ -40,8 +40,8 @@ def ranges(env_id: str, env_kwargs: dict, spec: str, episodes: int, seed: int) -
         rng.append(np.hypot(rel[:, 0], rel[:, 1])[live])
         tilt.append(np.degrees(np.arccos(np.clip(-np.asarray(info["camera_dir"])[:, 2], -1, 1)))[live])
         live &= ~(term | trunc)
-        if (term | trunc).any() and live.any():  # an ended sub-env waits for a reset (ignored)
-            obs, _ = env.reset(options={"reset_mask": term | trunc})
+        if live.any():
+            obs = restart_ended(env, obs, term | trunc)
     env.close()
     return {"range_m": float(np.mean(np.concatenate(rng))), "tilt_deg": float(np.mean(np.concatenate(tilt)))}
 

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
+from baselines.evaluate import restart_ended
 from train.common import airframe_of
 from uav_chase_env import MAX_EPISODE_STEPS, UAVChaseVectorEnv
 
@@ -57,10 +58,9 @@ def evaluate_on_seeds(policy, env_id: str, env_kwargs: dict[str, Any],
         alt_sum += np.where(alive, info["chaser_pos"][:, 2], 0.0)
         d_sum += np.where(alive, info["distance"], 0.0)
         lost |= alive & term
-        ended = term | trunc
-        alive &= ~ended
-        if ended.any() and alive.any():  # a finished sub-env waits for a reset: give it one (ignored)
-            obs, _ = env.reset(options={"reset_mask": ended})
+        alive &= ~(term | trunc)
+        if alive.any():
+            obs = restart_ended(env, obs, term | trunc)
     env.close()
     frac = in_view / np.maximum(length, 1)
     nd = nd_sum / np.maximum(length, 1)

@@ -95,13 +95,11 @@ def check_cells(env_id: str, fixed: Mapping[str, Any], grid_cells: Sequence[Mapp
     Raises:
         ValueError: naming the first cell whose configuration is invalid, and why.
     """
-    from train.common import airframe_of
-    from uav_chase_env.config import ChaseConfig
+    from train.common import check_env_kwargs
 
-    airframe = airframe_of(env_id)
     for c in grid_cells:
         try:
-            ChaseConfig.from_kwargs(airframe=airframe, **{**fixed, **c})
+            check_env_kwargs(env_id, {**fixed, **c})
         except (ValueError, TypeError) as e:
             raise ValueError(f"grid cell {cell_id(c)}: {e}") from None
 

@@ -184,7 +184,7 @@ class UAVChaseVectorEnv(VectorEnv):
             pending = self._autoreset
             rew, term, trunc, info, self._autoreset = sim.step_autoreset(
                 st, m, a, pending, self._base_keys, self._episode)
-            self._reset_renderers(np.flatnonzero(pending) if self._renderers else ())
+            self._reset_renderers(pending)
             return sim.observe(st, m), rew, term, trunc, self._add_masks(info)
         if m.numba and mode == AutoresetMode.SAME_STEP:
             return self._step_same_compiled(a)
@@ -253,7 +253,7 @@ class UAVChaseVectorEnv(VectorEnv):
         st, m = self._state, self._model
         fout, bout, done, ffin, bfin, final_obs = sim.step_same_step(
             st, m, a, self._base_keys, self._episode)
-        self._reset_renderers(np.flatnonzero(done) if self._renderers else ())
+        self._reset_renderers(done)
         F, B = observation.F, observation.B
         return (sim.observe(st, m), ffin[:, F["reward"]], bfin[:, B["terminated"]], bfin[:, B["truncated"]],
                 fout, bout, ffin, bfin, final_obs)
@@ -372,9 +372,12 @@ class UAVChaseVectorEnv(VectorEnv):
             **camera_frame(s, m, i),
         })
 
-    def _reset_renderers(self, idx) -> None:
-        """Forget the trails of sub-envs ``idx`` (their episodes start again)."""
-        for i in idx:
+    def _reset_renderers(self, which: np.ndarray) -> None:
+        """Forget the trails of the sub-envs ``which`` marks (a bool mask, or indices): their
+        episodes start again. Nothing to do before the first frame."""
+        if not self._renderers:
+            return
+        for i in np.flatnonzero(which) if which.dtype == bool else which:
             renderer = self._renderers.get(int(i))
             if renderer is not None:
                 renderer.reset()
