@@ -175,3 +175,61 @@ def test_a_time_limit_among_the_env_kwargs_truncates_as_in_gym_make(kind):
         _, _, done, infos = v.step(np.zeros((2, 3), np.float32))
         assert done.all() == (t == 10)
     assert infos[0]["TimeLimit.truncated"] is True
+
+
+def _same_info(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for key, va in a.items():
+        if isinstance(va, dict):
+            assert va == pytest.approx(b[key], rel=1e-9, abs=1e-12)
+        elif isinstance(va, np.ndarray):
+            np.testing.assert_allclose(va, b[key], rtol=1e-9, atol=1e-9)
+        else:
+            assert type(va) is type(b[key]) and va == pytest.approx(b[key], rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_reset_infos_are_each_sub_envs_last_reset_info_as_in_dummy(backend):
+    """``reset_infos[i]`` is sub-env i's info from its last reset or autoreset, as DummyVecEnv
+    keeps it (the single env's reset info)."""
+    kw = {**KW, "backend": backend}
+    runs = {}
+    for kind in ("native", "dummy"):
+        v = make_vec_env("HoverChase-v0", 3, seed=4, env_kwargs=kw, kind=kind)
+        v.reset()
+        history = [list(v.reset_infos)]
+        rng = np.random.default_rng(1)
+        for _ in range(60):
+            a = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
+            a[0] = (-1.0, -1.0, -1.0)
+            _, _, done, _ = v.step(a)
+            history.append((done.copy(), [dict(d) for d in v.reset_infos]))
+        runs[kind] = history
+    for a, b in zip(runs["native"][0], runs["dummy"][0], strict=True):
+        _same_info(a, b)
+    ended = 0
+    for (d1, r1), (d2, r2) in zip(runs["native"][1:], runs["dummy"][1:], strict=True):
+        np.testing.assert_array_equal(d1, d2)
+        for a, b in zip(r1, r2, strict=True):
+            _same_info(a, b)
+        ended += int(d1.sum())
+    assert ended > 0
+    assert runs["native"][-1][1][0]["time"] == 0.0  # a reset info, not a step's
+
+
+def test_reset_infos_of_a_mix_are_those_of_each_setting():
+    mix = [{}, {"delay": 1.0}]
+    native = make_vec_env("HoverChase-v0", 4, seed=4, env_kwargs=KW, mix=mix)
+    dummies = [make_vec_env("HoverChase-v0", 2, seed=4 + 2 * g, env_kwargs={**KW, **m}, kind="dummy")
+               for g, m in enumerate(mix)]
+    for v in (native, *dummies):
+        v.reset()
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        a = rng.uniform(-1, 1, (4, 3)).astype(np.float32)
+        native.step(a)
+        dummies[0].step(a[:2])
+        dummies[1].step(a[2:])
+        want = dummies[0].reset_infos + dummies[1].reset_infos
+        for got, exp in zip(native.reset_infos, want, strict=True):
+            _same_info(got, exp)

@@ -53,6 +53,8 @@ class ChaseVecEnv(VecEnv):
             SB3's tiling of them, as for ``DummyVecEnv``).
 
     Attributes:
+        reset_infos: each sub-env's info from its last reset or autoreset, as ``DummyVecEnv``
+            keeps it (the single env's reset info).
         step_seconds: wall time spent in ``step_wait`` (the env side of training), for
             ``benchmarks/bench_ppo.py``.
         step_calls: number of ``step_wait`` calls.
@@ -110,15 +112,15 @@ class ChaseVecEnv(VecEnv):
         if seeds is None and any(s is not None for s in self._seeds):
             seeds = list(self._seeds)
         options = self._group_options()
-        if len(self.venvs) == 1:
-            obs, _ = self.venv.reset(seed=seeds, options=options[0])
-        else:
-            obs = np.concatenate([v.reset(seed=None if seeds is None else seeds[sl], options=opt)[0]
-                                  for v, sl, opt in zip(self.venvs, self.slices, options, strict=True)])
+        parts = [v.reset(seed=None if seeds is None else seeds[sl], options=opt)
+                 for v, sl, opt in zip(self.venvs, self.slices, options, strict=True)]
         self._reset_seeds()
         self._reset_options()
-        self.reset_infos = [{} for _ in range(self.num_envs)]
-        return obs
+        # Each sub-env's reset info, as DummyVecEnv keeps it (updated at every autoreset).
+        self.reset_infos = [observation.info_at(info, i)
+                            for venv, (_, info) in zip(self.venvs, parts, strict=True)
+                            for i in range(venv.num_envs)]
+        return parts[0][0] if len(parts) == 1 else np.concatenate([o for o, _ in parts])
 
     def _group_options(self) -> list[dict[str, Any] | None]:
         """Each group's reset options from ``set_options`` (SB3 keeps one dict per sub-env): the
@@ -152,6 +154,7 @@ class ChaseVecEnv(VecEnv):
         native = venv.unwrapped  # (the game's side envs step through their own step)
         if isinstance(native, UAVChaseVectorEnv) and native.backend == "numba":  # one kernel call
             obs, rew, term, trunc, fout, bout, ffin, bfin, final_obs = native.same_step_blocks(actions)
+            info = None
             if self.info_keys:  # the info dicts only when asked for
                 info = observation.info_dict(fout, bout, reward.TERMS)
                 if (term | trunc).any():
@@ -171,6 +174,10 @@ class ChaseVecEnv(VecEnv):
                 d = infos[offset + i]
                 d["terminal_observation"] = final_obs[i]
                 d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+                # The new episode's reset info (a step's info rows of the sub-envs that ended).
+                self.reset_infos[offset + i] = (
+                    observation.info_single(fout[i].tolist(), bout[i].tolist(), reward.TERMS, fout[i].copy())
+                    if info is None else observation.info_at(info, i))
         return obs, rew.astype(np.float32), done
 
     def _copy_info(self, infos: list[dict[str, Any]], info: dict[str, Any], idx, offset: int) -> None:

@@ -221,3 +221,21 @@ def info_single(f: list, b: list, terms: tuple[str, ...], row: np.ndarray | None
     for name, q in _BOOL_AT:
         info[name] = b[q]
     return info
+
+
+def info_at(info: dict, i: int) -> dict:
+    """The single env's info dict of sub-env ``i`` of a batched ``info`` (:func:`info_dict`'s
+    keys; Gymnasium's ``_key`` masks, nested ones too, are left out): Python scalars, and
+    copies of the vectors, as :func:`info_single` gives them."""
+    out: dict = {}
+    for name, _, width in _INFO_SINGLE:
+        col = info[name]
+        if name == "reward_terms":
+            out[name] = {term: float(c[i]) for term, c in col.items() if not term.startswith("_")}
+        elif width == 0:
+            out[name] = float(col[i])
+        else:
+            out[name] = col[i].copy()
+    for name, _ in _BOOL_AT:
+        out[name] = bool(info[name][i])
+    return out

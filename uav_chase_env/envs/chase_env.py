@@ -187,7 +187,7 @@ class UAVChaseEnv(gym.Env):
         self._needs_reset = False
         if self._renderer is not None:
             self._renderer.reset()
-        info = _scalar_info(sim.reset_info(self._state, self._model))
+        info = observation.info_at(sim.reset_info(self._state, self._model), 0)
         obs = sim.observe(self._state, self._model)[0]
         if self.render_mode == "human":
             self.render()
@@ -319,23 +319,3 @@ class UAVChaseEnv(gym.Env):
         for k, v in self.__dict__.items():
             setattr(new, k, None if k == "_renderer" else copy.deepcopy(v, memo))
         return new
-
-
-def _scalar_info(info: dict[str, Any]) -> dict[str, Any]:
-    """Info of sub-env 0 as single-env values (copies, Python scalars for flags/floats)."""
-    return {
-        "chaser_pos": info["chaser_pos"][0].copy(),
-        "chaser_vel": info["chaser_vel"][0].copy(),
-        "prey_pos": info["prey_pos"][0].copy(),
-        "prey_vel": info["prey_vel"][0].copy(),
-        "in_fov": bool(info["in_fov"][0]),
-        "fov_radius": float(info["fov_radius"][0]),
-        "distance": float(info["distance"][0]),
-        "measurement_valid": bool(info["measurement_valid"][0]),
-        "waypoint": info["waypoint"][0].copy(),
-        "time": float(info["time"][0]),
-        "reward_terms": {k: float(v[0]) for k, v in info["reward_terms"].items()},
-        "camera_dir": info["camera_dir"][0].copy(),
-        "line_of_sight_clear": bool(info["line_of_sight_clear"][0]),
-        "visible": bool(info["visible"][0]),
-    }
