@@ -14,7 +14,7 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
 from uav_chase_env import ChaseConfig
-from uav_chase_env.core import numba_kernels
+from uav_chase_env.core import numba_kernels, reward
 
 from .conftest import FIXED, HOVER
 
@@ -62,7 +62,7 @@ def _rollout(env_id, kwargs, backend, n=3, steps=300):
     actions = np.random.default_rng(1).uniform(-1.2, 1.2, (steps, n, 3))
     obs, _ = vec.reset(seed=11)
     out = {"obs": [obs], "reward": [], "done": [], "valid": [], "in_fov": [], "distance": [], "prey": [],
-           "chaser": [], "vel": []}
+           "chaser": [], "vel": [], "terms": []}
     for a in actions:
         obs, rew, term, trunc, info = vec.step(a)
         out["obs"].append(obs)
@@ -74,6 +74,7 @@ def _rollout(env_id, kwargs, backend, n=3, steps=300):
         out["prey"].append(info["prey_pos"])
         out["chaser"].append(info["chaser_pos"])
         out["vel"].append(info["chaser_vel"])
+        out["terms"].append([info["reward_terms"][t] for t in reward.TERMS])
     return {k: np.array(v) for k, v in out.items()}
 
 
@@ -84,7 +85,7 @@ def test_agrees_with_the_numpy_reference(env_id, kwargs):
     assert ref["done"].sum() >= 1 or kwargs.get("lost_time") == float("inf")  # autoresets ran
     for flags in ("done", "valid", "in_fov"):  # same episodes, autoresets and measurements
         np.testing.assert_array_equal(fast[flags], ref[flags], err_msg=flags)
-    for key in ("prey", "chaser", "vel", "distance", "reward"):
+    for key in ("prey", "chaser", "vel", "distance", "reward", "terms"):
         np.testing.assert_allclose(fast[key], ref[key], rtol=RTOL, atol=ATOL, err_msg=key)
     np.testing.assert_allclose(fast["obs"], ref["obs"], rtol=1e-6, atol=1e-6)  # float32 entries
 

@@ -239,9 +239,13 @@ def test_scenario_codes_and_unsupported_scenarios(monkeypatch):
     with pytest.raises(ValueError, match="n_components"):
         routes.pack_options("random", {"n_components": 0})
     # A route without a compiled branch is refused when the env is built, before any kernel
-    # runs (never evaluated by another scenario's branch).
+    # runs (never evaluated by another scenario's branch), and "auto" runs it on NumPy.
     from uav_chase_env import UAVChaseEnv
 
     monkeypatch.delitem(routes.SCENARIO_CODE, "random")
-    with pytest.raises(ValueError, match="scenario='random' for backend='numba'"):
+    with pytest.raises(ValueError, match=r"invalid backend='numba': the compiled routes .*scenario='random'"):
         UAVChaseEnv(backend="numba", scenario="random")
+    assert UAVChaseEnv(scenario="random").backend == "numpy"
+    assert UAVChaseEnv(scenario="stop_and_go").backend == "numba"
+    with pytest.raises(ValueError, match="scenario='random' for backend='numba'"):
+        routes.scenario_code("random")  # the compiled model's own guard says the same

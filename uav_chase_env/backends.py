@@ -1,7 +1,8 @@
 """Which execution path steps the model: ``backend="auto"`` and the default thread count.
 
-A leaf module (nothing of the package imported here): the config asks it what ``"auto"``
-means on this machine without importing either execution path.
+A leaf module: the config asks it what ``"auto"`` means on this machine without importing
+either execution path (:func:`compiled_unsupported` reads the compiled driver's route table,
+for a config that may run compiled, where Numba imports).
 
 * ``"numba"``: the compiled driver (``core.numba_kernels``), the default wherever Numba
   imports (it is a core dependency);
@@ -70,11 +71,17 @@ def default_threads() -> int:
 
 
 def compiled_unsupported(cfg) -> str | None:
-    """Why the compiled path cannot run ``cfg`` (a config), or ``None`` if it can.
+    """Why the compiled path cannot run ``cfg`` (a config), or ``None`` if it can (or if Numba
+    does not import, when nothing runs compiled anyway).
 
-    Every model feature runs on both paths today; a feature added to the NumPy driver first
-    names itself here, so that ``backend="numba"`` refuses it at construction and ``"auto"``
-    falls back to NumPy, instead of the compiled driver running another branch.
+    Every model feature runs on both paths today. A feature added to the NumPy driver first is
+    named here, so that ``backend="numba"`` refuses it at construction and ``"auto"`` falls back
+    to NumPy, instead of the compiled driver running another branch: a scenario whose route the
+    compiled driver does not evaluate is found by that driver's own table
+    (``core.numba_kernels.routes.unsupported``, imported only here and only with Numba).
     """
-    del cfg
-    return None
+    if not numba_available():
+        return None
+    from uav_chase_env.core.numba_kernels.routes import unsupported
+
+    return unsupported(cfg.scenario)

@@ -409,7 +409,8 @@ class ChaseConfig:
         # scenario='replay' without a track is allowed if every reset brings one.
         # Last, when every field is valid: which path runs it (raises for an explicit
         # backend="numba" that cannot).
-        backend = backends.resolve_backend(self.backend, backends.compiled_unsupported(self))
+        unsupported = None if self.backend == "numpy" else backends.compiled_unsupported(self)
+        backend = backends.resolve_backend(self.backend, unsupported)
         object.__setattr__(self, "_resolved_backend", backend)
 
     def _validate_camera(self, bad) -> None:

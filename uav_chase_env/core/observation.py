@@ -44,6 +44,8 @@ import math
 
 import numpy as np
 
+from uav_chase_env.core.reward import TERMS
+
 N_OWN = 8
 SLOT = 6
 OWN_NAMES = ("chaser_vx", "chaser_vy", "chaser_vz", "altitude", "last_ax", "last_ay", "last_az",
@@ -154,7 +156,7 @@ def camera_cols(xp, p, bore, gim, lo, hi) -> tuple:
 #: The float info entries, ``(key, width)``: width 0 is a scalar; ``reward_terms`` is a dict
 #: of the terms in ``reward.TERMS`` order, ``reward`` is not a key of the info dict.
 INFO_FLOAT = (("chaser_pos", 3), ("chaser_vel", 3), ("prey_pos", 2), ("prey_vel", 2), ("waypoint", 3),
-              ("fov_radius", 0), ("distance", 0), ("time", 0), ("reward_terms", 4), ("reward", 0),
+              ("fov_radius", 0), ("distance", 0), ("time", 0), ("reward_terms", len(TERMS)), ("reward", 0),
               ("camera_dir", 3))
 #: The bool info entries (``terminated`` and ``truncated`` are returned, not info keys).
 INFO_BOOL = ("in_fov", "measurement_valid", "line_of_sight_clear", "visible", "terminated", "truncated")

@@ -86,22 +86,28 @@ _heading = jit_columns(cols.stop_and_go_heading_cols)
 _stop_and_go_position = jit_columns(cols.stop_and_go_position_cols, trapezoid_cols=_trapezoid)
 
 
+def unsupported(scenario: str) -> str | None:
+    """Why this driver cannot run ``scenario``, or ``None``: it evaluates the routes of
+    :data:`SCENARIO_CODE`, and a scenario without a route (``core.scenarios.EXOGENOUS`` does not
+    name it: the evasive prey, a replayed or a controlled one) needs none."""
+    if scenario in SCENARIO_CODE or (scenario in scenarios.SCENARIO_DEFAULTS
+                                     and scenario not in scenarios.EXOGENOUS):
+        return None
+    return f"the compiled routes are {sorted(SCENARIO_CODE)}, not scenario={scenario!r}"
+
+
 def scenario_code(scenario: str) -> int:
     """The kernels' code of ``scenario``: :data:`SCENARIO_CODE`, or :data:`NO_ROUTE` for a
-    scenario without a route (``evasive``, ``replay``).
+    scenario without a route (``evasive``, ``replay``, ``controlled``).
 
     Raises:
         ValueError: for a scenario with a route this driver does not evaluate, or an unknown
             one (the kernels would have no branch for it).
     """
-    if scenario in SCENARIO_CODE:
-        return SCENARIO_CODE[scenario]
-    if scenario in scenarios.SCENARIO_DEFAULTS and scenario not in cols.LAZY:
-        return NO_ROUTE
-    raise ValueError(
-        f"invalid scenario={scenario!r} for backend='numba': the compiled routes are "
-        f"{sorted(SCENARIO_CODE)}; use backend='numpy'"
-    )
+    why = unsupported(scenario)
+    if why is not None:
+        raise ValueError(f"invalid scenario={scenario!r} for backend='numba': {why}; use backend='numpy'")
+    return SCENARIO_CODE.get(scenario, NO_ROUTE)
 
 
 def pack_options(scenario: str, opt: dict) -> np.ndarray:

@@ -90,6 +90,7 @@ F_CAM = F["camera_dir"]
 B_FOV, B_VALID, B_TERM, B_TRUNC = B["in_fov"], B["measurement_valid"], B["terminated"], B["truncated"]
 B_CLEAR, B_VISIBLE = B["line_of_sight_clear"], B["visible"]
 N_TERMS = len(reward.TERMS)
+_ZERO_TERMS = (0.0,) * N_TERMS  # a reset's reward terms (a constant tuple to the compiler)
 # Columns of the packed per-sub-env state (core.sim.PACKED_FLOAT / PACKED_INT).
 C_CHASER_POS = ref.FSTATE["chaser_pos"]
 C_CHASER_VEL = ref.FSTATE["chaser_vel"]
@@ -324,10 +325,9 @@ def _reset_info_row(i, row, fout, bout, S, p, g, head):
     bore = _at3(fs, C_CAMERA_DIR)
     d, r, inside, clear, visible = _sight_cols(ops, p, bore, pos[0], pos[1], pos[2], S.prey[i, s, 0],
                                                S.prey[i, s, 1], S.heights[i])
-    zeros = (0.0, 0.0, 0.0, 0.0)
     _write_info(fout, bout, row, pos, _at3(fs, C_CHASER_VEL), _row4(S.prey, i, s), _at3(fs, C_WAYPOINT),
-                r, d, ist[C_T] * p.dt, zeros, 0.0, inside, S.ring[i, head, _VALID] > 0, False, False, bore,
-                clear, visible)
+                r, d, ist[C_T] * p.dt, _ZERO_TERMS, 0.0, inside, S.ring[i, head, _VALID] > 0, False, False,
+                bore, clear, visible)
 
 
 # --------------------------------------------------------------------------- reset
