@@ -104,7 +104,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
     own_horizon = np.minimum(env.unwrapped.state.ep_len, horizon)
     if hasattr(policy, "reset"):
         policy.reset(n)
-    rec = {k: np.zeros((horizon, n)) for k in ("in_fov", "nd", "z", "rew", "d", "prey_speed")}
+    rec = {k: np.zeros((horizon, n)) for k in ("in_fov", "nd", "z", "rew", "d", "prey_speed", "valid")}
     length = np.full(n, horizon, dtype=np.int64)
     terminated = np.zeros(n, dtype=bool)
     done = np.zeros(n, dtype=bool)
@@ -121,6 +121,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
         rec["d"][k] = info["distance"]
         rec["z"][k] = info["chaser_pos"][:, 2]
         rec["prey_speed"][k] = np.hypot(info["prey_vel"][:, 0], info["prey_vel"][:, 1])
+        rec["valid"][k] = info["measurement_valid"]
         rec["rew"][k] = rew
         active = int(live.sum())
         steps += active
@@ -148,6 +149,7 @@ def run_episodes(policy: Any, env, seeds: list[int], bar=None) -> tuple[list[Epi
             horizon=int(own_horizon[j]),
             planar_distance=rec["d"][:L, j].copy(),
             prey_speed=rec["prey_speed"][:L, j].copy(),
+            measurement_valid=rec["valid"][:L, j].astype(bool),
         ))
     return episodes, steps
 

@@ -3,8 +3,8 @@
 Usage::
 
     python -m baselines.losses --env FixedWingChase-v0 --policy orbit standoff paper [RUN_DIR ...] \\
-        --episodes N --seed S [--env-kwargs key=value ...] [--slow 8.0] [--window 2.0] [--bound] \\
-        [--json PATH]
+        --episodes N --seed S [--env-kwargs key=value ...] [--slow 8.0] [--window 2.0] \\
+        [--valid-window 5.0] [--bound] [--json PATH]
 
 An episode is lost when the prey stays out of view for ``lost_time``. Its **onset** is the first
 step of that last out-of-view spell: where the loss began. Every policy runs the same seeded
@@ -19,7 +19,11 @@ episodes as in ``baselines.evaluate`` (:func:`baselines.evaluate.policy_episodes
   grid's turning speed of 7.5 m/s: there a slow-down is a turn);
 * ``slowdowns_before_onset``: the mean number of slow-downs (spells below ``--slow``) that began
   more than ``--window`` s before the onset: on the road grid, the turns the chaser came through
-  before the one where it lost the prey.
+  before the one where it lost the prey;
+* ``valid_before_onset``: the mean share of valid measurements (no dropout, and with
+  ``fov_gated`` the prey in view at capture) delivered in the ``--valid-window`` s before the
+  onset, beside ``valid_share``, the share over every step of every episode: a loss that
+  follows a burst of dropouts shows as the first well below the second.
 
 With ``--bound`` the same is reported for the episodes of ``baselines.bounds``' oracle (the
 planner that knows the prey's whole future; a reference, not a policy), as the row ``bound``.
@@ -52,6 +56,8 @@ from baselines.registry import parse_assignments
 SLOW = 8.0
 #: Default window [s] around the first slow-down.
 WINDOW = 2.0
+#: Default window [s] before the onset over which the valid measurements are counted.
+VALID_WINDOW = 5.0
 
 
 def onset(ep: EpisodeData) -> int | None:
@@ -69,11 +75,14 @@ def slow_starts(speed: np.ndarray, slow: float) -> np.ndarray:
     return np.flatnonzero(below & ~np.concatenate([[False], below[:-1]]))
 
 
-def summarize_losses(episodes: list[EpisodeData], slow: float = SLOW, window: float = WINDOW) -> dict:
-    """The per-policy summary of the module docstring (``None`` where no episode is lost)."""
+def summarize_losses(episodes: list[EpisodeData], slow: float = SLOW, window: float = WINDOW,
+                     valid_window: float = VALID_WINDOW) -> dict:
+    """The per-policy summary of the module docstring (``None`` where no episode is lost, and
+    for the measurement shares of episodes that did not record ``measurement_valid``)."""
     if any(ep.prey_speed is None for ep in episodes):
         raise ValueError("the episodes carry no prey speed (run them with baselines.evaluate.run_episodes)")
-    onsets, at_onset, before, at_slow, passed = [], [], [], [], []
+    with_valid = bool(episodes) and all(ep.measurement_valid is not None for ep in episodes)
+    onsets, at_onset, before, at_slow, passed, valid_before = [], [], [], [], [], []
     for ep in episodes:
         k = onset(ep)
         if k is None:
@@ -84,11 +93,15 @@ def summarize_losses(episodes: list[EpisodeData], slow: float = SLOW, window: fl
         before.append(np.mean(ep.prey_speed[:max(k, 1)]))
         at_slow.append(bool(np.any(ep.prey_speed[max(k - w, 0):k + w + 1] < slow)))
         passed.append(int(np.count_nonzero(slow_starts(ep.prey_speed, slow) < k - w)))
+        if with_valid and k > 0:  # (an episode lost from its first step has no window)
+            valid_before.append(np.mean(ep.measurement_valid[max(k - int(round(valid_window / ep.dt)), 0):k]))
+    valid_share = (clean(np.mean(np.concatenate([ep.measurement_valid for ep in episodes])))
+                   if with_valid else None)
     lost = len(onsets)
     if not lost:
         return {"episodes": len(episodes), "loss_rate": 0.0, "onset_time": None, "onset_time_ci95": None,
                 "prey_speed_at_onset": None, "prey_speed_mean": None, "onset_at_slow": None,
-                "slowdowns_before_onset": None}
+                "slowdowns_before_onset": None, "valid_before_onset": None, "valid_share": valid_share}
     mean_onset, half = mean_ci95(np.array(onsets))
     return {
         "episodes": len(episodes),
@@ -99,12 +112,14 @@ def summarize_losses(episodes: list[EpisodeData], slow: float = SLOW, window: fl
         "prey_speed_mean": clean(np.mean(before)),
         "onset_at_slow": clean(np.mean(at_slow)),
         "slowdowns_before_onset": clean(np.mean(passed)),
+        "valid_before_onset": clean(np.mean(valid_before)) if valid_before else None,
+        "valid_share": valid_share,
     }
 
 
 def study(env_id: str, policy_specs: list[str], episodes: int, seed: int,
           env_kwargs: dict[str, Any] | None = None, slow: float = SLOW, window: float = WINDOW,
-          bound: bool = False) -> dict:
+          bound: bool = False, valid_window: float = VALID_WINDOW) -> dict:
     """``{header..., "slow", "window", "policies": {label: summary}}`` (JSON-serialisable);
     with ``bound`` the oracle's episodes too, under ``baselines.bounds.BOUND_LABEL``."""
     full_id = resolve_env_id(env_id)
@@ -113,15 +128,15 @@ def study(env_id: str, policy_specs: list[str], episodes: int, seed: int,
         from baselines.bounds import check_oracle_setting
 
         check_oracle_setting(full_id, env_kwargs)
-    out = {label: summarize_losses(eps, slow, window)
+    out = {label: summarize_losses(eps, slow, window, valid_window)
            for label, eps, _ in policy_episodes(full_id, policy_specs, episodes, seed, env_kwargs)}
     if bound:
         from baselines.bounds import BOUND_LABEL, oracle_episodes
 
         oracle = oracle_episodes(full_id, episodes, seed, env_kwargs)[0]
-        out[BOUND_LABEL] = summarize_losses(oracle, slow, window)
+        out[BOUND_LABEL] = summarize_losses(oracle, slow, window, valid_window)
     return {**run_header(full_id, env_kwargs, episodes, seed, episode_seeds(seed, episodes)),
-            "slow": slow, "window": window, "policies": out}
+            "slow": slow, "window": window, "valid_window": valid_window, "policies": out}
 
 
 def format_table(result: dict) -> str:
@@ -129,15 +144,17 @@ def format_table(result: dict) -> str:
         return "-" if x is None else format(x, spec)
 
     lines = [f"{result['env']}: {result['episodes']} episodes from seed {result['seed']}; a slow-down: "
-             f"the prey below {result['slow']:g} m/s; onset at one: within {result['window']:g} s of it",
+             f"the prey below {result['slow']:g} m/s; onset at one: within {result['window']:g} s of it; "
+             f"valid measurements before the onset: in the {result['valid_window']:g} s before it",
              "",
              "| policy | loss rate | onset [s] | prey speed at onset [m/s] | prey speed before [m/s] "
-             "| onset at a slow-down | slow-downs before it |",
-             "|---|---|---|---|---|---|---|"]
+             "| onset at a slow-down | slow-downs before it | valid before onset | valid overall |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for label, r in result["policies"].items():
         lines.append(f"| {label} | {f(r['loss_rate'])} | {f(r['onset_time'], '.1f')} | "
                      f"{f(r['prey_speed_at_onset'], '.1f')} | {f(r['prey_speed_mean'], '.1f')} | "
-                     f"{f(r['onset_at_slow'])} | {f(r['slowdowns_before_onset'])} |")
+                     f"{f(r['onset_at_slow'])} | {f(r['slowdowns_before_onset'])} | "
+                     f"{f(r['valid_before_onset'])} | {f(r['valid_share'])} |")
     return "\n".join(lines)
 
 
@@ -151,6 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
     p.add_argument("--slow", type=positive_float, default=SLOW, help="slow-down threshold [m/s]")
     p.add_argument("--window", type=positive_float, default=WINDOW, help="window around it [s]")
+    p.add_argument("--valid-window", type=positive_float, default=VALID_WINDOW,
+                   help="window before the onset over which valid measurements are counted [s]")
     p.add_argument("--bound", action="store_true", help="add the oracle's episodes (baselines.bounds)")
     p.add_argument("--json", help="also write the result here")
     args = p.parse_args(argv)
@@ -160,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
             check_output_file(args.json, "--json")
         res = study(args.env, args.policies, args.episodes, args.seed,
                     parse_assignments(args.env_kwargs, "--env-kwargs entry"),
-                    args.slow, args.window, args.bound)
+                    args.slow, args.window, args.bound, args.valid_window)
         print(format_table(res))
         if args.json:
             with open(args.json, "w", encoding="utf-8") as fh:

@@ -58,8 +58,9 @@ class EpisodeData:
 
     ``horizon``: the steps the episode would have lasted had it not been lost (``None``: the
     steps it lasted); ``planar_distance`` [m] per step (``None``: not recorded, its metric is
-    ``None``); ``prey_speed`` [m/s] per step (``None``: not recorded; :mod:`baselines.losses`
-    reads it).
+    ``None``); ``prey_speed`` [m/s] per step and ``measurement_valid`` (whether the step's
+    delivered measurement was valid; ``info["measurement_valid"]``) per step (``None``: not
+    recorded; :mod:`baselines.losses` reads them).
     """
 
     seed: int
@@ -72,6 +73,7 @@ class EpisodeData:
     horizon: int | None = None
     planar_distance: np.ndarray | None = None
     prey_speed: np.ndarray | None = None
+    measurement_valid: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.horizon is not None and self.horizon < self.steps:

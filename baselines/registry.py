@@ -2,9 +2,9 @@
 
 A spec is one of
 
-* a controller name, ``paper``, ``naive``, ``kalman``, ``orbit`` or ``standoff``, optionally with keyword
-  arguments, ``NAME:key=value[,key=value...]`` (values parsed as YAML, ``yaml_value``), e.g.
-  ``paper:gamma=5`` or ``kalman:accel_noise=2``;
+* a controller name, ``paper``, ``naive``, ``kalman``, ``kalman_climb``, ``orbit`` or
+  ``standoff``, optionally with keyword arguments, ``NAME:key=value[,key=value...]`` (values
+  parsed as YAML, ``yaml_value``), e.g. ``paper:gamma=5`` or ``kalman:accel_noise=2``;
 * the path of a trained agent (anything with a path separator, or an existing path): a
   ``train.train`` run directory, an rl-baselines3-zoo run folder ``logs/<algo>/<env>_<N>/`` (or a
   model zip in it), or a bare SB3 ``model.zip`` (raw observations: a warning says so), loaded
@@ -29,6 +29,7 @@ from typing import Any
 import yaml
 
 from baselines.policies import (
+    KalmanClimbController,
     KalmanController,
     NaiveController,
     OrbitController,
@@ -40,6 +41,7 @@ POLICIES: dict[str, type] = {
     "paper": PaperController,
     "naive": NaiveController,
     "kalman": KalmanController,
+    "kalman_climb": KalmanClimbController,
     "orbit": OrbitController,
     "standoff": StandoffController,
 }

@@ -94,3 +94,44 @@ def test_kalman_beats_the_paper_controller_significantly_on_noisy_sensing():
     wins = int((kalman < paper).sum())
     assert _sign_test_p(wins, n) < 0.01, (wins, paper.mean(), kalman.mean())
     assert kalman.mean() < paper.mean()
+
+
+def test_kalman_climb_is_kalman_except_the_altitude_while_blind():
+    """On the same observations, ``kalman_climb`` acts as ``kalman`` except that, while the
+    newest valid measurement is older than the delay plus ``blind_climb``, it asks for the top
+    of the altitude band."""
+    from baselines.policies import KalmanClimbController
+
+    env = gym.make_vec("uav_chase_env/HoverChase-v0", num_envs=8, vectorization_mode="vector_entry_point",
+                       dropout_prob=0.2, dropout_burst_mean=1.0, episode_seconds=20.0)
+    plain, climb = KalmanController(env), KalmanClimbController(env)
+    assert climb.blind_climb == 0.5 and climb.name == "kalman_climb"
+    obs, _ = env.reset(seed=list(range(8)))
+    blind_steps = 0
+    for _ in range(150):
+        a0, _ = plain.predict(obs, deterministic=True)
+        a1, _ = climb.predict(obs, deterministic=True)
+        age = obs[:, 7]
+        blind = age > 0.5 + 0.5 + 0.05  # delay + blind_climb, half a step above
+        np.testing.assert_array_equal(a1[:, :2], a0[:, :2])
+        np.testing.assert_array_equal(a1[~blind, 2], a0[~blind, 2])
+        assert np.all(a1[blind, 2] == 1.0)
+        blind_steps += int(blind.sum())
+        obs = env.step(a1)[0]
+    assert blind_steps > 20
+
+
+def test_kalman_climb_loses_the_prey_less_under_dropouts():
+    kw = {"dropout_prob": 0.2, "dropout_burst_mean": 1.0, "episode_seconds": 20.0}
+    res = evaluate_policies("HoverChase-v0", ["kalman", "kalman_climb"], 40, 0, kw, progress=False)
+    plain, climb = res["policies"]["kalman"], res["policies"]["kalman_climb"]
+    assert climb["loss_rate"] < plain["loss_rate"]
+    assert climb["in_view_fraction"] > plain["in_view_fraction"]
+    assert climb["mean_return"] > plain["mean_return"]  # under the env's default reward
+
+
+def test_blind_climb_must_be_a_nonnegative_number():
+    env = gym.make("uav_chase_env/HoverChase-v0")
+    for bad in (-1.0, float("nan"), "soon"):
+        with pytest.raises(ValueError, match="blind_climb"):
+            KalmanController(env, blind_climb=bad)

@@ -45,6 +45,24 @@ def test_summary_counts_the_turns_before_the_loss_and_whether_it_began_at_one():
         summarize_losses([EpisodeData(0, np.ones(2, bool), np.ones(2), np.ones(2), np.ones(2), True, 0.1)])
 
 
+def test_valid_measurements_before_the_onset_against_the_share_overall():
+    # dt 0.5 s, valid window 1 s = 2 steps; onset at step 4 of the lost episode.
+    lost = _episode([1, 1, 1, 1, 0, 0], np.ones(6))
+    lost.measurement_valid = np.array([1, 1, 0, 0, 1, 1], bool)  # the two steps before the onset dropped
+    kept = _episode([1] * 6, np.ones(6), terminated=False)
+    kept.measurement_valid = np.ones(6, bool)
+    s = summarize_losses([lost, kept], valid_window=1.0)
+    assert s["valid_before_onset"] == pytest.approx(0.0)
+    assert s["valid_share"] == pytest.approx(10 / 12)
+    s = summarize_losses([lost, kept], valid_window=2.0)  # steps 0-3: half valid
+    assert s["valid_before_onset"] == pytest.approx(0.5)
+    assert summarize_losses([kept])["valid_before_onset"] is None  # nothing lost
+    assert summarize_losses([kept])["valid_share"] == pytest.approx(1.0)
+    bare = _episode([1, 0, 0], np.ones(3))  # not recorded: no shares
+    assert summarize_losses([bare])["valid_share"] is None
+    assert summarize_losses([bare])["valid_before_onset"] is None
+
+
 def test_study_runs_the_evaluation_episodes_and_agrees_with_their_loss_rate(tmp_path, capsys):
     kw = {"episode_seconds": 12.0, "lost_time": 1.0}
     res = study("FixedWingChase-v0", ["paper", "orbit"], 3, 1000, kw)
@@ -80,6 +98,7 @@ def test_the_oracles_episodes_carry_what_the_summary_needs():
     kw = {"episode_seconds": 12.0, "lost_time": 1.0}
     eps, chosen, _, _ = oracle_episodes("FixedWingChase-v0", 2, 1000, kw, plan_seconds=4.0)
     assert len(eps) == len(chosen) == 2 and all(ep.prey_speed.shape == (ep.steps,) for ep in eps)
+    assert all(ep.measurement_valid.shape == (ep.steps,) and ep.measurement_valid.dtype == bool for ep in eps)
     assert summarize_losses(eps)["episodes"] == 2
 
 
@@ -105,3 +124,23 @@ def test_the_published_fixed_wing_losses_match_their_json_and_the_claims():
         # the imitation agents come through a little more than orbit, far less than the bound
         turns = p[f"learned:{name}"]["slowdowns_before_onset"]
         assert p["orbit"]["slowdowns_before_onset"] < turns < p["bound"]["slowdowns_before_onset"] - 0.5
+
+
+def test_the_published_hover_dropout_losses_match_their_json_and_the_claims():
+    from pathlib import Path
+
+    from baselines.losses import format_table
+
+    root = Path(__file__).resolve().parents[1]
+    res = json.loads((root / "docs/results/losses_HoverChase-v0-dropout.json").read_text())
+    page = (root / "docs/results.md").read_text()
+    for row in format_table(res).splitlines()[2:]:
+        assert row in page
+    p = res["policies"]
+    assert res["episodes"] == 200 and res["seed"] == 1050
+    assert res["env_kwargs"] == {"dropout_prob": 0.1, "dropout_burst_mean": 0.5}
+    # Kalman's losses follow bursts of dropouts at turns; climbing while blind loses fewer.
+    k = p["kalman"]
+    assert k["valid_before_onset"] < 0.5 * k["valid_share"] and k["onset_at_slow"] > 0.9
+    assert p["kalman_climb"]["loss_rate"] < k["loss_rate"] / 2
+    assert p["bound"]["loss_rate"] == 0.0

@@ -186,12 +186,13 @@ def test_compare_checks_its_outputs_before_comparing(flag, target, words, tmp_pa
 def test_compare_defaults_to_the_policies_of_the_airframe(tiny_run):
     from train.compare import default_policies
 
-    assert default_policies("HoverChase-v0") == ["paper", "kalman", "naive"]
-    fw = ["paper", "kalman", "naive", "orbit", "standoff"]
+    assert default_policies("HoverChase-v0") == ["paper", "kalman", "kalman_climb", "naive"]
+    fw = ["paper", "kalman", "kalman_climb", "naive", "orbit", "standoff"]
     assert default_policies("uav_chase_env/FixedWingChase-v0") == fw
     res = compare("HoverChase-v0", str(tiny_run), episodes=2, seed=1000, settings=["default"],
                   extra_kwargs={"episode_seconds": 1.0})  # no orbit: it needs a fixed wing
-    assert list(res["settings"]["default"]["policies"]) == ["learned:run", "paper", "kalman", "naive"]
+    assert list(res["settings"]["default"]["policies"]) == ["learned:run", "paper", "kalman", "kalman_climb",
+                                                            "naive"]
 
 
 def test_compare_bound_refuses_the_gimbal_before_evaluating(capsys):

@@ -308,3 +308,21 @@ def test_an_unwritable_markdown_is_refused_before_reading(tmp_path, capsys):
     assert main([str(tmp_path / "missing.json"), "--markdown", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"error: --markdown {tmp_path}: is a folder, expected a file name"
+
+
+@pytest.mark.parametrize("name", ["HoverChase-v0", "HoverChase-v0-residual-kalman",
+                                  "HoverChase-v0-residual-kalman-fov-cost",
+                                  "HoverChase-v0-residual-kalman-planar"])
+def test_the_verdicts_against_kalman_climb_are_those_of_their_comparison_files(name):
+    """docs/results.md, "Where the hover loses the prey under the dropouts": on the 200 fresh
+    seeds, the controller that climbs while blind is the best classical one under the dropouts
+    and in combined; the shipped PPO agent (which flies higher) beats it there, the residuals on
+    Kalman (which do not climb) lose to it."""
+    result, rows = _published(f"kalman_climb_{name}")
+    assert result["seed"] == 1050 and result["episodes"] == 200
+    assert (DOCS / f"results/verdict_kalman_climb_{name}.md").read_text() == markdown_table(rows)
+    by = {r["setting"]: r for r in rows}
+    for setting in ("dropout", "combined"):
+        assert by[setting]["best"] == "kalman_climb"
+        assert by[setting]["verdict"] == ("win" if name == "HoverChase-v0" else "loss")
+    assert all(r["best"] != "kalman_climb" for s, r in by.items() if s not in ("dropout", "combined"))

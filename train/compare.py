@@ -59,8 +59,8 @@ BOUND_ROW = "bound"
 
 #: The classical controllers each airframe is compared with by default: all that fly it (orbit
 #: and standoff hold a fixed wing's minimum airspeed round the prey; a hover chaser has none).
-DEFAULT_POLICIES = {"hover": ("paper", "kalman", "naive"),
-                    "fixed_wing": ("paper", "kalman", "naive", "orbit", "standoff")}
+DEFAULT_POLICIES = {"hover": ("paper", "kalman", "kalman_climb", "naive"),
+                    "fixed_wing": ("paper", "kalman", "kalman_climb", "naive", "orbit", "standoff")}
 
 
 def default_policies(env: str) -> list[str]:
@@ -173,7 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--settings", nargs="+", default=list(SETTINGS))
     p.add_argument("--policies", nargs="+",
                    help="classical controllers (default: those that fly the env's airframe, "
-                        "paper kalman naive, and orbit standoff for the fixed wing)")
+                        "paper kalman kalman_climb naive, and orbit standoff for the fixed wing)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="extra env kwargs applied to every setting")
     p.add_argument("--bound", action="store_true",
