@@ -22,17 +22,13 @@ import numpy as np
 
 from uav_chase_env import backends
 from uav_chase_env.backends import BACKENDS
+from uav_chase_env.core.reward import TERMS as REWARD_TERMS  # (a leaf module: pure functions)
 
 AIRFRAMES = ("hover", "fixed_wing")
 SCENARIOS = ("paper", "random", "stop_and_go", "evasive", "replay", "controlled")
 CAMERAS = ("nadir", "body", "gimbal")
-REWARD_TERMS = ("in_view", "fov_cost", "altitude", "smoothness")
 
-#: Default reward weights. ``in_view`` (+1 per step the prey is inside the footprint) is the
-#: quantity users care about; ``fov_cost`` (the paper's J, capped) shapes the policy toward the
-#: centre of the footprint so it keeps margin against the delay; ``altitude`` prefers low flight
-#: (image resolution falls with altitude, and the paper keeps z near its start); ``smoothness``
-#: penalises jumps of the waypoint command that a real autopilot would not enjoy.
+
 class ConfigError(ValueError, TypeError):
     """A bad configuration field: unknown (as Python's ``TypeError`` for a keyword) or invalid."""
 
@@ -69,6 +65,11 @@ class FrozenMap(Mapping):
         raise AttributeError("FrozenMap is read-only")
 
 
+#: Default reward weights. ``in_view`` (+1 per step the prey is inside the footprint) is the
+#: quantity users care about; ``fov_cost`` (the paper's J, capped) shapes the policy toward the
+#: centre of the footprint so it keeps margin against the delay; ``altitude`` prefers low flight
+#: (image resolution falls with altitude, and the paper keeps z near its start); ``smoothness``
+#: penalises jumps of the waypoint command that a real autopilot would not enjoy.
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = FrozenMap(
     {"in_view": 1.0, "fov_cost": 0.25, "altitude": 0.1, "smoothness": 0.05}
 )
