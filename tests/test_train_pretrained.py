@@ -20,7 +20,8 @@ ENTRIES = [(env, env) for env in IDS] + [("FixedWingChase-v0-residual-standoff",
                                          ("FixedWingChase-v0-residual-standoff-dagger", "FixedWingChase-v0"),
                                          ("HoverChase-v0-residual-kalman", "HoverChase-v0"),
                                          ("HoverChase-v0-residual-kalman-fov-cost", "HoverChase-v0"),
-                                         ("HoverChase-v0-residual-kalman-planar", "HoverChase-v0")]
+                                         ("HoverChase-v0-residual-kalman-planar", "HoverChase-v0"),
+                                         ("HoverChase-v0-residual-kalman-climb", "HoverChase-v0")]
 #: Agents of the steerable cameras: folder, env, the env kwargs they were trained with.
 CAMERA_ENTRIES = [
     ("FixedWingChase-v0-gimbal", "FixedWingChase-v0", {"camera": "gimbal"}),
@@ -65,7 +66,8 @@ RESIDUALS = [("FixedWingChase-v0-residual-standoff", "FixedWingChase-v0", "stand
              ("FixedWingChase-v0-residual-standoff-dagger", "FixedWingChase-v0", "standoff"),
              ("HoverChase-v0-residual-kalman", "HoverChase-v0", "kalman"),
              ("HoverChase-v0-residual-kalman-fov-cost", "HoverChase-v0", "kalman"),
-             ("HoverChase-v0-residual-kalman-planar", "HoverChase-v0", "kalman")]
+             ("HoverChase-v0-residual-kalman-planar", "HoverChase-v0", "kalman"),
+             ("HoverChase-v0-residual-kalman-climb", "HoverChase-v0", "kalman_climb")]
 
 
 @pytest.mark.parametrize("name,env_id,base", RESIDUALS)

@@ -140,7 +140,8 @@ def _assert_residual_on_the_default_reward(name: str, base: str) -> None:
                                   "FixedWingChase-v0-residual-standoff", "FixedWingChase-v0-residual-orbit",
                                   "FixedWingChase-v0-residual-standoff-dagger",
                                   "HoverChase-v0-residual-kalman-fov-cost",
-                                  "HoverChase-v0-residual-kalman-planar"])
+                                  "HoverChase-v0-residual-kalman-planar",
+                                  "HoverChase-v0-residual-kalman-climb"])
 def test_the_published_verdicts_are_those_of_their_comparison_files(name):
     _, rows = _published(f"learned_vs_classical_{name}")
     assert all(r["paired"] for r in rows)  # written with the per-episode fractions
@@ -326,3 +327,37 @@ def test_the_verdicts_against_kalman_climb_are_those_of_their_comparison_files(n
         assert by[setting]["best"] == "kalman_climb"
         assert by[setting]["verdict"] == ("win" if name == "HoverChase-v0" else "loss")
     assert all(r["best"] != "kalman_climb" for s, r in by.items() if s not in ("dropout", "combined"))
+
+
+def test_the_planar_residual_on_kalman_climb_is_behind_no_classical_controller_on_the_fresh_seeds():
+    # docs/results.md's and docs/training.md's claims about HoverChase-v0-residual-kalman-climb:
+    # against paper, Kalman, kalman_climb and naive, on the 200 fresh seeds behind nowhere and a
+    # win in combined; held out ahead in combined and behind only under the dropouts, by less
+    # than 0.001 with the same loss rate; closer than Kalman everywhere at its altitude, with a
+    # higher return; trained on the default reward.
+    name = "HoverChase-v0-residual-kalman-climb"
+    held, held_rows = _published(f"learned_vs_classical_{name}")
+    fresh, fresh_rows = _fresh_seeds(name)
+    assert all(set(s["policies"]) == {f"learned:{name}", "paper", "kalman", "kalman_climb", "naive"}
+               for r in (held, fresh) for s in r["settings"].values())
+    by = {r["setting"]: r for r in fresh_rows}
+    assert not [r for r in fresh_rows if r["verdict"] in ("behind", "loss")]
+    assert by["combined"]["verdict"] == "win" and by["dropout"]["verdict"] == "ahead"
+    assert all(by[s]["best"] == "kalman_climb" and by[s]["agent_loss"] < by[s]["best_loss"]
+               for s in ("dropout", "combined"))
+    held_by = {r["setting"]: r for r in held_rows}
+    assert [r["setting"] for r in held_rows if r["verdict"] in ("behind", "loss")] == ["dropout"]
+    assert held_by["dropout"]["difference"] > -0.001
+    assert held_by["dropout"]["agent_loss"] == held_by["dropout"]["best_loss"]
+    assert held_by["combined"]["verdict"] == "ahead"
+    for result in (held, fresh):
+        for where, setting in result["settings"].items():
+            agent, climb = setting["policies"][f"learned:{name}"], setting["policies"]["kalman_climb"]
+            kalman = setting["policies"]["kalman"]
+            assert agent["mean_planar_distance"] < min(climb["mean_planar_distance"],
+                                                       kalman["mean_planar_distance"]), where
+            assert abs(agent["mean_altitude"] - climb["mean_altitude"]) < 0.5, where
+            assert agent["mean_return"] > max(climb["mean_return"], kalman["mean_return"]), where
+    cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
+    assert cfg["hyperparams"]["residual"] == {"base": "kalman_climb", "scale": [0.4, 0.4, 0.0]}
+    _assert_residual_on_the_default_reward(name, "kalman_climb")
