@@ -184,7 +184,8 @@ def test_the_nadir_agents_keep_their_ranks():
     hover = _study("HoverChase-v0")
     m = {p: cameras_table.lookup(hover, "nadir", False, p) for p in _all_policies(hover, "nadir", False)}
     residuals = ["learned:HoverChase-v0-residual-kalman", "learned:HoverChase-v0-residual-kalman-climb",
-                 "learned:HoverChase-v0-residual-kalman-fov-cost", "learned:HoverChase-v0-residual-kalman-planar"]
+                 "learned:HoverChase-v0-residual-kalman-fov-cost",
+                 "learned:HoverChase-v0-residual-kalman-planar"]
     assert _cell(hover, "nadir", False)["learned"] == ["learned:HoverChase-v0", *residuals]
     best = min(v["mean_norm_distance"] for v in m.values())
     assert m["learned:HoverChase-v0"]["mean_norm_distance"] == best

@@ -234,3 +234,17 @@ def test_a_track_given_to_some_sub_envs_stays_theirs(mode, backend):
         if mode == AutoresetMode.DISABLED and done.any():
             for env in (vec, sync):
                 env.reset(options={"reset_mask": done})
+
+
+def test_info_at_is_one_sub_envs_info_as_its_single_env_gives_it():
+    from uav_chase_env.core.observation import info_at
+
+    info = {"d": np.array([1.5, 2.5]), "_d": np.array([True, True]), "flag": np.array([True, False]),
+            "pos": np.arange(6.0).reshape(2, 3), "terms": {"a": np.array([0.1, 0.2]), "_a": np.ones(2, bool)},
+            "final_info": {"d": np.zeros(2)}, "final_obs": np.zeros((2, 4))}
+    got = info_at(info, 1)
+    assert got.keys() == {"d", "flag", "pos", "terms"} and got["terms"] == {"a": 0.2}
+    assert type(got["d"]) is float and got["d"] == 2.5 and got["flag"] is False
+    np.testing.assert_array_equal(got["pos"], [3.0, 4.0, 5.0])
+    got["pos"][0] = -1.0  # a copy
+    assert info["pos"][1, 0] == 3.0

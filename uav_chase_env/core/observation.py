@@ -226,18 +226,16 @@ def info_single(f: list, b: list, terms: tuple[str, ...], row: np.ndarray | None
 
 
 def info_at(info: dict, i: int) -> dict:
-    """The single env's info dict of sub-env ``i`` of a batched ``info`` (:func:`info_dict`'s
-    keys; Gymnasium's ``_key`` masks, nested ones too, are left out): Python scalars, and
-    copies of the vectors, as :func:`info_single` gives them."""
+    """Sub-env ``i``'s entries of a vector env's batched ``info``, as its single env gives them:
+    Python scalars, copies of the vectors, nested dicts (``reward_terms``) alike; Gymnasium's
+    ``_key`` masks and the ending step's ``final_info`` / ``final_obs`` are left out."""
     out: dict = {}
-    for name, _, width in _INFO_SINGLE:
-        col = info[name]
-        if name == "reward_terms":
-            out[name] = {term: float(c[i]) for term, c in col.items() if not term.startswith("_")}
-        elif width == 0:
-            out[name] = float(col[i])
+    for key, value in info.items():
+        if key.startswith("_") or key in ("final_info", "final_obs"):
+            continue
+        if isinstance(value, dict):
+            out[key] = info_at(value, i)
         else:
-            out[name] = col[i].copy()
-    for name, _ in _BOOL_AT:
-        out[name] = bool(info[name][i])
+            v = np.asarray(value)[i]
+            out[key] = v.item() if v.ndim == 0 else v.copy()
     return out
