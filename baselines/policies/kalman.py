@@ -78,7 +78,7 @@ class KalmanClimbController(KalmanController):
     """:class:`KalmanController` that climbs while it is blind (``blind_climb=0.5`` s).
 
     Under dropouts the Kalman controller loses the prey where a burst hides a turn: in the 5 s
-    before its losses about one measurement in ten is valid, against six in ten overall
+    before its losses about a quarter of the measurements are valid, against six in ten overall
     (``python -m baselines.losses``, docs/results.md). Climbing to the top of the band while
     no measurement is fresher than the delay plus 0.5 s widens the footprint (r = z tan(alpha/2):
     87 m at 50 m against 52 m at 30 m) until the prey is seen again, and costs nothing where the
