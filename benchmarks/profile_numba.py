@@ -17,9 +17,9 @@ For each airframe, after warm-up, best of ``--repeats``:
 * a reset and its parts (the route's parameters and first prey samples, the pre-roll sensing
   rows) as compiled loops, and the vector step on one thread with random actions against one
   with ``lost_time=inf`` (few resets), the fastest 40-step window of 30, interleaved;
-* the parts of the step kernel as separate compiled loops over all sub-envs: a sensing row
-  (four Box-Muller normals; drawn as the step kernel does, a block of rows at a time, and
-  given per row), the observation, the chaser, FOV and reward arithmetic.
+* the parts of the step kernel as separate compiled loops over all sub-envs, per airframe: a
+  sensing row (four Box-Muller normals; drawn as the step kernel does, a block of rows at a
+  time, and given per row), the observation, the chaser, FOV and reward arithmetic.
 
 Nothing is asserted: numbers are the machine's. Needs Numba (the ``fast`` extra).
 """
@@ -150,12 +150,13 @@ def _observations(head, low, high, rec, *arrays):
 
 
 @numba.njit
-def _dynamics(cpos, cvel, a, rec, heights, out):
+def _dynamics(cpos, cvel, a, rec, heights, out, fw):
     p = rec[0]
     for i in range(cpos.shape[0]):
         o = compiled_sim._advance(ops, p, 0, 400, (a[i, 0], a[i, 1], a[i, 2]), (0.0, 0.0, 0.0),
                                   (cpos[i, 0], cpos[i, 1], cpos[i, 2]), (cvel[i, 0], cvel[i, 1], cvel[i, 2]),
-                                  (0.0, 0.0, 1.0, 0.0), (cpos[i, 0], cpos[i, 1], 0.0, 0.0),
+                                  (fw[i, 0], fw[i, 1], fw[i, 2], fw[i, 3]),
+                                  (cpos[i, 0], cpos[i, 1], 0.0, 0.0),
                                   (cpos[i, 0], cpos[i, 1], 0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0, (0.0, 0.0),
                                   (0.0, 0.0, 0.0, 0.0), (0.0, 0.0), heights[i])
         out[i] = o.vel[0] + o.reward
@@ -218,16 +219,19 @@ def resets_share(env_id: str, n: int, windows: int = 30, steps: int = 40) -> tup
     return best[0], best[1]
 
 
-def parts(n: int, repeats: int) -> dict[str, float]:
-    """Seconds per sub-env (per row for the sensing) of the step's parts (hover), each as its
-    own compiled loop."""
-    env = gym.make_vec(IDS["hover"], num_envs=n, vectorization_mode="vector_entry_point", backend="numba")
+def parts(n: int, repeats: int, env_id: str = IDS["hover"]) -> dict[str, float]:
+    """Seconds per sub-env (per row for the sensing) of the step's parts, each as its own
+    compiled loop (the fixed wing's airspeed 30 m/s, random headings)."""
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba")
     env.reset(seed=0)
     st, m = env.unwrapped.state, env.unwrapped.model
     cm = compiled_sim.compiled(m, st)
     rows = np.zeros((n, st.block, 6))
     first_row, carry = np.full(n, 100, dtype=np.int64), np.full(n, -1, dtype=np.int64)
-    a = np.random.default_rng(0).uniform(-1, 1, (n, 3))
+    g = np.random.default_rng(0)
+    a = g.uniform(-1, 1, (n, 3))
+    heading = g.uniform(-np.pi, np.pi, n)
+    fw = np.stack([np.full(n, 30.0), heading, np.cos(heading), np.sin(heading)], 1)
     out = np.zeros(n)
     calls = {
         "sensing row (4 normals), in blocks": lambda: compiled_sensing.draw_blocks(
@@ -235,7 +239,7 @@ def parts(n: int, repeats: int) -> dict[str, float]:
         "observation": lambda: _observations(st.head, m.obs_low64, m.obs_high64, cm.rec,
                                              *compiled_sim.state_arrays(st)),
         "chaser + FOV + reward (core.step.advance)": lambda: _dynamics(st.chaser_pos, st.chaser_vel, a,
-                                                                        cm.rec, st.heights, out),
+                                                                        cm.rec, st.heights, out, fw),
     }
     for run in calls.values():
         run()
@@ -268,9 +272,10 @@ def main(argv: list[str] | None = None) -> int:
         with_resets, few = resets_share(env_id, n)
         print(f"{airframe:10s} vector step, 1 thread, fastest 40-step window of 30: {with_resets * 1e9:.0f} "
               f"ns/env-step with random actions, {few * 1e9:.0f} with lost_time=inf")
-    for name, sec in parts(n, reps).items():
-        unit = "row" if name.startswith("sensing") else "sub-env"
-        print(f"hover      part of the step kernel, serial: {name}: {sec * 1e9:.0f} ns per {unit}")
+    for airframe, env_id in IDS.items():
+        for name, sec in parts(n, reps, env_id).items():
+            unit = "row" if name.startswith("sensing") else "sub-env"
+            print(f"{airframe:10s} part of the step kernel, serial: {name}: {sec * 1e9:.0f} ns per {unit}")
     return 0
 
 
