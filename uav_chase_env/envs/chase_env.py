@@ -283,28 +283,10 @@ class UAVChaseEnv(gym.Env):
         *relative to the chaser*, ``(2,)`` or ``(k, 2)``, or ``None``; it is drawn in world
         coordinates (chaser planar position added). Non-finite rows are dropped.
         """
-        from uav_chase_env.rendering.frame import camera_frame, world_prediction
+        from uav_chase_env.rendering.frame import state_frame
 
-        s, m = self._state, self._model
-        step = int(s.t[0])
-        i = m.P + step
-        slots = observation.slot_view(sim.observe(s, m)[0], m.H)
-        valid = slots[:, 4] > 0
-        return {
-            "t": float(step * m.dt),
-            "step": step,
-            "chaser_pos": s.chaser_pos[0].copy(),
-            "chaser_vel": s.chaser_vel[0].copy(),
-            "prey_pos": s.prey_pos[0, i % s.W].copy(),
-            "prey_track": self.prey_track(),
-            "measurements": slots[:, :2][valid] + s.chaser_pos[0, :2],
-            "measurement_ages": slots[:, 5][valid].astype(np.float64),
-            "fov_radius": float(s.chaser_pos[0, 2] * m.tan),
-            "in_fov": bool(s.in_fov_hist[0, i % s.W]),
-            "waypoint": s.waypoint[0].copy(),
-            "prediction": world_prediction(getattr(self, "policy_prediction", None), s.chaser_pos[0]),
-            **camera_frame(s, m, 0),
-        }
+        obs = sim.observe(self._state, self._model)[0]
+        return state_frame(self._state, self._model, 0, obs, getattr(self, "policy_prediction", None))
 
     # ------------------------------------------------------------------ copying
     def __getstate__(self) -> dict[str, Any]:

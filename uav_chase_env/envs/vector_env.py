@@ -344,33 +344,14 @@ class UAVChaseVectorEnv(VectorEnv):
 
     def _render_one(self, i: int, obs: np.ndarray, pred: np.ndarray | None) -> np.ndarray:
         """Sub-env ``i``'s frame (``obs``: its observation; ``pred``: its prediction or None)."""
-        from uav_chase_env.rendering.frame import camera_frame, world_prediction
+        from uav_chase_env.rendering.frame import state_frame
 
         renderer = self._renderers.get(i)
         if renderer is None:
             from uav_chase_env.rendering import ChaseRenderer
 
             renderer = self._renderers[i] = ChaseRenderer(self.config, self.render_mode)
-        s, m = self._state, self._model
-        step = int(s.t[i])
-        k = m.P + step
-        slots = observation.slot_view(obs, m.H)
-        valid = slots[:, 4] > 0
-        return renderer.render({
-            "t": float(step * m.dt),
-            "step": step,
-            "chaser_pos": s.chaser_pos[i].copy(),
-            "chaser_vel": s.chaser_vel[i].copy(),
-            "prey_pos": s.prey_pos[i, k % s.W].copy(),
-            "prey_track": sim.full_track(s, m, i)[m.P: m.P + int(s.ep_len[i]) + 1],
-            "measurements": slots[:, :2][valid] + s.chaser_pos[i, :2],
-            "measurement_ages": slots[:, 5][valid].astype(np.float64),
-            "fov_radius": float(s.chaser_pos[i, 2] * m.tan),
-            "in_fov": bool(s.in_fov_hist[i, k % s.W]),
-            "waypoint": s.waypoint[i].copy(),
-            "prediction": world_prediction(pred, s.chaser_pos[i]),
-            **camera_frame(s, m, i),
-        })
+        return renderer.render(state_frame(self._state, self._model, i, obs, pred))
 
     def _reset_renderers(self, which: np.ndarray) -> None:
         """Forget the trails of the sub-envs ``which`` marks (a bool mask, or indices): their

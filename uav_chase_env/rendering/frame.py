@@ -34,6 +34,33 @@ import numpy as np
 REQUIRED_KEYS = ("chaser_pos", "prey_pos", "fov_radius", "in_fov")
 
 
+def state_frame(state, model, i: int, obs: np.ndarray, prediction: Any = None) -> dict[str, Any]:
+    """The frame of sub-env ``i`` of a simulator state (``core.sim``): ``obs`` is its
+    observation, ``prediction`` a chaser-relative prediction as :func:`world_prediction`
+    takes it (what the single and the vector env draw alike)."""
+    from uav_chase_env.core import observation, sim
+
+    step = int(state.t[i])
+    k = model.P + step
+    slots = observation.slot_view(obs, model.H)
+    valid = slots[:, 4] > 0
+    return {
+        "t": float(step * model.dt),
+        "step": step,
+        "chaser_pos": state.chaser_pos[i].copy(),
+        "chaser_vel": state.chaser_vel[i].copy(),
+        "prey_pos": state.prey_pos[i, k % state.W].copy(),
+        "prey_track": sim.full_track(state, model, i)[model.P: model.P + int(state.ep_len[i]) + 1],
+        "measurements": slots[:, :2][valid] + state.chaser_pos[i, :2],
+        "measurement_ages": slots[:, 5][valid].astype(np.float64),
+        "fov_radius": float(state.chaser_pos[i, 2] * model.tan),
+        "in_fov": bool(state.in_fov_hist[i, k % state.W]),
+        "waypoint": state.waypoint[i].copy(),
+        "prediction": world_prediction(prediction, state.chaser_pos[i]),
+        **camera_frame(state, model, i),
+    }
+
+
 def camera_frame(state, model, i: int) -> dict[str, Any]:
     """The camera's frame entries of sub-env ``i`` of a simulator state (``core.sim``).
 
