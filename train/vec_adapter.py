@@ -170,14 +170,13 @@ class ChaseVecEnv(VecEnv):
             idx = np.flatnonzero(done).tolist()
             if self.info_keys:  # the ending step's values, not those of the reset
                 self._copy_info(infos, info["final_info"], idx, offset)
+            # The new episodes' reset infos: a step's info rows of the sub-envs that ended.
+            resets = observation.info_dict(fout, bout, reward.TERMS) if info is None else info
             for i in idx:
                 d = infos[offset + i]
                 d["terminal_observation"] = final_obs[i]
                 d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
-                # The new episode's reset info (a step's info rows of the sub-envs that ended).
-                self.reset_infos[offset + i] = (
-                    observation.info_single(fout[i].tolist(), bout[i].tolist(), reward.TERMS, fout[i].copy())
-                    if info is None else observation.info_at(info, i))
+                self.reset_infos[offset + i] = observation.info_at(resets, i)
         return obs, rew.astype(np.float32), done
 
     def _copy_info(self, infos: list[dict[str, Any]], info: dict[str, Any], idx, offset: int) -> None:
