@@ -120,7 +120,8 @@ def summarize_losses(episodes: list[EpisodeData], slow: float = SLOW, window: fl
 def study(env_id: str, policy_specs: list[str], episodes: int, seed: int,
           env_kwargs: dict[str, Any] | None = None, slow: float = SLOW, window: float = WINDOW,
           bound: bool = False, valid_window: float = VALID_WINDOW) -> dict:
-    """``{header..., "slow", "window", "policies": {label: summary}}`` (JSON-serialisable);
+    """``{header..., "slow", "window", "valid_window", "policies": {label: summary}}``
+    (JSON-serialisable);
     with ``bound`` the oracle's episodes too, under ``baselines.bounds.BOUND_LABEL``."""
     full_id = resolve_env_id(env_id)
     env_kwargs = dict(env_kwargs or {})
