@@ -104,3 +104,25 @@ def check_seed(seed: Any, name: str = "seed") -> int | None:
     if not is_seed_int(seed) or seed < 0:
         raise ValueError(f"invalid {name}={seed!r}: must be None or an integer >= 0")
     return int(seed)
+
+
+def seed_list(seed: Any, n: int, unit: str = "sub-env") -> list[int | None] | None:
+    """The per-unit seeds of a batched reset's ``seed``: ``None`` for ``None``; an integer
+    ``s >= 0`` gives ``s, s + 1, ..., s + n - 1``; a list, tuple or 1-D array gives one seed per
+    unit (each ``None`` or an integer >= 0).
+
+    Raises:
+        ValueError: anything else, a negative seed, or a list of another length than ``n``,
+            naming the bad entry.
+    """
+    if seed is None:
+        return None
+    if is_seed_int(seed):
+        first = check_seed(seed)
+        return [first + i for i in range(n)]
+    if isinstance(seed, (list, tuple)) or (isinstance(seed, np.ndarray) and seed.ndim == 1):
+        if len(seed) != n:
+            raise ValueError(f"invalid seed: a list of {len(seed)} seeds for {n} {unit}s")
+        return [check_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]
+    raise ValueError(f"invalid seed={seed!r}: must be None, an integer >= 0 or a list of {n} such seeds "
+                     f"(one per {unit})")

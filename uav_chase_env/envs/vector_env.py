@@ -101,18 +101,7 @@ class UAVChaseVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ seeding
     def _seed(self, seed: int | list[int | None] | None) -> None:
         n = self.num_envs
-        if seed is None:
-            seeds: list[int | None] = [None] * n
-        elif arguments.is_seed_int(seed):
-            first = arguments.check_seed(seed)
-            seeds = [first + i for i in range(n)]
-        elif isinstance(seed, (list, tuple)) or (isinstance(seed, np.ndarray) and seed.ndim == 1):
-            if len(seed) != n:
-                raise ValueError(f"invalid seed: a list of {len(seed)} seeds for {n} sub-envs")
-            seeds = [arguments.check_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]
-        else:
-            raise ValueError(f"invalid seed {seed!r}: must be None, an integer >= 0 or a list of {n} "
-                             "such seeds (one per sub-env)")
+        seeds = arguments.seed_list(seed, n) or [None] * n
         # One generator per sub-env, seeded as a single env's would be: sub-env i is a single
         # env reset with seeds[i]. Only on (re)seeding, never on the hot path.
         gens = [seeding.np_random(s)[0] for s in seeds]

@@ -26,7 +26,7 @@ from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core import rng, sim
 from uav_chase_env.core.camera import ACTION_SIZES
 from uav_chase_env.core.sim import _real_array, check_action
-from uav_chase_env.envs.arguments import check_seed
+from uav_chase_env.envs.arguments import seed_list
 from uav_chase_env.games.prey_view import PreyView, check_sensing
 
 #: Most chasers one game may have. The cost of a game grows faster than its chaser count (each
@@ -139,16 +139,10 @@ class GameBatch:
 
         Raises:
             ValueError: ``games`` is not a 1-D array of distinct game indices, or a bad seed
-                (``envs.arguments.check_seed``, a list of another length): both before any state changes.
+                (``envs.arguments.seed_list``): both before any state changes.
         """
         games = self._check_games(games)
-        if isinstance(seed, (list, tuple)) or (isinstance(seed, np.ndarray) and seed.ndim == 1):
-            if len(seed) != self.G:
-                raise ValueError(f"invalid seed: {len(seed)} seeds for {self.G} games")
-            seeds = [check_seed(s, f"seed[{g}]") for g, s in enumerate(seed)]
-        else:
-            seed = check_seed(seed)
-            seeds = None if seed is None else [seed + g for g in range(self.G)]
+        seeds = seed_list(seed, self.G, "game")
         if seeds is not None or self._base_keys is None:
             self.seed(seeds if seeds is not None else [None] * self.G)
         else:
