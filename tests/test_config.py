@@ -181,3 +181,15 @@ def test_infinity_as_a_string_gets_told_how_to_write_it(text):
         ChaseConfig(lost_time=text)
     with pytest.raises(ValueError, match="must be a number$"):
         ChaseConfig(lost_time="soon")
+
+
+def test_every_reward_term_has_a_default_weight_and_a_weight_in_params():
+    from uav_chase_env.config import DEFAULT_REWARD_WEIGHTS, REWARD_TERMS
+    from uav_chase_env.core import params
+
+    assert set(DEFAULT_REWARD_WEIGHTS) == set(REWARD_TERMS)
+    cfg = ChaseConfig.from_kwargs(reward_weights={"smoothness": 0.5, "in_view": 2.0})
+    p = params.from_config(cfg)
+    assert p.weights == tuple(cfg.reward_weights[name] for name in REWARD_TERMS)
+    assert p.weights[REWARD_TERMS.index("smoothness")] == 0.5
+    assert params.as_record(p).dtype["weights"].shape == (len(REWARD_TERMS),)

@@ -182,14 +182,14 @@ def test_constants_cross_into_compiled_code_unchanged(kwargs):
     p = model.params
     rec = params.as_record(p)
     assert rec.dtype.names == params.Params._fields
-    assert rec[0].tolist() == tuple(p)
+    assert [tuple(v) if isinstance(v, np.ndarray) else v for v in rec[0].tolist()] == list(p)
 
     @numba.njit
     def read(r):  # compiled code reads the record by field name
         q = r[0]
-        return q.dt, q.H, q.fixed_wing, q.n_lost, q.ev_cruise_speed, q.w_smoothness
+        return q.dt, q.H, q.fixed_wing, q.n_lost, q.ev_cruise_speed, q.weights[0], q.weights[3]
 
-    assert read(rec) == (p.dt, p.H, p.fixed_wing, p.n_lost, p.ev_cruise_speed, p.w_smoothness)
+    assert read(rec) == (p.dt, p.H, p.fixed_wing, p.n_lost, p.ev_cruise_speed, p.weights[0], p.weights[3])
 
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next", "same"])

@@ -18,6 +18,7 @@ import numpy as np
 
 from uav_chase_env.core.buildings import grid_of
 from uav_chase_env.core.observation import N_OWN, SLOT
+from uav_chase_env.core.reward import TERMS
 
 
 class Params(NamedTuple):
@@ -54,10 +55,7 @@ class Params(NamedTuple):
     tan: float  # tan(fov / 2)
     alt_min: float  # [m]
     alt_band: float  # alt_max - alt_min [m]
-    w_in_view: float
-    w_fov_cost: float
-    w_altitude: float
-    w_smoothness: float
+    weights: tuple[(float,) * len(TERMS)]  # the reward's weights, in core.reward.TERMS order
     # Camera (core.camera): kind, cone, range, gimbal limits; observation entries it adds.
     cam_body: bool
     cam_gimbal: bool
@@ -135,10 +133,7 @@ def from_config(cfg) -> Params:
         tan=cfg.tan_half_fov,
         alt_min=cfg.alt_min,
         alt_band=cfg.alt_max - cfg.alt_min,
-        w_in_view=w["in_view"],
-        w_fov_cost=w["fov_cost"],
-        w_altitude=w["altitude"],
-        w_smoothness=w["smoothness"],
+        weights=tuple(float(w[name]) for name in TERMS),
         cam_body=cfg.camera == "body",
         cam_gimbal=cfg.camera == "gimbal",
         cos_half=math.cos(math.radians(cfg.fov_deg) / 2.0),
@@ -184,9 +179,19 @@ def as_record(values: tuple) -> np.ndarray:
 
 @functools.cache
 def record_dtype(cls: type) -> np.dtype:
-    """The record dtype of a NamedTuple class of ``float`` / ``int`` / ``bool`` fields.
+    """The record dtype of a NamedTuple class of ``float`` / ``int`` / ``bool`` fields (and
+    tuples of one of them, as subarrays).
 
     One dtype object per class: Numba's dispatcher types an array of a dtype object it has seen
     in about 0.3 us, but one of an equal, new dtype object in about 3 us, at every call (a
     second env in a process would pay that on each step)."""
-    return np.dtype([(name, _NUMPY_TYPES[t]) for name, t in typing.get_type_hints(cls).items()])
+    return np.dtype([_field(name, t) for name, t in typing.get_type_hints(cls).items()])
+
+
+def _field(name: str, hint) -> tuple:
+    """A record field for a ``float`` / ``int`` / ``bool`` hint, or a subarray for a tuple of
+    one of them (``tuple[float, float]``: two float64)."""
+    if typing.get_origin(hint) is tuple:
+        (kind,) = set(typing.get_args(hint))
+        return name, _NUMPY_TYPES[kind], (len(typing.get_args(hint)),)
+    return name, _NUMPY_TYPES[hint]

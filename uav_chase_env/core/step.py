@@ -117,7 +117,7 @@ def advance(xp, p, t, ep_len, a, last_a, cpos, cvel, fw, prey_now, prey_next, we
     d, r, inside, clear, visible = sight_cols(xp, p, bore, pos[0], pos[1], pos[2], prey_next[0],
                                               prey_next[1], heights)
     terms = term_values_cols(xp, d, r, visible, pos[2], a, last_a, p.alt_min, p.alt_band)
-    rew = combine_values(terms, (p.w_in_view, p.w_fov_cost, p.w_altitude, p.w_smoothness))
+    rew = combine_values(terms, p.weights)
     oov = xp.where(visible, 0, oov + 1)
     return Advance(t, wp, pos, vel, fw, prey_next, d, r, inside, bore, gim, clear, visible, terms, rew, oov,
                    oov >= p.n_lost, t >= ep_len)
