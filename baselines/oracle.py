@@ -8,9 +8,9 @@ to measure how much in-view time a feasible plan with perfect foresight achieves
 Method. A plan is a sequence of *laws* (feedback rules from the chaser's state and the true
 prey track to an action), one per step of a rollout of ``plan_steps`` steps. At every replan the
 candidate plans of every sub-env are rolled out together, as NumPy columns, on copies of the
-chaser's state with the env's own column dynamics (``core.chaser.hover_cols`` /
-``fixed_wing_cols``, the env's ``core.params.Params`` and wind) and its FOV test
-(``core.reward.fov_cols``) against the true future prey positions. A plan scores the number of
+chaser's state with the env's own step (``core.step.advance`` with the env's
+``core.params.Params``, wind and buildings: the airframe, the camera, the line of sight and the
+loss rule as the env computes them) against the true future prey positions. A plan scores the number of
 in-view steps of its rollout (steps after a simulated loss of track, ``n_lost`` consecutive
 out-of-view steps, and steps beyond the episode's horizon score nothing), minus a tie-break of
 its summed ``min(d/r, 2)`` weighted to stay below one in-view step in total (:data:`TIE_SHARE`;
@@ -48,9 +48,11 @@ from typing import Any
 
 import numpy as np
 
-from uav_chase_env.core import chaser, reward, sim
+from uav_chase_env.core import sim, step
 from uav_chase_env.core.ops import NUMPY
 
+#: The gimbal's state in a rollout: the planner flies the nadir or body camera only.
+_NO_GIMBAL = (0.0, 0.0, 0.0, 0.0)
 #: Pursuit leads [s]: aim at where the prey will be this much later.
 LEADS_S = (0.0, 1.0, 2.0)
 #: Orbit radii in units of the minimum turn radius ``speed_min^2 / accel_max``.
@@ -124,14 +126,16 @@ class OraclePlanner:
     can run it, but it ignores the observation: it reads the env's state.
 
     Args:
-        env: a ``UAVChaseVectorEnv`` (or a wrapper of one) with the NumPy backend and an
-            exogenous prey (not ``scenario="evasive"``, whose future depends on the chaser).
+        env: a ``UAVChaseVectorEnv`` (or a wrapper of one) with the NumPy backend, an exogenous
+            prey (not ``scenario="evasive"`` or ``"controlled"``, whose future depends on the
+            chaser or on a prey agent) and a nadir or body camera (not ``camera="gimbal"``,
+            whose aim the planner does not choose).
         plan_seconds: rollout length [s] (> 0).
         replan_seconds: time between replans [s] (> 0; at most the rollout length).
         switch_seconds: switch times [s] of the two-law plans (each > 0).
 
     Raises:
-        ValueError: evasive prey, compiled backend, or a bad ``plan_seconds`` /
+        ValueError: evasive or controlled prey, a gimbal, compiled backend, or a bad ``plan_seconds`` /
             ``replan_seconds`` / ``switch_seconds``.
     """
 
@@ -140,9 +144,12 @@ class OraclePlanner:
                  switch_seconds: tuple[float, ...] = SWITCH_SECONDS) -> None:
         u = env.unwrapped
         cfg = u.config
-        if cfg.scenario == "evasive":
-            raise ValueError("scenario 'evasive' cannot be planned against: the evasive prey "
-                             "reacts to the chaser, so its future track is not fixed")
+        if cfg.scenario in ("evasive", "controlled"):
+            raise ValueError(f"scenario {cfg.scenario!r} cannot be planned against: the prey reacts to "
+                             "the chaser or is an agent, so its future track is not fixed")
+        if cfg.camera == "gimbal":
+            raise ValueError("camera='gimbal' is not supported by the oracle: it plans the 3-entry "
+                             "waypoint action of the nadir or body camera and cannot point a gimbal")
         if cfg.resolved_backend != "numpy":
             raise ValueError(f"backend={cfg.backend!r}: the oracle plans on the NumPy state; use "
                              "backend='numpy'")
@@ -272,7 +279,9 @@ class OraclePlanner:
         base = row * m.L
         px, py, pz = (rep(s.chaser_pos[:, k]) for k in range(3))
         vx, vy, vz = (rep(s.chaser_vel[:, k]) for k in range(3))
-        speed, heading = rep(s.fw_speed), rep(s.fw_heading)
+        fw = (rep(s.fw_speed), rep(s.fw_heading), rep(s.fw_trig[:, 0]), rep(s.fw_trig[:, 1]))
+        heading = fw[1]
+        heights = tuple(s.heights[row].T)  # (the boxes' heights per column; none without buildings)
         t0 = np.repeat(s.t, c)
         oov = rep(s.oov)
         ep_len = np.repeat(s.ep_len, c)
@@ -285,25 +294,24 @@ class OraclePlanner:
             ax, ay, az = self._actions(seqs[:, h], px, py, pz, heading, i_next, base)
             if first_action is None:
                 first_action = np.stack([ax, ay, az], -1)
-            # The waypoint exactly as the env's step builds it from the (clipped) action.
-            wx, wy, wz = px + p.max_offset * ax, py + p.max_offset * ay, p.mid_band + p.half_band * az
-            wind = (None, None)
+            a = (ax, ay, az)
+            wind = (0.0, 0.0)
             if s.wind is not None:
                 w = s.wind[row, np.minimum(t0 + h, m.K)]
                 wind = (w[:, 0], w[:, 1])
-            if m.fixed_wing:
-                px, py, pz, speed, heading, vz = chaser.fixed_wing_cols(
-                    NUMPY, p, px, py, pz, speed, heading, vz, wx, wy, wz, *wind)
-            else:
-                px, py, pz, vx, vy, vz = chaser.hover_cols(NUMPY, p, px, py, pz, vx, vy, vz,
-                                                           wx, wy, wz, *wind)
             q = self._flat_pos[base + i_next]
-            d, r, inside = reward.fov_cols(NUMPY, px, py, pz, q[:, 0], q[:, 1], m.tan)
+            # The env's own step (core.step.advance): waypoint, airframe, camera, line of sight
+            # and loss rule as the env computes them (a gimbal, whose aim this planner does not
+            # choose, is refused at construction; the last action only enters the reward).
+            o = step.advance(NUMPY, p, t0 + h, ep_len, a, a, (px, py, pz), (vx, vy, vz), fw, None,
+                             (q[:, 0], q[:, 1], None, None), (0.0, 0.0), wind, oov, None, _NO_GIMBAL,
+                             (0.0, 0.0), heights)
+            (px, py, pz), (vx, vy, vz), fw, oov = o.pos, o.vel, o.fw, o.oov
+            heading = fw[1]
             alive &= t0 + 1 + h <= ep_len
-            count += alive & inside
-            tie += np.where(alive, np.minimum(d / r, TIE_CAP), 0.0)
-            oov = np.where(inside, 0.0, oov + 1.0)
-            alive &= oov < m.n_lost
+            count += alive & o.visible
+            tie += np.where(alive, np.minimum(o.d / o.r, TIE_CAP), 0.0)
+            alive &= ~o.terminated
         score = (count - self._tie_weight * tie).reshape(n, c)
         best = np.argmax(score, axis=1)
         self._best = seqs.reshape(n, c, H)[np.arange(n), best].copy()

@@ -57,12 +57,17 @@ def test_on_the_fixed_wing_the_oracle_keeps_the_prey_seconds_longer_than_the_pap
         assert b["time_to_loss"] >= p["time_to_loss"] + 2.0
 
 
-@pytest.mark.parametrize("env", ["HoverChase-v0", "FixedWingChase-v0"])
-def test_a_plan_flown_to_its_end_delivers_the_in_view_steps_its_rollout_predicted(env):
+@pytest.mark.parametrize("env,extra", [
+    ("HoverChase-v0", {}), ("FixedWingChase-v0", {}),
+    # The rollout is the env's own step: the camera, the range and the buildings too.
+    ("FixedWingChase-v0", {"camera": "body"}), ("HoverChase-v0", {"max_range": 45.0}),
+    ("FixedWingChase-v0", {"occlusion": True, "scenario": "paper"}),
+], ids=["hover", "fixed_wing", "body_camera", "max_range", "buildings"])
+def test_a_plan_flown_to_its_end_delivers_the_in_view_steps_its_rollout_predicted(env, extra):
     # One plan for the whole 8 s episode, from up to 90 m off the prey (so not every step is
     # in view): the env's steps must reproduce the rollout exactly.
     kw = {"episode_seconds": 8.0, "lost_time": float("inf"), "init_offset": 90.0,
-          "backend": "numpy"}  # the oracle reads the NumPy driver's state
+          "backend": "numpy", **extra}  # the oracle reads the NumPy driver's state
     vec = make_eval_env(env, 3, kw)
     planner = OraclePlanner(vec, plan_seconds=8.0, replan_seconds=8.0)
     eps, _ = run_episodes(planner, vec, [1000, 1001, 1002])
