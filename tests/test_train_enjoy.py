@@ -29,6 +29,25 @@ def test_headless_run_prints_episodes(tiny_run, capsys, monkeypatch):
     assert "episode 0 (seed 1000)" in out and "episode 1 (seed 1001)" in out
 
 
+def test_episode_stats_are_those_of_baselines_evaluate(tiny_run, monkeypatch):
+    """The same seeds and metrics as ``baselines.evaluate`` (in view: visible steps over the
+    episode's steps, and over the horizon)."""
+    from baselines.evaluate import evaluate_policies
+    from train.enjoy import build_parser, run
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    stats = run(build_parser().parse_args([str(tiny_run), "--episodes", "2", "--seed", "1000"]))
+    ref = evaluate_policies("HoverChase-v0", [str(tiny_run)], episodes=2, seed=1000,
+                            env_kwargs={"episode_seconds": 1.0}, progress=False)
+    rows = next(iter(ref["policies"].values()))["episodes"]
+    for ours, theirs in zip(stats, rows, strict=True):
+        assert ours["seed"] == theirs["seed"] and ours["steps"] == theirs["steps"]
+        assert ours["in_view_fraction"] == pytest.approx(theirs["in_view_fraction"])
+        assert ours["in_view_horizon_fraction"] == pytest.approx(theirs["in_view_horizon_fraction"])
+        assert ours["return"] == pytest.approx(theirs["return"], rel=1e-5)
+
+
 def test_record_gif(tiny_run, tmp_path):
     pytest.importorskip("uav_chase_env.rendering")
     out = tmp_path / "a.gif"

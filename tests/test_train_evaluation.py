@@ -1,9 +1,12 @@
-"""``train.evaluation``: the self-contained evaluator agrees with ``baselines.evaluate``."""
+"""``train.evaluation``: a policy object's summary on any seeds agrees with ``baselines.evaluate``."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
+from baselines.evaluate import horizon_steps, make_eval_env
+from baselines.registry import make_policy
 from train.evaluation import evaluate_on_seeds, evaluate_with_baselines, paper_reference
 
 KW = {"episode_seconds": 4.0, "lost_time": 0.5, "delay": 1.0}
@@ -25,3 +28,39 @@ def test_reference_averages_the_settings():
     b = evaluate_on_seeds("paper", "HoverChase-v0", {**KW, "delay": 0.0}, [10_002])["mean_return"]
     assert ref["paper_mean_return"] == pytest.approx((2 * a + b) / 3, abs=1e-5)
     assert ref["seeds"] == [10_000, 10_001, 10_002] and len(ref["settings"]) == 2
+
+
+class _Hold:
+    """Holds position, whatever the action's length (a gimbal camera adds two pointing entries)."""
+
+    def __init__(self, dim: int) -> None:
+        self.dim = dim
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.zeros((obs.shape[0], self.dim), dtype=np.float32), state
+
+
+def test_in_view_counts_only_visible_steps():
+    """With buildings the prey can be in the camera's cone but hidden: in view means visible, as in
+    ``baselines.evaluate`` (the fixed wing's orbit looks past buildings in these episodes)."""
+    kw = {"episode_seconds": 20.0, "lost_time": float("inf"), "occlusion": True, "scenario": "paper"}
+    seeds = [1000, 1001, 1002, 1003]
+    ours = evaluate_on_seeds("orbit", "FixedWingChase-v0", kw, seeds)
+    env = make_eval_env("FixedWingChase-v0", len(seeds), kw)
+    pol = make_policy("orbit", env)
+    obs, _ = env.reset(seed=seeds)
+    pol.reset(len(seeds))
+    start, visible, in_cone = np.ones(len(seeds), dtype=bool), 0, 0
+    for _ in range(horizon_steps(env)):
+        action, _ = pol.predict(obs, episode_start=start)
+        start[:] = False
+        obs, _, _, _, info = env.step(action)
+        visible, in_cone = visible + info["visible"], in_cone + info["in_fov"]
+    env.close()
+    assert (in_cone > visible).any()  # some steps hidden by a building
+    assert [e["in_view_fraction"] for e in ours["episodes"]] == pytest.approx(visible / horizon_steps(env))
+
+
+def test_a_gimbal_cameras_actions_pass_unchanged():
+    res = evaluate_on_seeds(_Hold(5), "HoverChase-v0", {**KW, "camera": "gimbal"}, [1000, 1001])
+    assert [e["length"] for e in res["episodes"]] == [40, 40]  # held, never lost (lost_time 0.5 s)

@@ -56,8 +56,6 @@ def reference_level(env_id: str, settings: Sequence[tuple[dict[str, Any], Sequen
     n, ret, fov = 0, 0.0, 0.0
     for kw, seeds in settings:
         res = evaluate_with_baselines(env_id, [spec], seeds, kw)
-        if res is None:
-            raise ValueError("baselines.evaluate is not importable")
         p = next(iter(res["policies"].values()))
         n += len(seeds)
         ret += len(seeds) * p["mean_return"]

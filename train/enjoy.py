@@ -157,13 +157,21 @@ def run(args: argparse.Namespace) -> list[dict[str, float]]:
                 obs, r, term, trunc, info = env.step(action)
                 ret += float(r)
                 steps += 1
-                in_view += bool(info["in_fov"])
+                in_view += bool(info["visible"])  # in the camera's view and line of sight
                 done = term or trunc
-            horizon = env.spec.max_episode_steps if env.spec is not None else steps
+            # The episode's own horizon (baselines.evaluate's): the config's, or a replayed track's
+            # if shorter, within the registration's max_episode_steps.
+            horizon = int(env.unwrapped.state.ep_len[0])
+            if env.spec is not None and env.spec.max_episode_steps:
+                horizon = min(horizon, env.spec.max_episode_steps)
+            # As baselines.metrics: in view over the episode's steps, and over the horizon.
             stats.append({"seed": args.seed + ep, "return": ret, "steps": steps,
-                          "in_view_fraction": in_view / max(horizon or steps, 1), "lost": bool(term)})
+                          "in_view_fraction": in_view / max(steps, 1),
+                          "in_view_horizon_fraction": in_view / max(horizon, steps, 1), "lost": bool(term)})
             print(f"episode {ep} (seed {args.seed + ep}): return {ret:.1f}, {steps} steps, "
-                  f"in view {100 * stats[-1]['in_view_fraction']:.1f}%{', lost' if term else ''}")
+                  f"in view {100 * stats[-1]['in_view_fraction']:.1f}% of them "
+                  f"({100 * stats[-1]['in_view_horizon_fraction']:.1f}% of the horizon)"
+                  f"{', lost' if term else ''}")
     finally:
         env.close()
         if recorder is not None:

@@ -1,8 +1,8 @@
 """Evaluation of policies on fixed seeds: the EvalCallback reference line and ``eval.json``.
 
-The metrics and seeding are those of ``baselines.evaluate`` when that package is importable
-(:func:`evaluate_with_baselines`); :func:`evaluate_on_seeds` is a small self-contained batched
-evaluator (episode ``j`` is a fresh env seeded ``seeds[j]``) used when it is not, and by tests.
+The episodes, metrics and seeding are ``baselines.evaluate``'s: :func:`evaluate_with_baselines`
+is its table for consecutive seeds, :func:`evaluate_on_seeds` one policy object's summary on any
+seeds (episode ``j`` is a fresh env seeded ``seeds[j]``).
 """
 
 from __future__ import annotations
@@ -11,17 +11,17 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-from gymnasium.vector import AutoresetMode
-
-from baselines.evaluate import restart_ended
-from train.common import airframe_of
-from uav_chase_env import MAX_EPISODE_STEPS, UAVChaseVectorEnv
+from baselines.evaluate import evaluate_policies, make_eval_env, run_episodes
+from baselines.metrics import summarize
 
 
 def evaluate_on_seeds(policy, env_id: str, env_kwargs: dict[str, Any],
                       seeds: Sequence[int]) -> dict[str, Any]:
     """Run ``policy`` for one episode per seed (all batched) and summarise.
+
+    The episodes are ``baselines.evaluate.run_episodes``' and the metrics
+    ``baselines.metrics.summarize``'s (in view: visible, i.e. in the camera's view and, with
+    buildings, in line of sight), for any seeds, consecutive or not.
 
     Args:
         policy: an object with SB3-style ``predict``, or a ``baselines`` policy spec (``"paper"``,
@@ -33,69 +33,33 @@ def evaluate_on_seeds(policy, env_id: str, env_kwargs: dict[str, Any],
         "lost"}]}``; the metrics are defined as in ``baselines.metrics`` (in-view fraction: the
         fraction of the episode's steps in view, so read it together with the loss rate).
     """
-    n = len(seeds)
-    env = UAVChaseVectorEnv(n, autoreset_mode=AutoresetMode.DISABLED, max_episode_steps=MAX_EPISODE_STEPS,
-                            airframe=airframe_of(env_id), **env_kwargs)
-    if isinstance(policy, str):
-        from baselines.registry import make_policy
+    env = make_eval_env(env_id, len(seeds), env_kwargs)
+    try:
+        if isinstance(policy, str):
+            from baselines.registry import make_policy
 
-        policy = make_policy(policy, env)
-    obs, _ = env.reset(seed=[int(s) for s in seeds])
-    if hasattr(policy, "reset"):
-        policy.reset(n)
-    alive = np.ones(n, dtype=bool)
-    ret, length, in_view, nd_sum, alt_sum, d_sum = (np.zeros(n) for _ in range(6))
-    lost = np.zeros(n, dtype=bool)
-    state, start = None, np.ones(n, dtype=bool)
-    while alive.any():
-        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        start[:] = False
-        obs, rew, term, trunc, info = env.step(np.asarray(action, dtype=np.float32).reshape(n, 3))
-        ret += np.where(alive, rew, 0.0)
-        length += alive
-        in_view += alive & info["in_fov"]
-        nd_sum += np.where(alive, info["distance"] / info["fov_radius"], 0.0)
-        alt_sum += np.where(alive, info["chaser_pos"][:, 2], 0.0)
-        d_sum += np.where(alive, info["distance"], 0.0)
-        lost |= alive & term
-        alive &= ~(term | trunc)
-        if alive.any():
-            obs = restart_ended(env, obs, term | trunc)
-    env.close()
-    frac = in_view / np.maximum(length, 1)
-    nd = nd_sum / np.maximum(length, 1)
-    episodes = [
-        {"seed": int(s), "return": float(ret[j]), "length": int(length[j]),
-         "in_view_fraction": float(frac[j]),
-         "mean_norm_distance": float(nd[j]), "lost": bool(lost[j])}
-        for j, s in enumerate(seeds)
-    ]
+            policy = make_policy(policy, env)
+        episodes, _ = run_episodes(policy, env, [int(s) for s in seeds])
+    finally:
+        env.close()
+    s = summarize(episodes)
     return {
-        "in_view_fraction": float(frac.mean()),
-        "mean_norm_distance": float(nd.mean()),
-        "mean_distance": float((d_sum / np.maximum(length, 1)).mean()),
-        "loss_rate": float(lost.mean()),
-        "mean_return": float(ret.mean()),
-        "mean_altitude": float((alt_sum / np.maximum(length, 1)).mean()),
-        "episodes": episodes,
+        "in_view_fraction": s["in_view_fraction"],
+        "mean_norm_distance": s["mean_norm_distance"],
+        "mean_distance": s["mean_planar_distance"],
+        "loss_rate": s["loss_rate"],
+        "mean_return": s["mean_return"],
+        "mean_altitude": s["mean_altitude"],
+        "episodes": [{"seed": row["seed"], "return": row["return"], "length": row["steps"],
+                      "in_view_fraction": row["in_view_fraction"],
+                      "mean_norm_distance": row["mean_norm_distance"], "lost": row["terminated"]}
+                     for row in s["episodes"]],
     }
 
 
-def baselines_available() -> bool:
-    try:
-        import baselines.evaluate  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def evaluate_with_baselines(env_id: str, specs: list[str], seeds: Sequence[int],
-                            env_kwargs: dict[str, Any]) -> dict[str, Any] | None:
-    """``baselines.evaluate.evaluate_policies`` on ``seeds`` (consecutive), or ``None`` if absent."""
-    if not baselines_available():
-        return None
-    from baselines.evaluate import evaluate_policies
-
+                            env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``baselines.evaluate.evaluate_policies`` on ``seeds`` (consecutive)."""
     seeds = list(seeds)
     if seeds != list(range(seeds[0], seeds[0] + len(seeds))):
         raise ValueError("baselines.evaluate takes consecutive seeds")
@@ -117,9 +81,6 @@ def paper_reference(env_id: str,
             res = evaluate_with_baselines(env_id, ["paper"], seeds, kw)
         except Exception as e:  # the reference is a nice-to-have: never kill a training run for it
             print(f"warning: paper reference not computed ({e})", file=sys.stderr)
-            return None
-        if res is None:
-            print("warning: baselines.evaluate is not importable: no paper reference line", file=sys.stderr)
             return None
         parts.append((len(seeds), res["policies"]["paper"], kw))
     n = sum(c for c, _, _ in parts)

@@ -579,8 +579,9 @@ def _final_eval(run_dir: Path, s: dict[str, Any], reference: dict[str, Any] | No
         res = None
         try:
             res = evaluate_with_baselines(s["env"], [str(run_dir), "paper"], seeds, kw)
-        except Exception as e:  # keep the trained model even if the comparison tool breaks
-            print(f"warning: baselines.evaluate failed ({e}); using train.evaluation", file=sys.stderr)
+        except Exception as e:  # keep the trained model even if the paper controller cannot fly it
+            print(f"warning: the comparison with the paper controller failed ({e}); the agent alone",
+                  file=sys.stderr)
         if res is None:
             pol = load_run(run_dir)
             res = {"env": s["env"], "env_kwargs": kw, "seeds": seeds,
