@@ -129,14 +129,21 @@ def test_fov_gating_hides_unseen_prey():
 
 # Digests of sensing.draw_rows / draw_sensing as the published results drew them (16 episodes,
 # a 32-row block from rows 0, 5, 10, ... with a running burst on every third; 70 whole rows).
+# The noise enters rounded to 1e-9: NumPy's log1p and cos are SIMD code chosen by the CPU
+# (AVX-512 or AVX2), whose results differ in the last bits; the dropouts and jitters are exact.
 PINNED = {
-    "default": ({}, "40a4528407931d12", "39814af14bbb4cd2"),
+    "default": ({}, "edd959f44a4e44c4", "a29c5e37009b1ad1"),
     "bursts-jitter": ({"dropout_prob": 0.2, "dropout_burst_mean": 1.5, "delay_jitter": 0.3},
-                      "32275f2c2506835a", "646e7acf911e58b3"),
+                      "fe8ae4ff1840451c", "e375739b23535cde"),
     "dropout-one-step": ({"dropout_prob": 0.1, "dropout_burst_mean": 0.1, "pos_noise_var": 4.0,
-                          "vel_noise_var": 0.25}, "4ab8633bd8bcf28a", "14500d85c86d1cad"),
-    "fixed-wing": ({"dropout_prob": 0.05, "delay_jitter": 0.2}, "27389e6a4dc994a5", "b669333b765b8693"),
+                          "vel_noise_var": 0.25}, "3464703b6c06983e", "649ecde087b83f11"),
+    "fixed-wing": ({"dropout_prob": 0.05, "delay_jitter": 0.2}, "4c0fbfa5fc4ea621", "9f4cbe5a9f8d7148"),
 }
+
+
+def _rounded(noise):
+    """The noise to 1e-9, with -0.0 as 0.0 (a CPU's last bits must not reach the digest)."""
+    return np.round(noise, 9) + 0.0
 
 
 def _digest(*arrays):
@@ -156,8 +163,8 @@ def test_numpy_rows_are_the_published_ones(name):
     carry = np.full(16, -1, dtype=np.int64)
     carry[::3] = first[::3] + 2
     out, new_carry = sensing.draw_rows(sensing.SensingPlan(cfg), keys, first, 32, carry)
-    assert _digest(out, new_carry) == block_digest
+    assert _digest(_rounded(out[sensing.NOISE]), out[sensing.DROP:], new_carry) == block_digest
     whole = sensing.draw_sensing(keys, 70, cfg)
-    assert _digest(whole["noise"], whole["drop"], whole["jit"]) == whole_digest
+    assert _digest(_rounded(whole["noise"]), whole["drop"], whole["jit"]) == whole_digest
     if name == "default":
-        assert out[0, 0, :2].tolist() == [0.4535319230736405, -0.32661044083308566]
+        assert out[0, 0, :2].tolist() == pytest.approx([0.4535319230736405, -0.32661044083308566], rel=1e-14)
