@@ -83,14 +83,20 @@ class SensingPlan:
 
 
 # ----------------------------------------------------------------- column functions
+def normal_cols(xp, u1, u2):
+    """A standard normal from the uniform pair ``(u1, u2)`` in [0, 1): the cosine half of the
+    Box-Muller transform, ``sqrt(-2 log(1 - u1)) cos(2 pi u2)``."""
+    return xp.sqrt(-2.0 * xp.log_one_minus(u1)) * xp.cos_turns(u2)
+
+
 def noise_cols(xp, key, row, axis, salt_r, salt_t, scale):
-    """Measurement noise of ``row`` on ``axis``: ``scale`` times a standard normal,
-    ``sqrt(-2 log(1 - u1)) cos(2 pi u2)`` (Box-Muller) of the uniform pair at ``2 row + axis``.
+    """Measurement noise of ``row`` on ``axis``: ``scale`` times a standard normal
+    (:func:`normal_cols`) of the uniform pair at ``2 row + axis``.
     """
     index = 2 * row + axis
     u1 = uniform_at(key, salt_r, index)
     u2 = uniform_at(key, salt_t, index)
-    return scale * (xp.sqrt(-2.0 * xp.log_one_minus(u1)) * xp.cos_turns(u2))
+    return scale * normal_cols(xp, u1, u2)
 
 
 def burst_end_cols(xp, key, row, salt_start, salt_len, dropout_prob, geometric, log_stay):

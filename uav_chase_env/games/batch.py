@@ -25,7 +25,7 @@ from gymnasium.utils import seeding
 from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core import rng, sim
 from uav_chase_env.core.camera import ACTION_SIZES
-from uav_chase_env.core.sim import _real_array, check_action
+from uav_chase_env.core.sim import check_action
 from uav_chase_env.envs.arguments import seed_list
 from uav_chase_env.games.prey_view import PreyView, check_sensing
 
@@ -37,18 +37,12 @@ MAX_CHASERS = 32
 
 def check_prey_action(action: Any, n: int, batched: bool) -> np.ndarray:
     """A prey action (``(2,)``, or ``(n, 2)`` if ``batched``) validated and clipped to [-1, 1],
-    as ``(n, 2)`` float64 (the rules of ``core.sim.check_action``).
+    as ``(n, 2)`` float64 (``core.sim.check_action`` with two entries).
 
     Raises:
         ValueError: a wrong shape, NaN / inf or a non-numeric dtype.
     """
-    a = _real_array(action).astype(np.float64, copy=False)
-    want = (n, 2) if batched else (2,)
-    if a.shape != want:
-        raise ValueError(f"action has shape {a.shape}, expected {want}")
-    if not np.isfinite(a).all():
-        raise ValueError("action contains NaN or inf")
-    return np.clip(a, -1.0, 1.0).reshape(n, 2)
+    return check_action(action, n, batched, dim=2)
 
 
 def check_count(name: str, value: Any, cap: int | None = None) -> int:
@@ -230,7 +224,8 @@ class GameBatch:
             self.last_info = {key: np.zeros((n,) + v.shape[1:], v.dtype) for key, v in flat.items()}
         for key, v in flat.items():
             self.last_info[key][sub] = v
-        self.in_view = self.last_info["in_fov"].reshape(self.G, self.k).any(axis=1)
+        # Seen: in a chaser's view and line of sight (the loss rule counts the same flag).
+        self.in_view = self.last_info["visible"].reshape(self.G, self.k).any(axis=1)
 
     # ------------------------------------------------------------------ observations
     def chaser_states(self) -> np.ndarray:

@@ -28,6 +28,7 @@ from uav_chase_env.config import EPISODE_STEPS_CAP, ChaseConfig
 from uav_chase_env.core import params, rng
 from uav_chase_env.core.ops import NUMPY
 from uav_chase_env.core.prey import road_frame_cols
+from uav_chase_env.core.sensing import normal_cols
 
 #: Entries of the prey's own state and of each chaser in its observation.
 OWN, PER_CHASER = 4, 6
@@ -107,7 +108,7 @@ class PreyView:
         m = 3 * self.k
         idx = self.step_index[games][:, None] * m + np.arange(m)
         u = rng.uniform_at(self._ep_keys[games][None, :, None], _SALTS[:, None, None], idx[None])
-        z = np.sqrt(-2.0 * np.log1p(-u[0])) * np.cos(2.0 * np.pi * u[1])
+        z = normal_cols(NUMPY, u[0], u[1])
         return z.reshape(-1, self.k, 3)
 
     def observe(self, prey: np.ndarray) -> np.ndarray:

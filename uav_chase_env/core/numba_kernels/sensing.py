@@ -22,7 +22,8 @@ from uav_chase_env.core.numba_kernels.rng import uniform_at
 # compiles with error_model="numpy": Python's zero-division checks (on log_stay < 0 and inside
 # the logarithm's reduction, never zero) would keep the loops from vectorising.
 _INLINE = {"inline": "always"}
-noise_cols = jit_columns(_sensing.noise_cols, _INLINE, uniform_at=uniform_at)
+noise_cols = jit_columns(_sensing.noise_cols, _INLINE, uniform_at=uniform_at,
+                        normal_cols=jit_columns(_sensing.normal_cols, _INLINE))
 burst_end_cols = jit_columns(_sensing.burst_end_cols, _INLINE, uniform_at=uniform_at)
 jitter_cols = jit_columns(_sensing.jitter_cols, _INLINE, uniform_at=uniform_at)
 carry_bursts = jit_columns(_sensing.carry_bursts, _INLINE)
