@@ -451,7 +451,7 @@ class ChaseConfig:
 
         Computed from float step counts, so that it is defined before the integer ones are. The
         single env keeps the whole prey track (positions, velocities, FOV flags: 33 B a sample)
-        of ``n_preroll + n_steps + 3`` samples; wind adds 16 B a step; the measurement ring,
+        of ``n_samples`` samples; wind adds 16 B a step; the measurement ring,
         its copy and the observation scratch grow with ``history_len`` (at most 200 B a slot);
         4 KiB covers the fixed-size rest (sensing block, scalars).
         """
@@ -484,6 +484,13 @@ class ChaseConfig:
     def n_preroll(self) -> int:
         """Prey samples before t=0, so the first observation already has H measurements."""
         return self.history_len - 1 + self.n_delay + self.n_jitter
+
+    @cached_property
+    def n_samples(self) -> int:
+        """Prey samples of an episode: the pre-roll, t = 0 .. n_steps, and one spare beyond the
+        horizon (a vector env steps a finished sub-env once, its result discarded, before
+        resetting it, which keeps the hot path mask-free) plus the sample after it."""
+        return self.n_preroll + self.n_steps + 3
 
     @cached_property
     def tan_half_fov(self) -> float:

@@ -65,8 +65,7 @@ def grid_of(cfg) -> Grid:
     block, setback = float(opt["block"]), grid_setback(opt)
     if block <= 2 * setback:  # the streets fill the blocks
         return Grid(1.0, 0.0, 0, 0)
-    samples = cfg.n_preroll + cfg.n_steps + 3  # the prey samples of an episode (sim.Model.L)
-    cols = math.ceil(samples * cfg.dt * opt["v_max"] / block) + 1
+    cols = math.ceil(cfg.n_samples * cfg.dt * opt["v_max"] / block) + 1
     return Grid(block, setback, int(opt["n_rows"]) - 1, cols)
 
 

@@ -83,7 +83,7 @@ class Model:
         self.P = cfg.n_preroll
         # One spare sample/row beyond the horizon: a vector env steps a finished sub-env once
         # (its result is discarded) before resetting it, which keeps the hot path mask-free.
-        self.L = self.P + self.K + 3  # prey samples per episode
+        self.L = cfg.n_samples  # prey samples per episode
         self.R = self.K + self.H + 1  # delivery rows per episode
         self.fixed_wing = cfg.airframe == "fixed_wing"
         self.evasive = cfg.scenario == "evasive"
