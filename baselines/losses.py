@@ -49,7 +49,7 @@ from baselines.cli import (
     positive_int,
 )
 from baselines.evaluate import episode_seeds, policy_episodes, resolve_env_id, run_header
-from baselines.metrics import EpisodeData, clean, mean_ci95
+from baselines.metrics import EpisodeData, ci95_interval, clean
 from baselines.registry import parse_assignments
 
 #: Default slow-down threshold [m/s]: above the road grid's turning speed (7.5 m/s).
@@ -102,12 +102,12 @@ def summarize_losses(episodes: list[EpisodeData], slow: float = SLOW, window: fl
         return {"episodes": len(episodes), "loss_rate": 0.0, "onset_time": None, "onset_time_ci95": None,
                 "prey_speed_at_onset": None, "prey_speed_mean": None, "onset_at_slow": None,
                 "slowdowns_before_onset": None, "valid_before_onset": None, "valid_share": valid_share}
-    mean_onset, half = mean_ci95(np.array(onsets))
+    mean_onset, onset_ci = ci95_interval(np.array(onsets))
     return {
         "episodes": len(episodes),
         "loss_rate": clean(lost / len(episodes)),
         "onset_time": clean(mean_onset),
-        "onset_time_ci95": None if half is None else [clean(mean_onset - half), clean(mean_onset + half)],
+        "onset_time_ci95": onset_ci,
         "prey_speed_at_onset": clean(np.mean(at_onset)),
         "prey_speed_mean": clean(np.mean(before)),
         "onset_at_slow": clean(np.mean(at_slow)),
