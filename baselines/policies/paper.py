@@ -6,8 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from baselines.policies import estimation
 from baselines.policies.base import AltitudeLaw, ChasePolicy, tracking_waypoint
+from baselines.policies.tracker import PreyTracker
 
 
 class PaperController(ChasePolicy):
@@ -43,30 +43,25 @@ class PaperController(ChasePolicy):
         cfg = self.config
         self.tau_x, self.tau_v = cfg.tau_x, cfg.tau_v
         self.altitude = AltitudeLaw(cfg, gamma)
-        self._pos = self._vel = self._acc = np.zeros((0, 2))
+        self.tracker = PreyTracker(cfg, "paper")  # eqs. (9)-(10), carried through dropouts
 
     @property
     def gamma(self) -> float:
         return self.altitude.gamma
 
     def _allocate(self, n: int) -> None:
-        self._pos, self._vel, self._acc = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+        self.tracker.allocate(n)
         self.altitude.allocate(n)
 
     def _start(self, idx: np.ndarray, obs: np.ndarray) -> None:
-        # The track is handed over established: without any measurement, assume the prey below.
-        self._pos[idx] = 0.0
-        self._vel[idx] = obs[:, 0:2]
-        self._acc[idx] = 0.0
+        self.tracker.start(idx, obs)
         self.altitude.start(idx, obs[:, 3])
 
     def _control(self, obs, start, shift):
-        self._pos, self._vel, self._acc = estimation.tracked_estimate(
-            obs, self.history_len, self.dt, self._pos, self._vel, self._acc, start, shift
-        )
-        self.last_estimate = {"pos": self._pos.copy(), "vel": self._vel.copy(), "acc": self._acc.copy()}
+        est = self.tracker.step(obs, start, shift)
+        self.last_estimate = {k: v.copy() for k, v in est.items()}
         wp = np.empty((obs.shape[0], 3))
-        wp[:, :2] = tracking_waypoint(self._pos, self._vel, self._acc, self.tau_x, self.tau_v)
+        wp[:, :2] = tracking_waypoint(est["pos"], est["vel"], est["acc"], self.tau_x, self.tau_v)
         # Planar error: estimated prey position minus the chaser's (0 in this frame).
-        wp[:, 2] = self.altitude.step(self._pos, obs[:, 3])
-        return wp, self._pos.copy()
+        wp[:, 2] = self.altitude.step(est["pos"], obs[:, 3])
+        return wp, est["pos"]
