@@ -29,7 +29,6 @@ from uav_chase_env.config import ChaseConfig
 from uav_chase_env.core import buildings, observation, params, reward, rng, scenarios, sensing
 from uav_chase_env.core import step as model_step
 from uav_chase_env.core.camera import ACTION_SIZES, NADIR, sight_cols
-from uav_chase_env.core.chaser import waypoint_to_action_cols
 from uav_chase_env.core.observation import N_INFO_BOOL, N_INFO_FLOAT, B, F
 from uav_chase_env.core.ops import NUMPY, SCALAR
 from uav_chase_env.core.rng import Stream
@@ -307,30 +306,26 @@ def reset(
         p0 = prey[:, m.P, :2]
         v_p = prey[:, m.P, 2:]
 
-    # Chaser: above the prey at alt_start, matching its velocity, optionally perturbed.
+    # The episode's buildings, then the chaser above the prey at alt_start, matching its velocity
+    # (optionally perturbed), the camera at rest and what it sees (core.step.start_state).
     p = m.params
-    u = rng.uniform(keys, Stream.INIT, (4,))
-    cx, cy, speed, head, ch, sh, vx, vy = model_step.start_chaser(
-        NUMPY, p, u[:, 0], u[:, 1], u[:, 2], u[:, 3], p0[:, 0], p0[:, 1], v_p[:, 0], v_p[:, 1])
-    cpos = np.stack([cx, cy, np.full(k, p.alt_start)], -1)
-    state.chaser_pos[idx] = cpos
-    state.fw_speed[idx] = speed
-    state.fw_heading[idx] = head
-    state.fw_trig[idx] = np.stack([ch, sh], -1)
-    state.chaser_vel[idx] = np.stack([vx, vy, np.zeros(k)], -1)
-
-    # Camera at rest (steady flight, gimbal at nadir) and the episode's buildings.
-    state.camera_dir[idx] = NADIR
-    state.gimbal[idx] = 0.0
     if m.n_boxes:
         state.heights[idx] = buildings.height_cols(p, rng.uniform(keys, Stream.BUILDINGS, (m.n_boxes,)))
-
-    # FOV history: the pre-roll counts as in view (the track is handed over established).
+    u = rng.uniform(keys, Stream.INIT, (4,))
+    st0 = model_step.start_state(NUMPY, p, u[:, 0], u[:, 1], u[:, 2], u[:, 3], p0[:, 0], p0[:, 1],
+                                 v_p[:, 0], v_p[:, 1], state.heights[idx].T)
+    state.chaser_pos[idx] = np.stack(st0.pos, -1)
+    state.chaser_vel[idx] = np.stack(st0.vel, -1)
+    state.fw_speed[idx], state.fw_heading[idx] = st0.fw[0], st0.fw[1]
+    state.fw_trig[idx] = np.stack(st0.fw[2:], -1)
+    state.camera_dir[idx] = st0.bore
+    state.gimbal[idx] = st0.gim
+    # FOV history: the pre-roll counts as in view, then t = 0's own flag.
     state.in_fov_hist[idx] = True
-    _, _, _, _, visible = sight_cols(NUMPY, p, NADIR, cx, cy, cpos[:, 2], p0[:, 0], p0[:, 1],
-                                     state.heights[idx].T)
-    state.in_fov_hist[idx, m.P % state.W] = visible
-    state.oov[idx] = np.where(visible, 0, 1)
+    state.in_fov_hist[idx, m.P % state.W] = st0.visible
+    state.oov[idx] = st0.oov
+    state.waypoint[idx] = np.stack(st0.wp, -1)
+    state.last_action[idx] = np.stack(st0.last_action, -1)
 
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
     pre, carry = sensing.draw_rows(m.plan, keys, np.zeros(k, dtype=np.int64), m.H,
@@ -349,11 +344,6 @@ def reset(
     for pos in (ring_pos, ring_pos + m.H):  # the two copies
         state.ring[pos[:, None], :, idx[None, :]] = slots.transpose(1, 0, 2)
     state.last_valid_c[idx] = np.maximum(_NEVER, np.where(valid, c, _NEVER).max(axis=1))
-
-    # Hold-position action as the "previous" action (smoothness term at the first step).
-    state.waypoint[idx] = cpos
-    hold = waypoint_to_action_cols(NUMPY, p, cx, cy, cpos[:, 2], cx, cy)
-    state.last_action[idx] = np.stack(hold, -1)
 
     if m.wind_on:
         state.wind[idx] = _draw_wind(keys, model)

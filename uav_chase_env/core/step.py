@@ -22,12 +22,13 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from uav_chase_env.core.camera import look_cols, sight_cols
+from uav_chase_env.core.camera import NADIR, look_cols, sight_cols
 from uav_chase_env.core.chaser import (
     action_to_waypoint_cols,
     fixed_wing_cols,
     fixed_wing_velocity_cols,
     hover_cols,
+    waypoint_to_action_cols,
     wind_drift_cols,
 )
 from uav_chase_env.core.prey import controlled_prey_cols, road_prey_cols
@@ -144,6 +145,39 @@ def start_chaser(xp, p, u0, u1, u2, u3, p0x, p0y, vpx, vpy):
     sh, ch = xp.sincos(head)
     vx, vy, _ = fixed_wing_velocity_cols(xp, speed, head, 0.0, ch, sh)
     return cx, cy, speed, head, ch, sh, vx, vy
+
+
+class Start(NamedTuple):
+    """The columns of a sub-env's state at reset (see :func:`start_state`)."""
+
+    pos: tuple  # chaser (x, y, z) [m], z = alt_start
+    vel: tuple  # chaser (vx, vy, vz) [m/s], vz = 0
+    fw: tuple  # fixed wing (airspeed [m/s], heading [rad], cos, sin of the heading)
+    bore: tuple  # the camera at rest: the nadir
+    gim: tuple  # the gimbal at rest (pan, tilt, pan rate, tilt rate)
+    visible: object  # the prey visible at t = 0 through the camera at rest
+    oov: object  # consecutive out-of-view steps: 0 if visible, else 1
+    wp: tuple  # the waypoint: the chaser's own position (hold)
+    last_action: tuple  # the hold action, the "previous" action of the first step's smoothness
+
+
+def start_state(xp, p, u0, u1, u2, u3, p0x, p0y, vpx, vpy, heights) -> Start:
+    """A sub-env's state at reset: the chaser of :func:`start_chaser` at ``alt_start`` without
+    vertical speed, the camera at rest (steady flight, gimbal at nadir), what it sees of the prey
+    at t = 0 (the pre-roll before it counts as in view: the track is handed over established),
+    and the hold-position waypoint and action.
+
+    Args:
+        u0..u3: the episode's four ``Stream.INIT`` uniforms in [0, 1).
+        p0x, p0y, vpx, vpy: the prey's position and velocity at t = 0.
+        heights: the episode's building heights (as :func:`advance` takes them).
+    """
+    cx, cy, speed, head, ch, sh, vx, vy = start_chaser(xp, p, u0, u1, u2, u3, p0x, p0y, vpx, vpy)
+    cz = 0.0 * cx + p.alt_start  # (columns of cx's shape; exactly alt_start)
+    vz = 0.0 * cx + 0.0  # (+0.0, whatever the sign of cx)
+    _, _, _, _, visible = sight_cols(xp, p, NADIR, cx, cy, cz, p0x, p0y, heights)
+    return Start((cx, cy, cz), (vx, vy, vz), (speed, head, ch, sh), NADIR, (0.0, 0.0, 0.0, 0.0), visible,
+                 xp.where(visible, 0, 1), (cx, cy, cz), waypoint_to_action_cols(xp, p, cx, cy, cz, cx, cy))
 
 
 def capture_index(p, t, jit):

@@ -48,7 +48,6 @@ import numpy as np
 
 from uav_chase_env.core import buildings, camera, observation, params, reward, scenarios, sensing, step
 from uav_chase_env.core import sim as ref
-from uav_chase_env.core.chaser import waypoint_to_action_cols
 from uav_chase_env.core.numba_kernels import PARALLEL_MIN_ENVS, first_use, ops, routes, split_compile
 from uav_chase_env.core.numba_kernels.borrow import borrowed
 from uav_chase_env.core.numba_kernels.columns import jit_model
@@ -60,7 +59,7 @@ from uav_chase_env.core.rng import Stream
 
 # The model's functions, compiled.
 _advance = jit_model(step.advance, {"inline": "always"})  # called once, in the sub-env step
-_start_chaser = jit_model(step.start_chaser)
+_start_state = jit_model(step.start_state)
 _capture_index = jit_model(step.capture_index)
 _measurement = jit_model(step.measurement)
 _own_cols = jit_model(observation.own_cols)
@@ -68,7 +67,6 @@ _slot_cols = jit_model(observation.slot_cols)
 _sight_cols = jit_model(camera.sight_cols)
 _camera_cols = jit_model(observation.camera_cols)
 _height_cols = jit_model(buildings.height_cols)
-_hold_action = jit_model(waypoint_to_action_cols)
 _evasive_start = jit_model(scenarios.evasive_start_cols)
 
 _NEVER = ref._NEVER
@@ -361,27 +359,27 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
         _fill_prey_one(i, k, _I0, g.first_fill, S, tables, R, sopt, g, dt, prey_scratch)
     s0 = P % W
     p0x, p0y, vpx, vpy = _row4(S.prey, i, s0)
-    # Chaser.
-    cx, cy, speed, hd, ch, sh, vx, vy = _start_chaser(
-        ops, p, uniform_at(k, _SALT_INIT, 0), uniform_at(k, _SALT_INIT, 1), uniform_at(k, _SALT_INIT, 2),
-        uniform_at(k, _SALT_INIT, 3), p0x, p0y, vpx, vpy)
-    cz = p.alt_start
-    fs[C_CHASER_POS], fs[C_CHASER_POS + 1], fs[C_CHASER_POS + 2] = cx, cy, cz
-    fs[C_CHASER_VEL], fs[C_CHASER_VEL + 1], fs[C_CHASER_VEL + 2] = vx, vy, 0.0
-    fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1] = speed, hd, ch, sh
-    # Camera at rest (steady flight, gimbal at nadir) and the episode's buildings.
-    for q in range(3):
-        fs[C_CAMERA_DIR + q] = _NADIR[q]
-    for q in range(4):
-        fs[C_GIMBAL + q] = 0.0
+    # The episode's buildings, then the chaser, the camera at rest and what it sees
+    # (core.step.start_state).
     for q in range(S.heights.shape[1]):
         S.heights[i, q] = _height_cols(p, uniform_at(k, _SALT_BUILDINGS, q))
-    # FOV history: the pre-roll counts as in view.
+    st0 = _start_state(ops, p, uniform_at(k, _SALT_INIT, 0), uniform_at(k, _SALT_INIT, 1),
+                       uniform_at(k, _SALT_INIT, 2), uniform_at(k, _SALT_INIT, 3), p0x, p0y, vpx, vpy,
+                       S.heights[i])
+    for q in range(3):
+        fs[C_CHASER_POS + q] = st0.pos[q]
+        fs[C_CHASER_VEL + q] = st0.vel[q]
+        fs[C_CAMERA_DIR + q] = st0.bore[q]
+        fs[C_WAYPOINT + q] = st0.wp[q]
+        fs[C_LAST_ACTION + q] = st0.last_action[q]
+    fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1] = st0.fw
+    for q in range(4):
+        fs[C_GIMBAL + q] = st0.gim[q]
+    # FOV history: the pre-roll counts as in view, then t = 0's own flag.
     for s in range(W):
         S.in_fov_hist[i, s] = True
-    _, _, _, _, visible = _sight_cols(ops, p, _NADIR, cx, cy, cz, p0x, p0y, S.heights[i])
-    S.in_fov_hist[i, s0] = visible
-    ist[C_OOV] = 0 if visible else 1
+    S.in_fov_hist[i, s0] = st0.visible
+    ist[C_OOV] = st0.oov
     # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
     ist[C_DROP_RUN] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, plan)
     ist[C_SENSE_START] = H - g.block
@@ -398,9 +396,6 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
         if valid and cap > best:
             best = cap
     ist[C_LAST_VALID_C] = best
-    # Hold-position action as the "previous" action.
-    fs[C_WAYPOINT], fs[C_WAYPOINT + 1], fs[C_WAYPOINT + 2] = cx, cy, cz
-    fs[C_LAST_ACTION], fs[C_LAST_ACTION + 1], fs[C_LAST_ACTION + 2] = _hold_action(ops, p, cx, cy, cz, cx, cy)
     _observe_one(i, S, p, head, low, high)
 
 
