@@ -56,6 +56,7 @@ def test_defaults_are_the_papers():
         ({"init_heading_range": 181.0}, "init_heading_range"),
         ({"reward_weights": {"in_view": True}}, "reward_weights"),
         ({"prey_trajectory": [[0, 0], [1, 1]]}, "prey_trajectory"),
+        ({"obs_age_cap": 0.0}, "obs_age_cap"),
     ],
 )
 def test_invalid_values_name_the_field(kwargs, field):

@@ -104,6 +104,24 @@ def test_reset_with_seed_restarts_the_sequence():
     assert not np.array_equal(o1, o2)
 
 
+@pytest.mark.parametrize("seed", [True, 1.5, "3", -1])
+def test_bad_seeds_are_refused_and_change_nothing(seed):
+    """The seed rule of the vector env and the game: an integer >= 0, never a bool."""
+    env, twin = gym.make(HOVER), gym.make(HOVER)
+    env.reset(seed=3)
+    twin.reset(seed=3)
+    with pytest.raises(ValueError, match="seed"):
+        env.reset(seed=seed)
+    a = np.full(3, 0.3, dtype=np.float32)
+    np.testing.assert_array_equal(env.step(a)[0], twin.step(a)[0])
+
+
+def test_numpy_integer_seeds_seed_as_ints():
+    env = gym.make(HOVER)
+    np.testing.assert_array_equal(env.reset(seed=np.int64(3))[0], env.reset(seed=3)[0])
+    np.testing.assert_array_equal(env.reset(seed=np.uint32(4))[0], env.reset(seed=4)[0])
+
+
 def test_uses_no_global_random_state():
     np.random.seed(0)  # noqa: NPY002  (the global state must not matter)
     import random

@@ -1,6 +1,7 @@
 """The native vector env reproduces SyncVectorEnv of the single env exactly, across autoresets."""
 
 import importlib.util
+import types
 
 import gymnasium as gym
 import numpy as np
@@ -79,6 +80,9 @@ def test_seed_list_and_replay_option():
     np.testing.assert_allclose(info["prey_pos"], track[[0, 0]])
     with pytest.raises(ValueError, match="seed"):
         vec.reset(seed=[1, 2, 3])
+    # Any mapping of options is honoured, as the single env honours it.
+    proxy = types.MappingProxyType({"prey_trajectory": track})
+    np.testing.assert_array_equal(vec.reset(seed=[5, 9], options=proxy)[1]["prey_pos"], track[[0, 0]])
 
 
 @pytest.mark.parametrize("seed", [1.5, True, "5", {1, 2}, -1, [1, 2.5], [1, True], [1, -2],

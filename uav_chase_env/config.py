@@ -357,14 +357,15 @@ class ChaseConfig:
         if self.history_len < 6:
             raise bad("history_len", "must be >= 6 (the paper's FIR needs 6 measurements)")
         for name in ("init_offset", "init_heading_range", "init_speed_range", "wind_speed",
-                     "gust_std", "obs_age_cap"):
+                     "gust_std"):
             if getattr(self, name) < 0:
                 raise bad(name, "must be >= 0")
         if self.init_heading_range > 180.0:
             raise bad("init_heading_range", "must be <= 180 deg (+-180 already covers every heading)")
         if self.lost_time <= 0:
             raise bad("lost_time", "must be > 0 (use inf to never terminate)")
-        for name in ("obs_pos_bound", "obs_vel_bound", "replay_speed_max"):
+        # (a zero observation bound would give Box entries with low == high)
+        for name in ("obs_pos_bound", "obs_vel_bound", "obs_age_cap", "replay_speed_max"):
             if getattr(self, name) <= 0:
                 raise bad(name, "must be > 0")
         if self.state_bytes() > STATE_BYTES_CAP:

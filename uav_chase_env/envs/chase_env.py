@@ -174,6 +174,9 @@ class UAVChaseEnv(gym.Env):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        # The seed rule of the vector env and the game (a NumPy integer too, never a bool), checked
+        # with the options before anything changes.
+        seed = arguments.check_seed(seed)
         _, track = arguments.reset_options(options, self.config, ("prey_trajectory",), self._track)
         super().reset(seed=seed)
         if seed is not None or self._base_key is None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -111,7 +112,7 @@ class UAVChaseVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
-        given = isinstance(options, dict) and "prey_trajectory" in options
+        given = isinstance(options, Mapping) and "prey_trajectory" in options  # (any mapping, as checked)
         # Without the option each reset sub-env keeps its own track (any one of them stands for
         # them in the check that the replay scenario has one).
         known = next((t for t in self._tracks if t is not None), None)
