@@ -35,6 +35,29 @@ def test_parallel_api_and_seed(airframe, dyn, k):
     parallel_seed_test(lambda: _game(airframe=airframe, prey_dynamics=dyn, num_chasers=k), num_cycles=60)
 
 
+def test_aec_refuses_a_bad_action_at_its_own_turn_and_changes_nothing():
+    env, twin = pe.env(num_chasers=2, backend="numpy"), pe.env(num_chasers=2, backend="numpy")
+    env.reset(seed=0)
+    twin.reset(seed=0)
+    for bad in (np.full(3, np.nan), np.zeros(2)):
+        with pytest.raises(ValueError, match="chaser_0"):
+            env.step(bad)
+        assert env.agent_selection == "chaser_0"
+    for _ in range(3):  # then the same turns as a game that never saw the bad actions
+        for e in (env, twin):
+            for agent, action in (("chaser_0", [0.2, 0.1, 0.0]), ("chaser_1", [0.0, -0.3, 0.1]),
+                                  ("prey_0", [0.5, 0.5])):
+                assert e.agent_selection == agent
+                e.step(np.asarray(action, dtype=np.float32))
+        for agent in env.agents:
+            np.testing.assert_array_equal(env.observe(agent), twin.observe(agent))
+    env.step(np.zeros(3))
+    env.step(np.zeros(3))
+    with pytest.raises(ValueError, match="prey_0"):
+        env.step(np.zeros(3))  # the prey's action has two entries
+    assert env.agent_selection == "prey_0"
+
+
 @pytest.mark.parametrize("airframe", AIRFRAMES)
 @pytest.mark.parametrize("dyn", pe.PREY_DYNAMICS)
 @pytest.mark.parametrize("k", [1, 2])

@@ -163,7 +163,7 @@ def test_raw_env_is_the_unwrapped_aec_env():
     assert not isinstance(raw, (ParallelEnv, OrderEnforcingWrapper))
     assert isinstance(raw.env, PursuitEvasionParallelEnv) and raw.possible_agents == raw.env.possible_agents
     wrapped = pe.env(num_chasers=2, backend="numpy")
-    assert isinstance(wrapped, OrderEnforcingWrapper) and type(wrapped.env) is parallel_to_aec_wrapper
+    assert isinstance(wrapped, OrderEnforcingWrapper) and type(wrapped.env) is type(raw)
     assert isinstance(pe.parallel_env(), PursuitEvasionParallelEnv)
     # raw_env is env() without the wrapper: the same game, step for step.
     for e in (raw, wrapped):

@@ -223,17 +223,23 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         if missing or unknown:
             raise ValueError(f"invalid actions: missing {missing}, unknown {unknown}; expected one "
                              f"action for each of {self.agents}")
-        rows = []
-        for a in self.chasers:
-            try:
-                rows.append(check_action(actions[a], 1, False)[0])
-            except ValueError as e:
-                raise ValueError(f"invalid action for {a!r}: {e}") from None
+        rows = [self.check_agent_action(a, actions[a])[0] for a in self.chasers]
+        return np.stack(rows), self.check_agent_action("prey_0", actions["prey_0"])
+
+    def check_agent_action(self, agent: str, action: Any) -> np.ndarray:
+        """One agent's action validated and clipped: ``(1, 3)`` for a chaser, ``(1, 2)`` for the
+        prey (what :meth:`step` checks for each agent; the AEC form checks it at that agent's
+        turn, before storing it).
+
+        Raises:
+            ValueError: a wrong shape, NaN / inf or a non-numeric dtype, naming the agent.
+        """
         try:
-            pa = check_prey_action(actions["prey_0"], 1, False)
+            if agent == "prey_0":
+                return check_prey_action(action, 1, False)
+            return check_action(action, 1, False)
         except ValueError as e:
-            raise ValueError(f"invalid action for 'prey_0': {e}") from None
-        return np.stack(rows), pa
+            raise ValueError(f"invalid action for {agent!r}: {e}") from None
 
     def _observations(self) -> dict[str, np.ndarray]:
         co = self.game.chaser_obs()[0]

@@ -35,12 +35,27 @@ def parallel_env(airframe: str = "hover", prey_dynamics: str = "free", num_chase
                                      max_cycles=max_cycles, **kwargs)
 
 
+class _TurnCheckedAEC(parallel_to_aec_wrapper):
+    """PettingZoo's ``parallel_to_aec_wrapper`` that checks each agent's action at its own turn.
+
+    The wrapper stores the actions until the last agent acts: an invalid one would otherwise
+    raise only then, naming another agent's turn, and stay stored, so that every later step of
+    that turn raised again until a reset.
+    """
+
+    def step(self, action):
+        agent = self.agent_selection
+        if not (self.terminations.get(agent) or self.truncations.get(agent)):
+            self.env.check_agent_action(agent, action)  # before anything is stored
+        super().step(action)
+
+
 def raw_env(*, max_cycles: int | None = None, **kwargs: Any) -> parallel_to_aec_wrapper:
     """The game as an unwrapped PettingZoo ``AECEnv``: :func:`parallel_env` through PettingZoo's
     ``parallel_to_aec_wrapper`` (agents act in turn: the chasers, then the prey; the step
-    happens when the last one has acted). Arguments (``max_cycles`` too) as for
-    :func:`parallel_env`."""
-    return parallel_to_aec_wrapper(parallel_env(max_cycles=max_cycles, **kwargs))
+    happens when the last one has acted; an invalid action raises ``ValueError`` at its own
+    turn and changes nothing). Arguments (``max_cycles`` too) as for :func:`parallel_env`."""
+    return _TurnCheckedAEC(parallel_env(max_cycles=max_cycles, **kwargs))
 
 
 def env(*, max_cycles: int | None = None, **kwargs: Any) -> OrderEnforcingWrapper:
