@@ -33,16 +33,34 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 import uav_chase_env
-from baselines.cli import ArgumentParser, nonnegative_int, one_line_errors, positive_int
+from baselines.cli import ArgumentParser, check_output_file, nonnegative_int, one_line_errors, positive_int
 from baselines.metrics import EpisodeData, summarize
 from baselines.registry import POLICIES, make_policy, parse_assignments, policy_label
 
 DEFAULT_CHUNK = 64
 
 
+#: Most episodes one evaluation runs: every episode's per-step records are kept (about 25 kB at
+#: the 400-step horizon), so a typo such as ``--episodes 10**11`` would otherwise exhaust memory.
+MAX_EPISODES = 100_000
+
+
+def check_episodes(episodes: Any) -> int:
+    """``episodes`` as an ``int`` after checking it is an integer in ``[1, MAX_EPISODES]``.
+
+    Raises:
+        ValueError: anything else, naming ``episodes``.
+    """
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) \
+            or not 1 <= episodes <= MAX_EPISODES:
+        raise ValueError(f"invalid episodes={episodes!r}: must be an integer in [1, {MAX_EPISODES}]")
+    return int(episodes)
+
+
 def episode_seeds(seed: int, episodes: int) -> list[int]:
-    """The documented seed list: ``[seed + i for i in range(episodes)]``."""
-    return [int(seed) + i for i in range(int(episodes))]
+    """The documented seed list: ``[seed + i for i in range(episodes)]`` (``episodes`` checked by
+    :func:`check_episodes`)."""
+    return [int(seed) + i for i in range(check_episodes(episodes))]
 
 
 def resolve_env_id(env: str) -> str:
@@ -238,8 +256,7 @@ def policy_episodes(env_id: str, policy_specs: list[str], episodes: int, seed: i
     :class:`EpisodeData` of the same seeded episodes (see :func:`evaluate_policies`, whose
     arguments these are)."""
     full_id = resolve_env_id(env_id)
-    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
-        raise ValueError(f"invalid episodes={episodes!r}: must be an integer >= 1")
+    check_episodes(episodes)
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise ValueError(f"invalid chunk_size={chunk_size!r}: must be an integer >= 1")
     if not policy_specs:
@@ -350,6 +367,9 @@ def main(argv: list[str] | None = None) -> int:
 
     def run() -> int:
         env_kwargs = parse_assignments(args.env_kwargs, "--env-kwargs entry")
+        check_episodes(args.episodes)
+        if args.json:  # before the episodes, so that a typo in the path never throws them away
+            check_output_file(args.json, "--json")
         timing: dict[str, float] = {}
         result = evaluate_policies(
             args.env, args.policy, args.episodes, args.seed, env_kwargs,

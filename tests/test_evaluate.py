@@ -123,6 +123,30 @@ def test_bad_cli_input_gives_one_clear_line(capsys, argv, needle):
     assert needle in _fail(capsys, [*argv, "--episodes", "1", "--no-progress"])
 
 
+@pytest.mark.parametrize("module", ["baselines.evaluate", "baselines.bounds"])
+def test_an_absurd_episode_count_is_refused_before_anything_runs(capsys, module):
+    import importlib
+
+    run = importlib.import_module(module).main
+    argv = ["--env", "HoverChase-v0", "--episodes", str(10**11), "--no-progress"]
+    if module == "baselines.evaluate":
+        argv += ["--policy", "paper"]
+    else:
+        argv.remove("--no-progress")
+    assert run(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and "episodes" in err and "100000" in err and "\n" not in err
+
+
+def test_a_bad_json_path_is_refused_before_the_episodes(tmp_path, capsys, monkeypatch):
+    import baselines.evaluate as ev
+
+    monkeypatch.setattr(ev, "evaluate_policies", lambda *a, **k: pytest.fail("episodes ran"))
+    err = _fail(capsys, ["--env", "HoverChase-v0", "--policy", "paper", "--episodes", "1", "--no-progress",
+                         "--json", str(tmp_path / "no" / "such" / "dir" / "x.json")])
+    assert "--json" in err and "does not exist" in err
+
+
 def test_a_corrupt_model_file_gives_one_clear_line(tmp_path, capsys):
     run = tmp_path / "broken_run"
     run.mkdir()
