@@ -51,6 +51,14 @@ def test_predict_single_and_batched(tiny_run, obs_batch):
     np.testing.assert_allclose(single, act[1], atol=1e-6)
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_non_finite_observation_is_named(tiny_run, obs_batch, bad):
+    obs = obs_batch.copy()
+    obs[2, 5] = bad
+    with pytest.raises(ValueError, match="observation contains NaN or inf"):
+        load_run(tiny_run).predict(obs)
+
+
 def test_save_load_gives_identical_predict(tiny_run, obs_batch, tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize

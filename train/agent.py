@@ -67,6 +67,8 @@ class LearnedPolicy:
                 f"observation shape {x.shape} does not fit this policy (expects ({self.obs_dim},) "
                 f"or (N, {self.obs_dim})); was it trained with other env kwargs?"
             )
+        if not np.isfinite(x).all():  # (the network would pass it on, and torch fail unreadably)
+            raise ValueError("observation contains NaN or inf")
         action, state = self.model.predict(self.normalize(x), state=state, episode_start=episode_start,
                                            deterministic=deterministic)
         return np.clip(action, -1.0, 1.0).astype(np.float32), state
