@@ -127,6 +127,16 @@ def check_number(name: str, value: Any, low: float = 0.0, strict: bool = False) 
     return v
 
 
+def own_velocity(obs: np.ndarray) -> np.ndarray:
+    """The chaser's planar velocity ``(N, 2)`` [m/s] from observations ``(N, D)``."""
+    return obs[:, observation.VEL : observation.VEL + 2]
+
+
+def own_altitude(obs: np.ndarray) -> np.ndarray:
+    """The chaser's altitude ``(N,)`` [m] from observations ``(N, D)``."""
+    return obs[:, observation.ALT]
+
+
 def chaser_displacement(
     prev_obs: np.ndarray, obs: np.ndarray, history_len: int, dt: float, pos_bound: float
 ) -> np.ndarray:
@@ -140,13 +150,14 @@ def chaser_displacement(
     a = observation.slot_view(prev_obs, history_len)[:, :-1]
     b = observation.slot_view(obs, history_len)[:, 1:]
     lim = 0.999 * pos_bound  # clipped relative positions do not tell the displacement
+    valid, rel = observation.MEAS_VALID, slice(observation.REL_X, observation.REL_Y + 1)
     both = (
-        (a[..., 4] > 0.5) & (b[..., 4] > 0.5)
-        & (np.abs(a[..., :2]) < lim).all(-1) & (np.abs(b[..., :2]) < lim).all(-1)
+        (a[..., valid] > 0.5) & (b[..., valid] > 0.5)
+        & (np.abs(a[..., rel]) < lim).all(-1) & (np.abs(b[..., rel]) < lim).all(-1)
     )
     cnt = both.sum(axis=1)
-    diff = np.where(both[..., None], a[..., :2] - b[..., :2], 0.0).sum(axis=1)
-    dead = dt * prev_obs[:, 0:2]
+    diff = np.where(both[..., None], a[..., rel] - b[..., rel], 0.0).sum(axis=1)
+    dead = dt * own_velocity(prev_obs)
     return np.where((cnt > 0)[:, None], diff / np.maximum(cnt, 1)[:, None], dead)
 
 

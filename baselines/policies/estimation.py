@@ -66,7 +66,9 @@ def measurement_slots(obs: np.ndarray, history_len: int) -> dict[str, np.ndarray
         position), ``vel`` ``(N, H, 2)``, ``valid`` ``(N, H)`` bool and ``age`` ``(N, H)`` [s].
     """
     s = observation.slot_view(np.asarray(obs, dtype=np.float64), history_len)
-    return {"pos": s[..., 0:2], "vel": s[..., 2:4], "valid": s[..., 4] > 0.5, "age": s[..., 5]}
+    o = observation
+    return {"pos": s[..., o.REL_X : o.REL_Y + 1], "vel": s[..., o.MEAS_VX : o.MEAS_VY + 1],
+            "valid": s[..., o.MEAS_VALID] > 0.5, "age": s[..., o.MEAS_AGE]}
 
 
 def sort_by_capture(age: np.ndarray, valid: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.policies.base import AltitudeLaw, ChasePolicy, check_number, tracking_waypoint
+from baselines.policies.base import AltitudeLaw, ChasePolicy, check_number, own_altitude, tracking_waypoint
 from baselines.policies.kalman_filter import DelayedKalmanFilter
 from uav_chase_env.core import observation
 
@@ -61,14 +61,14 @@ class KalmanController(ChasePolicy):
 
     def _start(self, idx: np.ndarray, obs: np.ndarray) -> None:
         self.filter.start(idx)
-        self.altitude.start(idx, obs[:, 3])
+        self.altitude.start(idx, own_altitude(obs))
 
     def _control(self, obs, start, shift):
         est = self.filter.step(obs, start, shift)
         self.last_estimate = {k: est[k] for k in ("pos", "vel", "acc")}
         wp = np.empty((obs.shape[0], 3))
         wp[:, :2] = tracking_waypoint(est["pos"], est["vel"], est["acc"], self.tau_x, self.tau_v)
-        wp[:, 2] = self.altitude.step(est["pos"], obs[:, 3])
+        wp[:, 2] = self.altitude.step(est["pos"], own_altitude(obs))
         if self._blind_age is not None:
             wp[obs[:, observation.TIME_SINCE_VALID] > self._blind_age, 2] = self.config.alt_max
         return wp, est["pos"]

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from baselines.policies import estimation
-from baselines.policies.base import ChasePolicy
+from baselines.policies.base import ChasePolicy, own_altitude
 
 
 class NaiveController(ChasePolicy):
@@ -34,7 +34,7 @@ class NaiveController(ChasePolicy):
 
     def _start(self, idx: np.ndarray, obs: np.ndarray) -> None:
         self._target[idx] = 0.0
-        self._z[idx] = obs[:, 3]
+        self._z[idx] = own_altitude(obs)
 
     def _control(self, obs, start, shift):
         s = estimation.measurement_slots(obs, self.history_len)

@@ -6,7 +6,13 @@ from typing import Any
 
 import numpy as np
 
-from baselines.policies.base import ChasePolicy, check_number, covering_altitude, require_fixed_wing
+from baselines.policies.base import (
+    ChasePolicy,
+    check_number,
+    covering_altitude,
+    own_velocity,
+    require_fixed_wing,
+)
 from baselines.policies.tracker import PreyTracker
 
 
@@ -91,7 +97,7 @@ class OrbitController(ChasePolicy):
         e = -(prey + self.lead * v_prey)  # chaser relative to the orbit centre
         d = np.hypot(e[:, 0], e[:, 1])
         u_r = np.where((d > 1e-6)[:, None], e / np.maximum(d, 1e-6)[:, None], np.array([1.0, 0.0]))
-        v = obs[:, 0:2]
+        v = own_velocity(obs)
         cross = u_r[:, 0] * v[:, 1] - u_r[:, 1] * v[:, 0]
         self._sense = np.where(np.abs(cross) > 1.0, np.sign(cross), self._sense)
         u_t = self._sense[:, None] * np.stack([-u_r[:, 1], u_r[:, 0]], axis=1)

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.policies.base import AltitudeLaw, ChasePolicy, tracking_waypoint
+from baselines.policies.base import AltitudeLaw, ChasePolicy, own_altitude, tracking_waypoint
 from baselines.policies.tracker import PreyTracker
 
 
@@ -55,7 +55,7 @@ class PaperController(ChasePolicy):
 
     def _start(self, idx: np.ndarray, obs: np.ndarray) -> None:
         self.tracker.start(idx, obs)
-        self.altitude.start(idx, obs[:, 3])
+        self.altitude.start(idx, own_altitude(obs))
 
     def _control(self, obs, start, shift):
         est = self.tracker.step(obs, start, shift)
@@ -63,5 +63,5 @@ class PaperController(ChasePolicy):
         wp = np.empty((obs.shape[0], 3))
         wp[:, :2] = tracking_waypoint(est["pos"], est["vel"], est["acc"], self.tau_x, self.tau_v)
         # Planar error: estimated prey position minus the chaser's (0 in this frame).
-        wp[:, 2] = self.altitude.step(est["pos"], obs[:, 3])
+        wp[:, 2] = self.altitude.step(est["pos"], own_altitude(obs))
         return wp, est["pos"]

@@ -27,7 +27,13 @@ from typing import Any
 
 import numpy as np
 
-from baselines.policies.base import ChasePolicy, check_number, covering_altitude, require_fixed_wing
+from baselines.policies.base import (
+    ChasePolicy,
+    check_number,
+    covering_altitude,
+    own_velocity,
+    require_fixed_wing,
+)
 from baselines.policies.tracker import PreyTracker
 
 
@@ -205,7 +211,7 @@ class StandoffController(ChasePolicy):
         est = self.tracker.step(obs, start, shift)
         self.last_estimate = est
         prey, v_t = est["pos"], est["vel"]
-        v_c = obs[:, 0:2]
+        v_c = own_velocity(obs)
         rel = -(prey + self.lead * v_t)  # chaser relative to the circle's centre
         r = np.hypot(rel[:, 0], rel[:, 1])
         # At the centre the field is undefined (it points outward in every direction): step

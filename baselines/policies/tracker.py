@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from baselines.policies import estimation
+from baselines.policies.base import own_velocity
 from baselines.policies.kalman_filter import DelayedKalmanFilter
 from uav_chase_env.config import ChaseConfig
 
@@ -54,7 +55,7 @@ class PreyTracker:
             self.filter.start(idx)
         # Without any measurement yet, assume the prey below moving with the chaser (the track is
         # handed over established).
-        self._pos[idx], self._vel[idx], self._acc[idx] = 0.0, obs[:, 0:2], 0.0
+        self._pos[idx], self._vel[idx], self._acc[idx] = 0.0, own_velocity(obs), 0.0
 
     def step(self, obs: np.ndarray, start: np.ndarray, shift: np.ndarray) -> dict[str, np.ndarray]:
         """Advance to the observations ``obs`` ``(N, D)``.
