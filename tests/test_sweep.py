@@ -141,6 +141,8 @@ def test_seed_summary_mean_and_sample_std():
     (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--search-seed", "-2", "--out", "X"],
      "--search-seed"),
     (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--seeds", "0,-1", "--out", "X"], "must be >= 0"),
+    (["train", "--algo", "ppo", "--env", "HoverChase-v0", "--params", "n_steps", "--out", "X"],
+     "invalid --params entry 'n_steps'"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(argv, match, tmp_path, capsys):
     argv = [str(tmp_path / "out") if a == "X" else a for a in argv]

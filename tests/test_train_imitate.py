@@ -116,3 +116,12 @@ def test_the_gimbal_camera_is_refused_before_a_folder_exists(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "camera='gimbal' is not supported by the oracle" in err[0]
     assert not run.exists()  # not even command.txt
+
+
+@pytest.mark.parametrize("entry", ["n_steps", "policy_kwargs={net_arch: [64"])
+def test_a_bad_params_entry_is_named_as_a_params_entry(entry, tmp_path, capsys):
+    run = tmp_path / "imit"
+    assert main(["--env", ENV, "--out", str(run), "--params", entry]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"invalid --params entry {entry!r}" in err[0], err
+    assert not run.exists()

@@ -407,3 +407,12 @@ def test_a_zoo_style_float_budget_is_taken_as_an_integer():
     hp = {"n_timesteps": 2.0e5}
     _check_counts(hp)
     assert hp["n_timesteps"] == 200_000 and isinstance(hp["n_timesteps"], int)
+
+
+@pytest.mark.parametrize("entry", ["n_steps", "policy_kwargs={net_arch: [64"])
+def test_a_bad_params_entry_is_named_as_a_params_entry(entry, tmp_path, capsys):
+    run = tmp_path / "r"
+    assert main(["--algo", "ppo", "--env", "HoverChase-v0", "--out", str(run), "--params", entry]) == 2
+    err = one_line_error(capsys)
+    assert f"invalid --params entry {entry!r}" in err and "env kwarg" not in err, err
+    assert not run.exists()

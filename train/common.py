@@ -77,21 +77,33 @@ def airframe_of(env_id: str) -> str:
     return uav_chase_env.ENV_IDS[resolve_env_id(env_id)[0]]
 
 
-def parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
+#: How :func:`parse_env_kwargs` names an entry of ``--params`` in its errors.
+PARAMS_ENTRY = "--params entry"
+
+
+def parse_env_kwargs(items: Sequence[str] | None, what: str = "env kwarg") -> dict[str, Any]:
     """``["delay=1.0", "fov_gated=true"]`` -> ``{"delay": 1.0, "fov_gated": True}``.
 
     Values are parsed as YAML scalars/flow collections (``true``, ``1e-3``, ``{a: 1}``).
+
+    Args:
+        items: the ``key=value`` strings.
+        what: what an entry is called in the error, e.g. ``"--params entry"`` for
+            hyperparameters (the same syntax), so the message names the flag at fault.
+
+    Raises:
+        ValueError: an entry without ``=`` or a key, or with a value YAML cannot parse.
     """
     out: dict[str, Any] = {}
     for item in items or ():
         key, sep, raw = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise ValueError(f"invalid env kwarg {item!r}: expected key=value")
+            raise ValueError(f"invalid {what} {item!r}: expected key=value")
         try:
             out[key] = yaml_value(raw)
         except yaml.YAMLError:
-            raise ValueError(f"invalid env kwarg {item!r}: cannot parse the value {raw!r}") from None
+            raise ValueError(f"invalid {what} {item!r}: cannot parse the value {raw!r}") from None
     return out
 
 

@@ -64,7 +64,7 @@ from baselines.cli import (
     positive_int,
 )
 from train import rundir
-from train.common import check_env_kwargs, parse_env_kwargs, resolve_env_id
+from train.common import PARAMS_ENTRY, check_env_kwargs, parse_env_kwargs, resolve_env_id
 
 #: Seeds per iteration: iteration k uses ``seed + SEED_STRIDE k + episodes j + e``.
 SEED_STRIDE = 10_000
@@ -194,7 +194,7 @@ def run(args) -> int:
     env_kwargs = parse_env_kwargs(args.env_kwargs)
     check_env_kwargs(full, env_kwargs)
     hp = load_hyperparams("ppo", full)
-    hp.update(parse_env_kwargs(args.params))
+    hp.update(parse_env_kwargs(args.params, PARAMS_ENTRY))
     residual = parse_residual(hp.get(KEY))
     groups = [{**env_kwargs, **g} for g in mix_groups({}, hp.get("env_mix"))]
     from baselines.bounds import check_oracle_setting

@@ -125,7 +125,7 @@ def parse_train_grid(items: Sequence[str]) -> dict[str, Any]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from train.common import parse_env_kwargs
+    from train.common import PARAMS_ENTRY, parse_env_kwargs
     from train.sweeps.grid import parse_grid, parse_int_list
 
     def warn(msg: str) -> None:
@@ -148,7 +148,7 @@ def _run(args: argparse.Namespace) -> int:
         outcome = run_train_sweep(
             args.algo, args.env, parse_int_list(args.seeds, "--seeds"), args.out,
             grid=parse_train_grid(args.grid), timesteps=args.timesteps, n_envs=args.n_envs,
-            env_kwargs=parse_env_kwargs(args.env_kwargs), params=parse_env_kwargs(args.params),
+            env_kwargs=parse_env_kwargs(args.env_kwargs), params=parse_env_kwargs(args.params, PARAMS_ENTRY),
             eval_episodes=args.eval_episodes, eval_freq=args.eval_freq, search=args.search,
             num_samples=args.num_samples, metric=args.metric, mode=args.mode, search_seed=args.search_seed,
             cpus_per_trial=args.cpus_per_trial, max_concurrent=args.max_concurrent,

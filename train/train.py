@@ -48,6 +48,7 @@ from train import rundir
 from train.common import (
     ALGOS,
     OFF_POLICY,
+    PARAMS_ENTRY,
     airframe_of,
     algo_class,
     check_env_kwargs,
@@ -158,7 +159,7 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
         full, short = resolve_env_id(args.env)
         cli_env_kwargs = parse_env_kwargs(args.env_kwargs)
         hp = load_hyperparams(algo, full, args.hyperparams)
-        hp.update(parse_env_kwargs(args.params))
+        hp.update(parse_env_kwargs(args.params, PARAMS_ENTRY))
         env_kwargs = {**yaml_env_kwargs(hp), **cli_env_kwargs}  # the command line wins over the file
         check_env_kwargs(full, env_kwargs)
     short = resolve_env_id(full)[1]
@@ -256,7 +257,7 @@ def _init_from_settings(args: argparse.Namespace) -> tuple[str, str, dict[str, A
                          f"target was {cfg.get('n_timesteps')})")
     if args.hyperparams:
         raise ValueError("--init-from takes the source's hyperparameters: use --params to change some")
-    overrides = parse_env_kwargs(args.params)
+    overrides = parse_env_kwargs(args.params, PARAMS_ENTRY)
     fixed = sorted({"policy", "policy_kwargs"} & set(overrides))
     if fixed:
         raise ValueError(f"--init-from keeps the source's network: drop {', '.join(fixed)} from --params")
