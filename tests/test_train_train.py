@@ -197,6 +197,7 @@ def test_training_on_the_compiled_backend(tmp_path):
     (["--params", "n_steps=-1"], "n_steps=-1"),
     (["--params", "clip_range=lin_x"], "clip_range"),
     (["--params", "policy_kwargs={net_archh: [8]}"], "net_archh"),
+    (["--params", "env_mix=5"], "env_mix must be a list of mappings"),
     (["--eval-freq", "-1"], "--eval-freq"),
     (["--checkpoint-freq", "-5"], "--checkpoint-freq"),
     (["--threads", "0"], "--threads"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from train.vec_adapter import ChaseVecEnv, make_vec_env
+from train.vec_adapter import ChaseVecEnv, make_vec_env, mix_groups
 
 KW = {"episode_seconds": 5.0, "lost_time": 0.3}  # short episodes: truncations and terminations
 
@@ -233,3 +233,14 @@ def test_reset_infos_of_a_mix_are_those_of_each_setting():
         want = dummies[0].reset_infos + dummies[1].reset_infos
         for got, exp in zip(native.reset_infos, want, strict=True):
             _same_info(got, exp)
+
+
+@pytest.mark.parametrize("mix", [5, 0, "abc", {"delay": 1.0}, [{}, 3]])
+def test_an_env_mix_that_is_not_a_list_of_mappings_is_refused_by_name(mix):
+    with pytest.raises(ValueError, match="env_mix must be a list of mappings"):
+        mix_groups({}, mix)
+
+
+def test_no_env_mix_is_one_setting():
+    assert mix_groups({"delay": 1.0}, None) == mix_groups({"delay": 1.0}, []) == [{"delay": 1.0}]
+    assert mix_groups({"delay": 1.0}, [{}, {"delay": 0.5}]) == [{"delay": 1.0}, {"delay": 0.5}]

@@ -237,12 +237,19 @@ def _same_options(a: dict[str, Any], b: dict[str, Any]) -> bool:
 
 def mix_groups(env_kwargs: dict[str, Any] | None,
                mix: Sequence[dict[str, Any]] | None) -> list[dict[str, Any]]:
-    """The env kwargs of each setting of a mix: ``env_kwargs`` updated by each entry of ``mix``."""
+    """The env kwargs of each setting of a mix: ``env_kwargs`` updated by each entry of ``mix``.
+
+    Raises:
+        ValueError: ``mix`` is neither ``None`` nor a list of mappings (an empty list is one
+            setting, as ``None`` is).
+    """
     base = dict(env_kwargs or {})
+    # The type first: a number or a string from ``--params env_mix=...`` must not pass as "no mix"
+    # (0) or fail later as "not iterable" (5).
+    if mix is not None and (not isinstance(mix, (list, tuple)) or not all(isinstance(m, dict) for m in mix)):
+        raise ValueError(f"env_mix must be a list of mappings of env kwargs (or null), got {mix!r}")
     if not mix:
         return [base]
-    if isinstance(mix, dict) or not all(isinstance(m, dict) for m in mix):
-        raise ValueError(f"env_mix must be a list of mappings of env kwargs, got {mix!r}")
     return [{**base, **m} for m in mix]
 
 
