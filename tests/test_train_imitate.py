@@ -125,3 +125,17 @@ def test_a_bad_params_entry_is_named_as_a_params_entry(entry, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"invalid --params entry {entry!r}" in err[0], err
     assert not run.exists()
+
+
+@pytest.mark.parametrize("params, words", [(["n_steps=-1"], "n_steps=-1"),
+                                           (["gamma=5"], "gamma=5"),
+                                           (["n_envs=0"], "n_envs=0"),
+                                           (["bogus_param=1"], "unknown hyperparameter 'bogus_param'")])
+def test_hyperparameters_are_checked_as_train_train_checks_them(tmp_path, capsys, params, words):
+    run = tmp_path / "imit"
+    argv = ["--env", ENV, "--out", str(run), "--iterations", "1", "--episodes", "1", "--epochs", "1",
+            "--params", *params, "--env-kwargs", "episode_seconds=1.0"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:") and words in err[0], err
+    assert not run.exists()

@@ -36,9 +36,10 @@ controller's action into the oracle's, ``clip((oracle - base) / scale, -1, 1)``,
 ``compose(base, network, scale)``.
 
 The network is an SB3 PPO model built from the env's PPO hyperparameters
-(``train/hyperparams/ppo.yml``, ``--params`` on top) and saved as a run folder (``model.zip``,
-``vecnormalize.pkl`` with the records' observation statistics, ``config.yml``): ``train.agent``,
-``train.compare``, ``train.export`` and ``train.train --init-from`` take it like any run. Its
+(``train/hyperparams/ppo.yml``, ``--params`` on top, checked as ``train.train`` checks them) and
+saved as a run folder (``model.zip``, ``vecnormalize.pkl`` with the records' observation
+statistics, ``config.yml``): ``train.agent``, ``train.compare``, ``train.export`` and
+``train.train --init-from`` take it like any run. Its
 ``config.yml`` records ``imitation: {iterations, episodes, beta, epochs, samples}``. The oracle
 reads ground truth in training only; the saved network sees observations alone.
 
@@ -186,8 +187,10 @@ def run(args) -> int:
     from stable_baselines3.common.vec_env import VecNormalize
 
     from train.common import algo_class
+    from train.hp_check import check_hyperparams
     from train.hyperparams import build_algo_kwargs, json_safe, load_hyperparams, normalize_kwargs
     from train.residual import KEY, ResidualVecEnv, parse_residual
+    from train.train import _check_counts
     from train.vec_adapter import make_vec_env, mix_groups
 
     full, _ = resolve_env_id(args.env)
@@ -195,6 +198,10 @@ def run(args) -> int:
     check_env_kwargs(full, env_kwargs)
     hp = load_hyperparams("ppo", full)
     hp.update(parse_env_kwargs(args.params, PARAMS_ENTRY))
+    # train.train's checks, before anything is built: the saved config must be one it accepts
+    # (train.train --init-from fine-tunes with it), and SB3 would only assert on some values.
+    _check_counts(hp)
+    check_hyperparams("ppo", hp)
     residual = parse_residual(hp.get(KEY))
     groups = [{**env_kwargs, **g} for g in mix_groups({}, hp.get("env_mix"))]
     from baselines.bounds import check_oracle_setting
