@@ -38,3 +38,18 @@ def test_a_folder_without_a_run_exits_2(tmp_path, capsys):
     assert main([str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ")
+
+
+def test_the_json_path_is_checked_before_the_references_are_scored(tmp_path, capsys, monkeypatch):
+    import pytest
+
+    import train.cost
+
+    def never(*args, **kwargs):
+        pytest.fail("training_cost ran although --json cannot be written")
+
+    monkeypatch.setattr(train.cost, "training_cost", never)
+    for target, words in ((tmp_path / "no" / "c.json", "does not exist"), (tmp_path, "is a folder")):
+        assert main([str(tmp_path), "--json", str(target)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: --json") and words in err[0], err

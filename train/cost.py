@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from baselines.cli import ArgumentParser
+from baselines.cli import ArgumentParser, check_output_file
 from train import rundir
 
 
@@ -113,6 +113,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--json", help="write the result here")
     args = p.parse_args(argv)
     try:
+        if args.json:  # now: scoring the references takes minutes, a typo in the path a moment
+            check_output_file(args.json, "--json")
         res = training_cost(args.run_dir, args.reference)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
