@@ -201,3 +201,18 @@ def test_compare_bound_refuses_the_gimbal_before_evaluating(capsys):
     assert compare_main(["--env", "HoverChase-v0", "--agent", "runs/x", "--bound", "--episodes", "2",
                          "--settings", "default", "--env-kwargs", "camera=gimbal"]) == 2
     assert "camera='gimbal' is not supported by the oracle" in one_line_error(capsys)
+
+
+def test_export_never_replaces_files_that_are_not_an_earlier_export(tiny_run, tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / rundir.MODEL).write_text("mine")
+    assert export_main([str(tiny_run), str(mine)]) == 2
+    err = one_line_error(capsys)
+    assert str(mine) in err and "not an earlier export" in err, err
+    assert sorted(p.name for p in mine.iterdir()) == [rundir.MODEL]
+    assert (mine / rundir.MODEL).read_text() == "mine"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert export_main([str(tiny_run), str(empty)]) == 0  # an empty folder holds nothing to lose
+    assert (empty / rundir.MODEL).is_file()

@@ -9,8 +9,8 @@ Usage::
 and, with ``--best``, the timestep at which the EvalCallback selected the model. This is how
 ``train/pretrained/<env id>/`` is produced (see docs/training.md). ``export_command`` marks the
 folder as an export (:data:`train.rundir.SNAPSHOT_KEYS`): ``train.train --resume`` refuses it
-and ``--init-from`` fine-tunes from it into a new run. ``DEST`` may be an earlier export (it is
-replaced), never a training run or the exported folder itself.
+and ``--init-from`` fine-tunes from it into a new run. ``DEST`` may be new, empty or an earlier export
+(it is replaced), never a training run, other files or the exported folder itself.
 
 With ``--checkpoint STEPS`` the model is the CheckpointCallback's save after ``STEPS`` env steps
 (``RUN_DIR/checkpoints/model_<STEPS>_steps.zip`` and its statistics) and the config is the run's,
@@ -73,14 +73,18 @@ def export_run(run_dir: str | Path, dest: str | Path, best: bool = False,
     out = Path(dest)
     if out.resolve() == src.resolve() or out.resolve() == run.resolve():
         raise ValueError(f"{dest} is the folder being exported: export into another folder")
-    if (out / rundir.CONFIG).is_file():
+    if out.is_dir() and any(out.iterdir()):
         try:
-            marker = rundir.snapshot_marker(rundir.read_config(out))
+            held = rundir.read_config(out)
         except ValueError:
-            marker = None
-        if marker is None:  # only an earlier export may be replaced, never a run
-            raise ValueError(f"{dest} holds a training run (or an unreadable config.yml), not an "
-                             "export: export into a new folder")
+            held = {}
+        # Only an earlier export (its config.yml has export_command) is replaced: a run, a run's
+        # best/ or the user's own files may hold what cannot be made again.
+        if "export_command" not in held:
+            what = ("a training run (or an unreadable config.yml)" if (out / rundir.CONFIG).is_file()
+                    else "files")
+            raise ValueError(f"{dest} holds {what}, not an earlier export: export into a new or empty "
+                             "folder")
     cfg = rundir.read_config(src)
     top = rundir.read_config(run)
     if checkpoint is not None:
