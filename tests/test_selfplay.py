@@ -112,3 +112,13 @@ def test_output_paths_under_a_file_exit_2_before_training(tmp_path, capsys):
         assert selfplay.main([*TINY, "--rounds", "1", *flags]) == 2
         _one_error_line(capsys, flag, str(file))
     assert file.read_text() == "keep" and not out.exists()  # checked before anything was written
+
+
+def test_an_out_that_holds_a_training_run_is_refused(tmp_path, capsys):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.yml").write_text("algo: ppo\n")
+    (run / "model.zip").write_text("a model")
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(run)]) == 2
+    _one_error_line(capsys, str(run), "already holds a run")
+    assert sorted(p.name for p in run.iterdir()) == ["config.yml", "model.zip"]

@@ -41,6 +41,7 @@ from baselines.cli import (
     positive_int,
 )
 from baselines.seeds import HELDOUT_SEED_START
+from train import rundir
 from train.common import parse_env_kwargs, training_seeds
 
 #: Settings that must match when a run is resumed.
@@ -275,6 +276,9 @@ def run(args) -> dict:
             raise ValueError(f"invalid --chaser-init {args.chaser_init}: no {' or '.join(missing)} in it")
     out = Path(args.out)
     check_output_dir(out, "--out")
+    # A train.train or train.imitate run, or an exported agent: the rounds would be written beside it.
+    if (out / rundir.CONFIG).exists() or (out / rundir.MODEL).exists():
+        raise ValueError(f"{out} already holds a run; pick another --out")
     if args.export is not None:
         check_output_dir(args.export, "--export")  # now, not after the training
     if settings["env_kwargs"].get("num_chasers", 1) != 1:
