@@ -114,6 +114,14 @@ def test_output_paths_under_a_file_exit_2_before_training(tmp_path, capsys):
     assert file.read_text() == "keep" and not out.exists()  # checked before anything was written
 
 
+def test_a_chaser_init_that_does_not_fit_the_game_exits_2_before_writing(tmp_path, capsys):
+    out = tmp_path / "pe"
+    init = "train/pretrained/FixedWingChase-v0-gimbal"  # 60-dim gimbal observations, the game's are 56
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--chaser-init", init]) == 2
+    _one_error_line(capsys, "--chaser-init", init, "(60,)", "(56,)")
+    assert not out.exists()  # no prey trained, no selfplay.yml to refuse a corrected rerun
+
+
 def test_an_out_that_holds_a_training_run_is_refused(tmp_path, capsys):
     run = tmp_path / "run"
     run.mkdir()

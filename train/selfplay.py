@@ -10,8 +10,9 @@ Usage::
 Round ``r`` trains a prey (PPO) against the frozen chaser of round ``r - 1`` (round 0's
 chaser is the paper's controller), then a chaser against that frozen prey, each on ``N``
 batched games (:class:`train.game_vec.GameSideVecEnv`); from round 2 on a side starts from its
-own previous model, round 1's chaser from ``--chaser-init`` if given. The run folder
-holds ``selfplay.yml`` (the settings), ``round_XX/{prey,chaser}.zip`` with their
+own previous model, round 1's chaser from ``--chaser-init`` if given (an agent whose
+observation and action shapes are the game chaser's, checked before anything is written). The
+run folder holds ``selfplay.yml`` (the settings), ``round_XX/{prey,chaser}.zip`` with their
 ``*_vecnormalize.pkl`` statistics, and ``results.json``: the in-view fraction of every chaser
 (paper, kalman, orbit for the fixed wing, each round's learned chaser) against every prey (each
 scripted prey of ``uav_chase_env.games.policies``, each round's learned prey) on held-out seeds
@@ -147,6 +148,39 @@ def _start_from(side: str, r: int, run: Path, settings: dict) -> tuple[Path, Pat
     if side == "chaser" and init:
         return Path(init) / "model.zip", Path(init) / "vecnormalize.pkl"
     return None
+
+
+def check_start_agents(settings: dict) -> None:
+    """Refuse a round-1 start agent (``--chaser-init``) that cannot play its side of the game.
+
+    Called before anything is written: SB3 notices other observation or action shapes only
+    when it loads the model into the side's env, after the rounds before it were trained.
+
+    Raises:
+        ValueError: naming the flag and folder: a file is missing or corrupt, or the model's
+            observation or action shape is not the side's.
+    """
+    from train.agent import load_files
+    from uav_chase_env.games import pursuit_evasion_v0 as pe
+
+    kw = _game_kwargs(settings)
+    cfg = pe.batch(1, **kw).cfg
+    for side, make, opponent in (("prey", pe.as_prey_env, "paper"), ("chaser", pe.as_chaser_env, "straight")):
+        start = _start_from(side, 1, Path(), settings)
+        if start is None:
+            continue
+        flag, folder = f"--{side}-init", start[0].parent
+        try:
+            model = load_files(*start, {"algo": "ppo"}, folder).model
+        except ValueError as e:
+            raise ValueError(f"invalid {flag} {folder}: {e}") from None
+        env = make(_policy(opponent, Path(), cfg), num_games=1, **kw)
+        have = (model.observation_space.shape, model.action_space.shape)
+        want = (env.single_observation_space.shape, env.single_action_space.shape)
+        if have != want:
+            raise ValueError(f"invalid {flag} {folder}: its model takes observations of shape {have[0]} and "
+                             f"gives actions of shape {have[1]}, the game's {side} {want[0]} and {want[1]} "
+                             "(trained with another camera or history_len?)")
 
 
 def _train(side: str, opponent: str, run: Path, r: int, settings: dict, block: int) -> dict:
@@ -291,8 +325,9 @@ def run(args) -> dict:
         if diff:
             raise ValueError(f"invalid --out {out}: it is a run with other settings ({', '.join(diff)}); "
                              "resume it with the same settings or pick another folder")
-    # Validate the game arguments before anything is written.
+    # Validate the game arguments, then the agent round 1 starts from, before anything is written.
     pe.batch(1, **_game_kwargs(settings))
+    check_start_agents(settings)
     make_output_dir(out, "--out")
     saved.write_text(yaml.safe_dump({**settings, "rounds": args.rounds}, sort_keys=False))
     results_path = out / "results.json"
