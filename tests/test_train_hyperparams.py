@@ -100,6 +100,8 @@ def test_every_schedule_argument_is_converted():
     ("ppo", {"n_steps": 6.5}, "n_steps=6.5"),
     ("ppo", {"batch_size": True}, "batch_size=True"),
     ("ppo", {"batch_size": 1}, "PPO needs >= 2"),
+    ("ppo", {"n_steps": 1, "n_envs": 1}, "n_steps * n_envs >= 2"),
+    ("a2c", {"n_steps": 1}, "n_steps * n_envs >= 2"),
     ("ppo", {"gamma": 1.5}, "gamma=1.5: must be a finite number > 0 and <= 1"),
     ("ppo", {"gae_lambda": -0.1}, "gae_lambda"),
     ("ppo", {"clip_range": "lin_x"}, "clip_range='lin_x'"),

@@ -145,6 +145,10 @@ def check_hyperparams(algo: str, hp: dict[str, Any]) -> None:
     if algo == "ppo" and isinstance(hp.get("batch_size"), int) and hp["batch_size"] < 2:
         raise ValueError(f"invalid batch_size={hp['batch_size']!r}: PPO needs >= 2 (it normalises "
                          "advantages over a batch)")
+    n_steps, n_envs = hp.get("n_steps"), hp.get("n_envs", 1)
+    if "n_steps" in args and isinstance(n_steps, int) and isinstance(n_envs, int) and n_steps * n_envs < 2:
+        raise ValueError(f"invalid n_steps={n_steps!r} with n_envs={n_envs!r}: a rollout needs at least two "
+                         "steps (n_steps * n_envs >= 2)")
     _check_policy(cls, algo, hp)
 
 
