@@ -79,6 +79,15 @@ def test_chaser_init_starts_round_one_and_export_ships_the_last_pair(tmp_path):
     assert cfg["total_timesteps"] == sum(t["timesteps"] for t in cfg["training"].values()) >= 64
 
 
+def test_export_never_replaces_other_files(tmp_path, capsys):
+    out, dest = tmp_path / "pe", tmp_path / "mine"
+    dest.mkdir()
+    (dest / "config.yml").write_text("algo: ppo\n")  # a folder of the user's own (a run, say)
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--export", str(dest)]) == 2
+    _one_error_line(capsys, "--export", "other files")
+    assert not out.exists() and (dest / "config.yml").read_text() == "algo: ppo\n"
+
+
 def test_a_chaser_init_without_an_agent_exits_2(tmp_path, capsys):
     out = tmp_path / "pe"
     assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--chaser-init", str(tmp_path)]) == 2

@@ -295,6 +295,15 @@ def export_pair(run: Path, dest: Path) -> dict:
     return cfg
 
 
+def _is_pair(folder: Path) -> bool:
+    """Whether ``folder`` holds a pair :func:`export_pair` wrote (its config names the round)."""
+    try:
+        cfg = yaml.safe_load((folder / "config.yml").read_text())
+    except (OSError, yaml.YAMLError):
+        return False
+    return isinstance(cfg, dict) and "round" in cfg and "prey_dynamics" in cfg
+
+
 # --------------------------------------------------------------------------- main
 def run(args) -> dict:
     """Train the missing rounds of ``args`` into ``args.out`` and evaluate the matrix."""
@@ -315,6 +324,10 @@ def run(args) -> dict:
         raise ValueError(f"{out} already holds a run; pick another --out")
     if args.export is not None:
         check_output_dir(args.export, "--export")  # now, not after the training
+        dest = Path(args.export)
+        if dest.is_dir() and any(dest.iterdir()) and not _is_pair(dest):
+            raise ValueError(f"--export {dest}: the folder holds other files (only an earlier exported "
+                             "pair is replaced); pick an empty or new folder")
     if settings["env_kwargs"].get("num_chasers", 1) != 1:
         raise ValueError(f"invalid --env-kwargs num_chasers={settings['env_kwargs']['num_chasers']!r}: "
                          "self-play trains one chaser per game")
