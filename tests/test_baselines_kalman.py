@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -68,6 +69,16 @@ def test_filter_uses_the_env_noise_and_delay():
     f = KalmanController(env).filter
     np.testing.assert_allclose(np.diag(f.R), [7.0, 3.0])
     assert (f.n, f.n_jit) == (8, 2)
+
+
+def test_filter_warns_when_the_jitter_outlasts_the_observation_window():
+    ok = gym.make("uav_chase_env/HoverChase-v0", delay_jitter=0.7).unwrapped.config  # 7 < 8 slots
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        DelayedKalmanFilter(ok)
+    long = gym.make("uav_chase_env/HoverChase-v0", delay_jitter=0.8).unwrapped.config  # 8 steps
+    with pytest.warns(UserWarning, match="history_len=8"):
+        DelayedKalmanFilter(long)
 
 
 def test_filter_rejects_bad_parameters():

@@ -346,10 +346,15 @@ class ChaseConfig:
         for name in ("accel_max", "climb_rate_max", "tau_x", "tau_v", "tau_psi", "max_offset"):
             if getattr(self, name) <= 0:
                 raise bad(name, "must be > 0")
-        # Explicit Euler of eq. (2) is stable only if the discrete eigenvalues are inside the
-        # unit circle: |lambda|^2 = 1 - T/tau_v + T^2/(tau_x tau_v) < 1  <=>  T < tau_x.
+        # Explicit Euler of eq. (2) is stable only if the eigenvalues of E are inside the unit
+        # circle. Jury's conditions on lambda^2 - tr lambda + det (docs/model.md): det < 1, i.e.
+        # T < tau_x; p(1) = T^2/(tau_x tau_v) > 0 always; and p(-1) = 4 - 2 T/tau_v +
+        # T^2/(tau_x tau_v) > 0, which binds only when the pair is real (tau_x >= 4 tau_v).
         if self.dt >= self.tau_x:
             raise bad("dt", f"must be < tau_x={self.tau_x} for eq. (2) to be stable")
+        if 4.0 - 2.0 * self.dt / self.tau_v + self.dt**2 / (self.tau_x * self.tau_v) <= 0.0:
+            raise bad("dt", f"makes eq. (2) unstable with tau_x={self.tau_x}, tau_v={self.tau_v} (an "
+                      "eigenvalue below -1: need 4 - 2 dt/tau_v + dt^2/(tau_x tau_v) > 0)")
         if not 0 < self.alt_min < self.alt_max:
             raise bad("alt_min", f"need 0 < alt_min < alt_max={self.alt_max}")
         if not self.alt_min <= self.alt_start <= self.alt_max:

@@ -17,8 +17,11 @@ later.
 Delay handling. The filter is kept at the *settled* time ``s = k - n - n_jitter``: every
 measurement captured at or before ``s`` has arrived by step ``k`` (the delay never exceeds
 ``n + n_jitter`` steps). Each step the filter advances one step and incorporates the measurements
-captured at ``s``, so every measurement is used exactly once and in capture order, whatever the
-jitter. The estimate of *now* is a copy advanced from ``s`` that also incorporates the newer,
+captured at ``s``, so every measurement is used exactly once and in capture order, for any
+jitter up to ``history_len - 1`` steps. (The filter reads the observation's ``history_len``
+slots: with ``n_jitter >= history_len`` a measurement delivered ``history_len`` or more steps
+before its capture settles has left the window and is not used; the filter warns at
+construction.) The estimate of *now* is a copy advanced from ``s`` that also incorporates the newer,
 not-yet-settled measurements (only with jitter), then predicted to ``k`` with the model (no
 measurement), which is eq. (10) with the filtered acceleration. Dropouts and FOV-gated misses
 simply mean no update. Without jitter no measurement waits: ``s`` is the capture time of the
@@ -31,6 +34,8 @@ planar position in that frame, advanced by the exact displacement between observ
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -72,6 +77,11 @@ class DelayedKalmanFilter:
         self.H = cfg.history_len
         self.n = cfg.n_delay
         self.n_jit = cfg.n_jitter
+        if self.n_jit >= self.H:
+            warnings.warn(f"delay_jitter={cfg.delay_jitter:g} s is {self.n_jit} steps, not below history_len="
+                          f"{self.H}: the Kalman filter reads only the observation's {self.H} slots, so a "
+                          f"measurement delivered {self.H} or more steps before its capture settles is "
+                          "not used", stacklevel=3)
         self.F = np.array([[1.0, T, 0.0], [0.0, 1.0, T], [0.0, 0.0, self.rho]])
         self.Q = np.diag([0.0, 0.0, accel_noise**2 * T])
         self.R = np.diag([max(cfg.pos_noise_var, _R_FLOOR), max(cfg.vel_noise_var, _R_FLOOR)])
