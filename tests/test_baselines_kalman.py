@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -27,6 +26,7 @@ def _track(steps=400, a=(0.0, 0.0)):
     {"delay_jitter": 0.3},
     {"dropout_prob": 0.08, "dropout_burst_mean": 1.0},
     {"delay": 1.0, "delay_jitter": 0.2, "dropout_prob": 0.05},
+    {"delay_jitter": 1.2},  # longer than the observation's 8 slots
 ])
 def test_noise_free_estimate_converges_to_the_truth_despite_delay_jitter_and_dropouts(kw):
     """An indexing error of one step would show as |v| T = 1.3 m; the estimate must be exact."""
@@ -71,14 +71,40 @@ def test_filter_uses_the_env_noise_and_delay():
     assert (f.n, f.n_jit) == (8, 2)
 
 
-def test_filter_warns_when_the_jitter_outlasts_the_observation_window():
-    ok = gym.make("uav_chase_env/HoverChase-v0", delay_jitter=0.7).unwrapped.config  # 7 < 8 slots
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        DelayedKalmanFilter(ok)
-    long = gym.make("uav_chase_env/HoverChase-v0", delay_jitter=0.8).unwrapped.config  # 8 steps
-    with pytest.warns(UserWarning, match="history_len=8"):
-        DelayedKalmanFilter(long)
+@pytest.mark.parametrize("jitter", [0.3, 0.7, 1.0, 1.5])
+def test_every_delivered_measurement_is_used_once_whatever_the_jitter(jitter):
+    """The settled filter updates once per valid delivered measurement whose capture has settled,
+    also when the jitter outlasts the observation's 8 slots (1.0 s and 1.5 s: 10 and 15 steps):
+    a slot that leaves the window before its capture settles is kept until then."""
+    env = gym.make("uav_chase_env/HoverChase-v0", delay_jitter=jitter, dropout_prob=0.1,
+                   dropout_burst_mean=0.3, backend="numpy")
+    ctrl = KalmanController(env)
+    f, dt, H = ctrl.filter, env.unwrapped.config.dt, env.unwrapped.config.history_len
+    updates = []
+    update = f._update
+
+    def counting(X, P, i, z):
+        if X is f.X:  # the settled filter, not the copy advanced to now
+            updates.append(len(i))
+        update(X, P, i, z)
+
+    f._update = counting
+
+    def slots(obs):  # (capture step, valid) of each slot, newest first, at the filter's time
+        age = np.rint(obs[8 + 5 :: 6][:H] / dt).astype(int)
+        return list(zip((f.t[0] - age).tolist(), (obs[8 + 4 :: 6][:H] > 0.5).tolist(), strict=True))
+
+    obs, _ = env.reset(seed=0)
+    delivered, start = [], True
+    for _ in range(150):
+        action, _ = ctrl.predict(obs[None], episode_start=np.array([start]))  # the filter takes obs
+        delivered += slots(obs) if start else slots(obs)[:1]  # the pre-roll's H, then one a step
+        start = False
+        obs, _, term, trunc, _ = env.step(action[0])
+        if term or trunc:
+            break
+    expected = sum(1 for cap, ok in delivered if ok and cap <= f.s[0])
+    assert sum(updates) == expected > 80
 
 
 def test_filter_rejects_bad_parameters():

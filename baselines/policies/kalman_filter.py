@@ -17,11 +17,11 @@ later.
 Delay handling. The filter is kept at the *settled* time ``s = k - n - n_jitter``: every
 measurement captured at or before ``s`` has arrived by step ``k`` (the delay never exceeds
 ``n + n_jitter`` steps). Each step the filter advances one step and incorporates the measurements
-captured at ``s``, so every measurement is used exactly once and in capture order, for any
-jitter up to ``history_len - 1`` steps. (The filter reads the observation's ``history_len``
-slots: with ``n_jitter >= history_len`` a measurement delivered ``history_len`` or more steps
-before its capture settles has left the window and is not used; the filter warns at
-construction.) The estimate of *now* is a copy advanced from ``s`` that also incorporates the newer,
+captured at ``s``, so every measurement is used exactly once and in capture order, whatever the
+jitter. (A measurement delivered ``history_len`` or more steps before its capture settles, which
+happens only with ``n_jitter >= history_len``, has left the observation's window by then: the
+filter keeps each slot that leaves the window, for the ``n_jitter - history_len + 1`` steps it
+may still be needed.) The estimate of *now* is a copy advanced from ``s`` that also incorporates the newer,
 not-yet-settled measurements (only with jitter), then predicted to ``k`` with the model (no
 measurement), which is eq. (10) with the filtered acceleration. Dropouts and FOV-gated misses
 simply mean no update. Without jitter no measurement waits: ``s`` is the capture time of the
@@ -35,8 +35,6 @@ planar position in that frame, advanced by the exact displacement between observ
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
 from baselines.policies import estimation
@@ -44,6 +42,10 @@ from baselines.policies.base import check_number
 from uav_chase_env.config import ChaseConfig
 
 _R_FLOOR = 1e-6  # keeps the innovation covariance invertible for noise-free sensing
+
+
+#: The capture step of an empty kept slot (no settled time ever equals it).
+_NO_CAPTURE = np.iinfo(np.int64).min
 
 
 class DelayedKalmanFilter:
@@ -77,11 +79,8 @@ class DelayedKalmanFilter:
         self.H = cfg.history_len
         self.n = cfg.n_delay
         self.n_jit = cfg.n_jitter
-        if self.n_jit >= self.H:
-            warnings.warn(f"delay_jitter={cfg.delay_jitter:g} s is {self.n_jit} steps, not below history_len="
-                          f"{self.H}: the Kalman filter reads only the observation's {self.H} slots, so a "
-                          f"measurement delivered {self.H} or more steps before its capture settles is "
-                          "not used", stacklevel=3)
+        # Slots kept after they leave the observation's window (see the module docstring).
+        self.n_kept = max(0, self.n_jit - self.H + 1)
         self.F = np.array([[1.0, T, 0.0], [0.0, 1.0, T], [0.0, 0.0, self.rho]])
         self.Q = np.diag([0.0, 0.0, accel_noise**2 * T])
         self.R = np.diag([max(cfg.pos_noise_var, _R_FLOOR), max(cfg.vel_noise_var, _R_FLOOR)])
@@ -95,6 +94,10 @@ class DelayedKalmanFilter:
         self.s = np.zeros(n, dtype=np.int64)  # settled capture step of X, P
         self.t = np.zeros(n, dtype=np.int64)  # steps since the episode start
         self.origin = np.zeros((n, 2))  # chaser planar position in the episode frame
+        # Slots that left the window, newest first: capture step, validity, (pos, vel) x axes.
+        self.kept_cap = np.full((n, self.n_kept), _NO_CAPTURE, dtype=np.int64)
+        self.kept_valid = np.zeros((n, self.n_kept), dtype=bool)
+        self.kept_z = np.zeros((n, self.n_kept, 2, 2))
 
     def start(self, idx: np.ndarray) -> None:
         """Begin episodes for sub-envs ``idx`` (the first observation comes with :meth:`step`)."""
@@ -103,6 +106,8 @@ class DelayedKalmanFilter:
         self.t[idx] = 0
         self.origin[idx] = 0.0
         self.s[idx] = np.iinfo(np.int64).min  # set from the first observation
+        self.kept_cap[idx] = _NO_CAPTURE
+        self.kept_valid[idx] = False
 
     # ------------------------------------------------------------------ filter steps
     def _predict(self, X: np.ndarray, P: np.ndarray, i: np.ndarray) -> None:
@@ -137,7 +142,7 @@ class DelayedKalmanFilter:
                 j = i[one]
                 self._update(X, P, j, z[j, m[one].argmax(axis=1)])
             return
-        for h in range(self.H):  # several measurements of one capture (delay jitter)
+        for h in range(cap.shape[1]):  # several measurements of one capture (delay jitter)
             if m[:, h].any():
                 j = i[m[:, h]]
                 self._update(X, P, j, z[j, h])
@@ -164,6 +169,11 @@ class DelayedKalmanFilter:
         z[..., 0, :] = s_slots["pos"] + self.origin[:, None, :]
         z[..., 1, :] = s_slots["vel"]
         settled = self.t - self.n - self.n_jit
+        window = (cap[:, -1], valid[:, -1], z[:, -1])  # the oldest slot, gone from the next window
+        if self.n_kept:  # the slots kept from earlier windows follow the window's, older still
+            cap = np.concatenate([cap, self.kept_cap], axis=1)
+            valid = np.concatenate([valid, self.kept_valid], axis=1)
+            z = np.concatenate([z, self.kept_z], axis=1)
         if start.any():
             # Start just before the oldest capture in view (or at the settled time if none).
             first = np.where(valid, cap, np.iinfo(np.int64).max).min(axis=1)
@@ -184,6 +194,10 @@ class DelayedKalmanFilter:
                 self._predict(X, P, None)
                 s += 1
                 self._incorporate(X, P, s, cap, valid, z, every)
+        if self.n_kept:
+            for kept, new in zip((self.kept_cap, self.kept_valid, self.kept_z), window, strict=True):
+                kept[:, 1:] = kept[:, :-1].copy()
+                kept[:, 0] = new
         steps = self.t - self.s - self.n_jit  # from the filter's time to now (n without jitter)
         if self.rho == 1.0:  # eq. (10) with the filtered acceleration
             pos, vel = estimation.predict_over_delay(X[:, 0], X[:, 1], X[:, 2], steps * self.dt, self.dt)
