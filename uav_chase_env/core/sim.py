@@ -334,7 +334,7 @@ def reset(
     state.sense_start[idx] = m.H - state.block
     rows = np.arange(m.H)
     jit = pre[sensing.JIT].astype(np.int64)  # (k, H)
-    c = model_step.capture_index(p, rows - (m.H - 1), jit)  # row r is delivered at step r - (H - 1)
+    c = model_step.capture_index(p, model_step.delivery_step(p, rows), jit)
     sub = idx[:, None]
     prey_c = np.moveaxis(state.prey[sub, c % state.W], -1, 0)
     slot, valid = model_step.measurement(NUMPY, p, pre[sensing.NOISE], pre[sensing.DROP], jit, prey_c,
@@ -648,7 +648,7 @@ def _info_columns(fout, bout, pos, vel, prey, wp, r, d, time, terms, rew, inside
 def _deliver(state: ChaseState, m: Model, t: np.ndarray) -> np.ndarray:
     """Deliver the measurement of step ``t`` (row ``t + H - 1``) for all sub-envs; its validity."""
     ar = state.ar
-    j = t + (m.H - 1) - state.sense_start
+    j = model_step.sensing_row(m.params, t) - state.sense_start
     need = j >= state.block
     if need.any():
         idx = np.flatnonzero(need)
@@ -725,7 +725,7 @@ def step_single(state: ChaseState, model: Model, action: list[float]) -> tuple[f
 
 def _deliver_single(state: ChaseState, m: Model, t: int) -> bool:
     """:func:`_deliver` for N = 1 with Python scalars (the same functions)."""
-    j = t + (m.H - 1) - int(state.sense_start[0])
+    j = model_step.sensing_row(m.params, t) - int(state.sense_start[0])
     if j >= state.block:
         _refill(state, m, state.ar, state.sense_start + j)
         j = 0

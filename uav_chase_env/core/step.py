@@ -180,6 +180,19 @@ def start_state(xp, p, u0, u1, u2, u3, p0x, p0y, vpx, vpy, heights) -> Start:
                  xp.where(visible, 0, 1), (cx, cy, cz), waypoint_to_action_cols(xp, p, cx, cy, cz, cx, cy))
 
 
+def sensing_row(p, t):
+    """The episode's sensing row whose measurement is delivered at step ``t``: the reset delivers
+    rows ``0 .. H - 1`` (the pre-roll fills the observation's ``H`` slots), step ``t`` row
+    ``t + H - 1``."""
+    return t + (p.H - 1)
+
+
+def delivery_step(p, row):
+    """The step at which sensing row ``row`` is delivered (the inverse of :func:`sensing_row`; the
+    pre-roll's rows come out at steps ``-(H - 1) .. 0``)."""
+    return row - (p.H - 1)
+
+
 def capture_index(p, t, jit):
     """Prey-track sample captured by the measurement delivered at step ``t`` with ``jit``
     extra steps of delay."""

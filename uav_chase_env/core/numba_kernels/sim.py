@@ -61,6 +61,8 @@ from uav_chase_env.core.rng import Stream
 _advance = jit_model(step.advance, {"inline": "always"})  # called once, in the sub-env step
 _start_state = jit_model(step.start_state)
 _capture_index = jit_model(step.capture_index)
+_sensing_row = jit_model(step.sensing_row, {"inline": "always"})
+_delivery_step = jit_model(step.delivery_step, {"inline": "always"})
 _measurement = jit_model(step.measurement)
 _own_cols = jit_model(observation.own_cols)
 _slot_cols = jit_model(observation.slot_cols)
@@ -386,7 +388,7 @@ def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, pla
     best = _NEVER
     for row in range(H):
         jit = np.int64(pre[0, row, _JIT])
-        cap = _capture_index(p, row - (H - 1), jit)  # row r is delivered at step r - (H - 1)
+        cap = _capture_index(p, _delivery_step(p, row), jit)
         cs = _wrap(cap, W)
         slot, valid = _measurement(ops, p, _row4(pre, 0, row), pre[0, row, _DROP], jit, _row4(S.prey, i, cs),
                                    S.in_fov_hist[i, cs])
@@ -462,7 +464,7 @@ def _deliver_one(i, t, S, p, g, h_new, plan, noise_scratch):
     sensing rows, drawing the next block first if it needs one) into ring slot ``h_new``;
     returns whether it is valid."""
     ist = S.istate[i]
-    jrow = t + (p.H - 1) - ist[C_SENSE_START]
+    jrow = _sensing_row(p, t) - ist[C_SENSE_START]
     if jrow >= g.block:
         first_row = ist[C_SENSE_START] + jrow
         ist[C_DROP_RUN] = draw_rows_one(S.key[i], first_row, g.block, ist[C_DROP_RUN], S.sense, i,
