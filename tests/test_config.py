@@ -57,6 +57,9 @@ def test_defaults_are_the_papers():
         ({"reward_weights": {"in_view": True}}, "reward_weights"),
         ({"prey_trajectory": [[0, 0], [1, 1]]}, "prey_trajectory"),
         ({"obs_age_cap": 0.0}, "obs_age_cap"),
+        ({"alt_max": 1e308}, "alt_max"),  # finite, but its squares overflow
+        ({"wind_speed": 1e13}, "wind_speed"),
+        ({"lost_time": 1e308}, "lost_time"),
         # T < tau_x, yet an eigenvalue of E below -1 (tau_x >= 4 tau_v: a real pair; docs/model.md)
         ({"tau_x": 5.0, "tau_v": 0.5, "dt": 2.0, "delay": 2.0, "lost_time": 4.0, "dropout_burst_mean": 2.0},
          "dt=2.0: makes eq. \\(2\\) unstable"),

@@ -168,3 +168,17 @@ def test_numpy_rows_are_the_published_ones(name):
     assert _digest(_rounded(whole["noise"]), whole["drop"], whole["jit"]) == whole_digest
     if name == "default":
         assert out[0, 0, :2].tolist() == pytest.approx([0.4535319230736405, -0.32661044083308566], rel=1e-14)
+
+
+def test_a_burst_of_a_stay_probability_next_to_one_is_capped_not_overflowed():
+    """A burst length is 1 + floor(log(1 - u) / log_stay): with log_stay = -1e-25 it would pass
+    int64's range and wrap; it is capped at LONGEST_BURST steps (longer than any episode)."""
+    from uav_chase_env.core.ops import NUMPY
+
+    keys = np.arange(64, dtype=np.uint64)
+    rows = np.zeros(64, dtype=np.int64)
+    end = sensing.burst_end_cols(NUMPY, keys, rows, np.uint64(1), np.uint64(2), 1.0, True, -1e-25)
+    assert (end >= 1).all() and (end <= 1 + sensing.LONGEST_BURST).all()
+    assert (end == 1 + sensing.LONGEST_BURST).any()
+    usual = sensing.burst_end_cols(NUMPY, keys, rows, np.uint64(1), np.uint64(2), 1.0, True, np.log(0.8))
+    assert 1 <= usual.min() and usual.max() < 100  # ordinary bursts untouched by the cap

@@ -70,6 +70,10 @@ class FrozenMap(Mapping):
 #: centre of the footprint so it keeps margin against the delay; ``altitude`` prefers low flight
 #: (image resolution falls with altitude, and the paper keeps z near its start); ``smoothness``
 #: penalises jumps of the waypoint command that a real autopilot would not enjoy.
+#: Largest magnitude of a finite float field: far beyond any physical setting, and small enough
+#: that the model's products of a few of them stay finite (1e308 gave NaN altitudes and winds).
+MAGNITUDE_CAP = 1e12
+
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = FrozenMap(
     {"in_view": 1.0, "fov_cost": 0.25, "altitude": 0.1, "smoothness": 0.05}
 )
@@ -282,6 +286,9 @@ class ChaseConfig:
             v = float(v)
             if math.isnan(v) or (math.isinf(v) and name not in ("lost_time", "max_range")):
                 raise bad(name, "must be finite")
+            if math.isfinite(v) and abs(v) > MAGNITUDE_CAP:
+                raise bad(name, f"must be at most {MAGNITUDE_CAP:g} in magnitude (the model's squares "
+                                "and sums of larger values overflow)")
             object.__setattr__(self, name, v)
         for name in ("fov_gated", "occlusion"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
@@ -484,7 +491,8 @@ class ChaseConfig:
     @cached_property
     def n_lost(self) -> float:
         """Consecutive out-of-view steps that end the episode."""
-        return math.inf if math.isinf(self.lost_time) else max(1, math.ceil(self.lost_time / self.dt - 1e-9))
+        steps = self.lost_time / self.dt  # (inf also for a finite lost_time whose ratio overflows)
+        return math.inf if math.isinf(steps) else max(1, math.ceil(steps - 1e-9))
 
     @cached_property
     def n_preroll(self) -> int:

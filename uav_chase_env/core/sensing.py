@@ -99,6 +99,10 @@ def noise_cols(xp, key, row, axis, salt_r, salt_t, scale):
     return scale * normal_cols(xp, u1, u2)
 
 
+#: Longest dropout burst drawn [steps]: longer than any episode, and far from int64's limit.
+LONGEST_BURST = 2.0**53
+
+
 def burst_end_cols(xp, key, row, salt_start, salt_len, dropout_prob, geometric, log_stay):
     """End (first row after) of the dropout burst that starts at ``row``, or -1 if none does.
 
@@ -107,8 +111,9 @@ def burst_end_cols(xp, key, row, salt_start, salt_len, dropout_prob, geometric, 
     ``exp(log_stay) < 1``: ``log_stay < 0``, never a division by zero).
     """
     start = uniform_at(key, salt_start, row) < dropout_prob
-    if geometric:
-        length = 1 + xp.floor_int(xp.log1p(-uniform_at(key, salt_len, row)) / log_stay)
+    if geometric:  # (capped: a stay probability within 1e-19 of 1 would overflow int64)
+        length = 1 + xp.floor_int(xp.minimum(xp.log1p(-uniform_at(key, salt_len, row)) / log_stay,
+                                             LONGEST_BURST))
     else:
         length = 1
     return xp.where(start, row + length, -1)
