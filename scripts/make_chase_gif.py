@@ -144,11 +144,13 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--colors must be in [16, 256], got {args.colors}")
         if args.seconds is not None and not args.seconds > 0:
             raise ValueError(f"--seconds must be > 0, got {args.seconds}")
+        # Both files' folders first (created as --out's always was), before the minutes of
+        # recording, so that a bad --still path never throws the GIF's work away.
+        for path in filter(None, (args.out, args.still)):
+            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         env_id = SHORT_IDS.get(args.env, args.env)
         frames, dt = record(env_id, args.seed, args.policy, args.seconds, args.every)
         images = to_gif_frames(frames, args.width, args.colors)
-        out_dir = os.path.dirname(os.path.abspath(args.out))
-        os.makedirs(out_dir, exist_ok=True)
         # Real-time playback; hold the last frame for a second.
         durations = [round(1000 * dt * args.every)] * (len(images) - 1) + [1000]
         images[0].save(args.out, format="GIF", save_all=True, append_images=images[1:],

@@ -129,6 +129,14 @@ def test_plot_training_curves_errors(tmp_path):
     np.savez(run / "evaluations.npz", steps=np.arange(3))
     with pytest.raises(ValueError, match="timesteps"):
         plotting.load_evaluations(run)
+    # A file cut short, and one that is not an .npz at all: the file is named either way.
+    good = (run / "evaluations.npz").read_bytes()
+    (run / "evaluations.npz").write_bytes(good[: len(good) // 2])
+    with pytest.raises(ValueError, match="evaluations.npz.*not a readable"):
+        plotting.load_evaluations(run)
+    (run / "evaluations.npz").write_bytes(b"not an archive at all")
+    with pytest.raises(ValueError, match="evaluations.npz.*not a readable"):
+        plotting.load_evaluations(run)
 
 
 def test_marker_times_past_the_end_are_skipped(tmp_path):

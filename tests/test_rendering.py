@@ -319,3 +319,16 @@ def test_view_transform_and_scale_bar_lengths():
     assert [nice_length(x) for x in (9.9, 48.0, 60.0, 230.0)] == [5.0, 40.0, 50.0, 200.0]
     with pytest.raises(ValueError):
         nice_length(0.0)
+
+
+def test_make_chase_gif_creates_both_outputs_folders(tmp_path):
+    """--still's folder is made as --out's is, before the recording (it failed after the GIF)."""
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "make_chase_gif.py"
+    gif, still = tmp_path / "a" / "chase.gif", tmp_path / "b" / "c" / "still.png"
+    out = subprocess.run([sys.executable, str(script), "--out", str(gif), "--still", str(still),
+                          "--seconds", "0.3", "--width", "64", "--colors", "16"], capture_output=True,
+                         text=True, env=dict(os.environ, SDL_VIDEODRIVER="dummy"), check=False)
+    assert out.returncode == 0, out.stderr
+    assert gif.stat().st_size > 0 and still.stat().st_size > 0

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import zipfile
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -314,7 +315,11 @@ def load_evaluations(run_dir: str | os.PathLike) -> tuple[np.ndarray, np.ndarray
                 raise ValueError(f"{p}: expected arrays 'timesteps' and 'results', found {found}")
             steps = np.asarray(data["timesteps"], dtype=np.float64).reshape(-1)
             res = np.asarray(data["results"], dtype=np.float64)
-    except (OSError, EOFError) as e:
+    except (OSError, EOFError, zipfile.BadZipFile) as e:
+        raise ValueError(f"{p}: not a readable .npz file ({e})") from None
+    except ValueError as e:  # numpy's own (pickled data, a bad array header): name the file
+        if str(e).startswith(p):
+            raise
         raise ValueError(f"{p}: not a readable .npz file ({e})") from None
     if res.ndim == 1:
         res = res[:, None]
