@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -268,6 +269,21 @@ def test_sweep_eval_refuses_an_out_that_is_a_file(no_ray, tmp_path, capsys):
     assert sweep.main(_quick_eval_argv(afile, "delay=0")) == 2
     assert f"--out {afile}: is a file" in one_line_error(capsys)
     assert afile.read_text() == "mine"
+
+
+@pytest.mark.parametrize("argv", [
+    ["eval", "--env", "HoverChase-v0", "--policy", "paper", "--grid", "delay=0,0.5", "--episodes", "1"],
+    ["train", "--algo", "ppo", "--env", "HoverChase-v0", "--grid", "delay=0,0.5", "--timesteps", "64"],
+    ["train", "--algo", "ppo", "--env", "HoverChase-v0", "--grid", "delay=uniform:0:0.5", "--search",
+     "optuna", "--num-samples", "1", "--timesteps", "64"],
+], ids=["eval", "train", "optuna"])
+def test_sweep_without_ray_is_one_line_and_writes_nothing(argv, monkeypatch, tmp_path, capsys):
+    for name in ("ray", "ray.tune"):
+        monkeypatch.setitem(sys.modules, name, None)  # import ray: ModuleNotFoundError
+    out = tmp_path / "sweep"
+    assert sweep.main([*argv, "--out", str(out)]) == 2
+    assert one_line_error(capsys) == "error: train.sweep needs Ray: pip install -e '.[sweep]'"
+    assert not out.exists()
 
 
 def test_train_sweep_summary_over_seeds_and_rerun_skips_finished_trials(ray_2cpu, tmp_path, capsys):

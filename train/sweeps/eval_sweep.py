@@ -35,7 +35,7 @@ from train.sweeps.common import (
     write_json,
 )
 from train.sweeps.grid import cell_id, cells
-from train.sweeps.runtime import ray_session
+from train.sweeps.runtime import ray_session, require_ray
 from train.sweeps.tables import METRICS, format_table, write_csv, write_heatmaps
 
 CELLS = "cells"
@@ -206,6 +206,7 @@ def run_eval_sweep(
     all_cells = cells(grid)
     check_cells(env_id, fixed, all_cells)
     check_output_dir(out_dir, "--out")
+    require_ray()
 
     out = Path(out_dir).resolve()
     make_output_dir(out / CELLS, "--out")

@@ -40,6 +40,25 @@ def worker_env() -> dict[str, str]:
     }
 
 
+#: The pip extra that installs Ray Tune and Optuna (pyproject.toml).
+INSTALL_HINT = "pip install -e '.[sweep]'"
+
+
+def require_ray(optuna: bool = False) -> None:
+    """ValueError (one line, with the install command) unless Ray Tune -- and Optuna when
+    ``optuna`` -- can be imported; called before a sweep writes anything."""
+    try:
+        import ray  # noqa: F401
+        import ray.tune  # noqa: F401
+    except ImportError:
+        raise ValueError(f"train.sweep needs Ray: {INSTALL_HINT}") from None
+    if optuna:
+        try:
+            import optuna as _optuna  # noqa: F401
+        except ImportError:
+            raise ValueError(f"train.sweep --search optuna needs Optuna: {INSTALL_HINT}") from None
+
+
 def init_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
     """Initialise Ray unless it already is. Returns True if this call started the session.
 

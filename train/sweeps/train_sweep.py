@@ -59,7 +59,7 @@ from train.sweeps.common import (
     write_json,
 )
 from train.sweeps.grid import cell_id, cells, format_value
-from train.sweeps.runtime import ray_session
+from train.sweeps.runtime import ray_session, require_ray
 from train.sweeps.tables import (
     BETTER,
     METRICS,
@@ -372,6 +372,7 @@ def run_train_sweep(
     check_env_keys(env_keys + list(env_kwargs), "env kwarg")
     check_env_kwargs(env_id, env_kwargs)
     check_hyperparam_keys(algo, [k for k in grid if route(k) == "hp"] + list(params))
+    require_ray(optuna=search == "optuna")
 
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
