@@ -286,6 +286,29 @@ def test_sweep_without_ray_is_one_line_and_writes_nothing(argv, monkeypatch, tmp
     assert not out.exists()
 
 
+@pytest.mark.parametrize("grid, match", [
+    (["n_envs=1,1.5"], "grid key 'n_envs': invalid n_envs=1.5: must be an integer >= 1"),
+    (["timesteps=abc"], "grid key 'timesteps': invalid timesteps='abc'"),
+    (["n_envs=0"], "grid key 'n_envs': invalid n_envs=0"),
+    (["timesteps=-5,64"], "grid key 'timesteps': invalid timesteps=-5"),
+    (["n_steps=0,8"], "grid key 'n_steps': invalid n_steps=0"),
+    (["n_envs=uniform:1:4", "--search", "optuna"], "grid key 'n_envs': uniform:1:4 is not an integer range"),
+    (["timesteps=int:0:64", "--search", "optuna"], "grid key 'timesteps': invalid timesteps=0"),
+])
+def test_train_sweep_refuses_a_bad_integer_grid_value_up_front(grid, match, monkeypatch, tmp_path, capsys):
+    import train.sweeps.train_sweep as ts
+
+    def never(*a, **k):
+        raise AssertionError("Ray Tune was started")
+
+    monkeypatch.setattr(ts, "_tune_run", never)
+    out = tmp_path / "sweep"
+    argv = ["train", "--algo", "ppo", "--env", "HoverChase-v0", "--out", str(out), "--grid", *grid]
+    assert sweep.main(argv) == 2
+    assert match in one_line_error(capsys)
+    assert not out.exists()
+
+
 def test_train_sweep_summary_over_seeds_and_rerun_skips_finished_trials(ray_2cpu, tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     from train.sweeps.train_sweep import run_train_sweep

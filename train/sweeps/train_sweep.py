@@ -102,6 +102,43 @@ def check_hyperparam_keys(algo: str, keys: Sequence[str]) -> None:
                              f"(hyperparameters: {', '.join(sorted(valid))})")
 
 
+def int_rule(key: str) -> tuple[str, float | None, float | None] | None:
+    """The ``(kind, low, high)`` rule of an integer grid key (``timesteps``, ``n_envs``, an integer
+    hyperparameter of :data:`train.hp_check.RULES`), or ``None`` for any other key."""
+    if key in CLI_KEYS:
+        return ("int", 1, None)
+    if route(key) != "hp":
+        return None
+    from train.hp_check import RULES
+
+    rule = RULES.get(key)
+    return rule if rule is not None and rule[0] == "int" else None
+
+
+def check_int_grid(grid: Mapping[str, Any]) -> None:
+    """ValueError naming the key and value of an integer grid key whose values (or range) are not
+    integers in bounds -- e.g. ``n_envs=1.5``, ``timesteps=abc``, ``n_envs=0`` -- before any trial."""
+    from train.hp_check import check_value
+
+    for key, dom in grid.items():
+        rule = int_rule(key)
+        if rule is None:
+            continue
+        if isinstance(dom, tuple):
+            kind, lo, hi = dom
+            if kind not in ("int", "logint"):
+                raise ValueError(f"grid key {key!r}: {kind}:{lo:g}:{hi:g} is not an integer range "
+                                 f"(use int:LO:HIGH or logint:LO:HIGH)")
+            values = [int(lo), int(hi)]
+        else:
+            values = list(dom)
+        for v in values:
+            try:
+                check_value(key, v, rule)
+            except ValueError as e:
+                raise ValueError(f"grid key {key!r}: {e}") from None
+
+
 def split_values(values: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """``{"env": {...}, "hp": {...}, "cli": {...}}`` of a cell's values."""
     out: dict[str, dict[str, Any]] = {"env": {}, "hp": {}, "cli": {}}
@@ -364,6 +401,7 @@ def run_train_sweep(
     ranges = [k for k, v in grid.items() if isinstance(v, tuple)]
     if ranges and search != "optuna":
         raise ValueError(f"grid key {ranges[0]!r} is a range: ranges need --search optuna")
+    check_int_grid(grid)
     for k in grid:
         if k in env_kwargs or k in params or (k == "timesteps" and timesteps is not None) or (
                 k == "n_envs" and n_envs is not None):
