@@ -239,6 +239,38 @@ def test_eval_sweep_failed_cell_is_reported_not_fatal(ray_2cpu, tmp_path, capsys
     assert not (out / "cells" / "history_len=9.json").exists()
 
 
+def test_eval_sweep_takes_a_zoo_run_folder_and_a_bare_model_zip(ray_2cpu, tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    import shutil
+
+    import yaml
+
+    # the specs baselines.evaluate takes: an rl-baselines3-zoo run folder and a bare SB3 zip
+    src = Path("train/pretrained/HoverChase-v0")
+    run = tmp_path / "logs" / "ppo" / "uav_chase_env-HoverChase-v0_1"
+    params = run / "uav_chase_env-HoverChase-v0"
+    params.mkdir(parents=True)
+    shutil.copy(src / "model.zip", run / "uav_chase_env-HoverChase-v0.zip")
+    shutil.copy(src / "vecnormalize.pkl", params / "vecnormalize.pkl")
+    (params / "args.yml").write_text(yaml.safe_dump({"algo": "ppo", "env": "uav_chase_env/HoverChase-v0",
+                                                     "env_kwargs": {}}))
+    (params / "config.yml").write_text(yaml.safe_dump({"policy": "MlpPolicy", "normalize": True}))
+    bare = tmp_path / "bare.zip"
+    shutil.copy(src / "model.zip", bare)
+    out = tmp_path / "ev"
+    argv = ["eval", "--env", "HoverChase-v0", "--policy", str(run), str(bare), "--grid", "delay=0",
+            "--env-kwargs", *FAST_ENV, "--episodes", "1", "--out", str(out), "--heatmap-metrics", "none"]
+    assert sweep.main(argv) == 0, capsys.readouterr().err
+    rows = read_csv(out / "results.csv")
+    assert [r["policy"] for r in rows] == ["learned:uav_chase_env-HoverChase-v0_1", "learned:bare.zip"]
+    spec = json.loads((out / "cells" / "delay=0.json").read_text())["spec"]
+    assert set(spec["run_fingerprints"]) == {str(run), str(bare)}
+    # a missing one is still refused up front, naming it
+    capsys.readouterr()
+    assert sweep.main([*argv[:4], str(tmp_path / "nope.zip"), *argv[6:]]) == 2
+    assert "no such run directory or model file" in one_line_error(capsys)
+
+
 @pytest.fixture
 def no_ray(monkeypatch):
     """Fail if the sweep gets as far as starting Ray."""

@@ -55,13 +55,17 @@ def evaluate_cell(env_id: str, policies: Sequence[str], episodes: int, seed: int
 
 
 def prepare_policies(specs: Sequence[str], env_id: str, env_kwargs: Mapping[str, Any]) -> list[str]:
-    """Validate policy specs up front; run directories become absolute paths (workers need them).
+    """Validate policy specs up front; learned runs become absolute paths (workers need them).
 
-    Controllers are built once against the base config so a typo fails before Ray starts.
+    Every spec is built as ``baselines.evaluate`` builds it (:func:`baselines.registry.make_policy`):
+    controllers against the base config, learned runs (a ``train.train`` or rl-baselines3-zoo run
+    folder, or a model zip) loaded for the base env, so a typo or an unreadable run fails before
+    Ray starts.
 
     Raises:
-        ValueError: unknown controller, bad option, missing or corrupt run directory, duplicate.
+        ValueError: unknown controller, bad option, missing or corrupt run, duplicate.
     """
+    from baselines.evaluate import make_eval_env
     from baselines.registry import is_run_path, make_policy, policy_label
     from train.common import airframe_of
     from uav_chase_env.config import ChaseConfig
@@ -70,21 +74,24 @@ def prepare_policies(specs: Sequence[str], env_id: str, env_kwargs: Mapping[str,
         raise ValueError("no policy given (--policy paper kalman ...)")
     base = ChaseConfig.from_kwargs(airframe=airframe_of(env_id), **dict(env_kwargs))
     out, labels = [], {}
-    for spec in specs:
-        if is_run_path(spec):
-            from train.rundir import read_config
-
-            if not os.path.isdir(spec):
-                raise ValueError(f"policy {spec!r}: no such run directory")
-            read_config(spec)
-            spec = os.path.abspath(spec)
-        else:
-            make_policy(spec, base)
-        label = policy_label(spec)
-        if label in labels:
-            raise ValueError(f"policy {spec!r} appears twice (as {label!r})")
-        labels[label] = spec
-        out.append(spec)
+    env = None
+    try:
+        for spec in specs:
+            if is_run_path(spec):
+                if env is None and os.path.exists(spec):
+                    env = make_eval_env(env_id, 1, dict(env_kwargs))
+                make_policy(spec, env)
+                spec = os.path.abspath(spec)
+            else:
+                make_policy(spec, base)
+            label = policy_label(spec)
+            if label in labels:
+                raise ValueError(f"policy {spec!r} appears twice (as {label!r})")
+            labels[label] = spec
+            out.append(spec)
+    finally:
+        if env is not None:
+            env.close()
     return out
 
 
@@ -104,19 +111,31 @@ def check_cells(env_id: str, fixed: Mapping[str, Any], grid_cells: Sequence[Mapp
             raise ValueError(f"grid cell {cell_id(c)}: {e}") from None
 
 
+def _model_files(spec: str) -> list[Path]:
+    """The files a learned run's policy is read from: ``model.zip`` + ``vecnormalize.pkl`` of a
+    ``train.train`` run, the zips and statistics of a zoo run folder, or the model zip itself."""
+    p = Path(spec)
+    if p.is_file():
+        return [p]
+    if (p / "model.zip").is_file() or (p / "config.yml").is_file():
+        return [p / "model.zip", p / "vecnormalize.pkl"]
+    return sorted(p.glob("*.zip")) + sorted(p.glob("*/vecnormalize.pkl"))
+
+
 def run_fingerprints(policies: Sequence[str]) -> dict[str, str]:
-    """SHA-1 (12 hex digits) of ``model.zip`` + ``vecnormalize.pkl`` of each run-directory policy.
+    """SHA-1 (12 hex digits) of the model files of each learned-run policy (:func:`_model_files`).
 
     Part of a cell's spec, so retraining a run in place invalidates the cells that used it.
     """
+    from baselines.registry import is_run_path
+
     out = {}
     for spec in policies:
-        if not os.path.isdir(spec):
+        if not is_run_path(spec) or not os.path.exists(spec):
             continue
         h = hashlib.sha1()
-        for name in ("model.zip", "vecnormalize.pkl"):
-            path = Path(spec) / name
-            h.update(name.encode())
+        for path in _model_files(spec):
+            h.update(path.name.encode())
             if path.is_file():
                 h.update(path.read_bytes())
         out[spec] = h.hexdigest()[:12]
