@@ -60,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="HoverChase-v0 or FixedWingChase-v0 (uav_chase_env/ optional)")
     e.add_argument("--policy", nargs="+", required=True, metavar="SPEC",
                    help="controller names (paper, naive, kalman, orbit; NAME:key=value,... for options) "
-                        "and/or SB3 run directories")
+                        "and/or learned runs (train.train or rl-baselines3-zoo run folders, model zips)")
     e.add_argument("--grid", nargs="+", default=[], metavar="KEY=V1,V2",
                    help="env kwargs to sweep, values parsed as YAML (e.g. delay=0,0.5,1.0 "
                         "pos_noise_var=0,5); cells are the cartesian product")
