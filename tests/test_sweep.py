@@ -420,3 +420,21 @@ def test_optuna_search_runs_samples_and_resumes_without_rerunning(ray_2cpu, tmp_
     assert o2.ok, o2.failed
     assert len(o2.ran) == 1 and len(o2.skipped) == 1
     assert len(list((out / "samples").glob("*.json"))) == 2
+
+
+def test_an_unreachable_cluster_address_is_refused_not_waited_for():
+    """Ray retries a dead host:port without end; the sweep refuses it with one error instead."""
+    import socket
+
+    from train.sweeps.runtime import check_reachable
+
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # nothing listens there now
+    for address in (f"127.0.0.1:{port}", f"ray://127.0.0.1:{port}"):
+        with pytest.raises(ValueError, match="nothing answers at 127.0.0.1"):
+            check_reachable(address, timeout=2.0)
+    check_reachable("auto")  # no port: Ray's to resolve
+    with socket.create_server(("127.0.0.1", 0)) as live:
+        check_reachable(f"127.0.0.1:{live.getsockname()[1]}", timeout=2.0)

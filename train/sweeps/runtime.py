@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import socket
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -59,6 +60,26 @@ def require_ray(optuna: bool = False) -> None:
             raise ValueError(f"train.sweep --search optuna needs Optuna: {INSTALL_HINT}") from None
 
 
+def check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Refuse a ``host:port`` (or ``ray://host:port``) cluster address where nothing answers.
+
+    Ray itself retries such an address every few seconds without end (and ignores SIGTERM while
+    it does), so the sweep would hang instead of reporting it. ``auto`` and addresses without a
+    port are left to Ray.
+
+    Raises:
+        ValueError: if no connection to ``host:port`` opens within ``timeout`` seconds.
+    """
+    host, sep, port = address.split("://", 1)[-1].rpartition(":")
+    if not sep or not host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as e:
+        raise ValueError(f"cannot start or join the Ray cluster at {address}: nothing answers at "
+                         f"{host}:{port} ({e})") from None
+
+
 def init_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
     """Initialise Ray unless it already is. Returns True if this call started the session.
 
@@ -84,6 +105,7 @@ def init_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
         "runtime_env": {"env_vars": worker_env()},
     }
     if address:
+        check_reachable(address)
         kwargs["address"] = address
     else:
         kwargs["num_cpus"] = num_cpus or os.cpu_count() or 1
