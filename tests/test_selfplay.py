@@ -126,9 +126,19 @@ def test_output_paths_under_a_file_exit_2_before_training(tmp_path, capsys):
 def test_a_chaser_init_that_does_not_fit_the_game_exits_2_before_writing(tmp_path, capsys):
     out = tmp_path / "pe"
     init = "train/pretrained/FixedWingChase-v0-gimbal"  # 60-dim gimbal observations, the game's are 56
-    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--chaser-init", init]) == 2
+    fixed_wing = [a if a != "hover" else "fixed_wing" for a in TINY]
+    assert selfplay.main([*fixed_wing, "--rounds", "1", "--out", str(out), "--chaser-init", init]) == 2
     _one_error_line(capsys, "--chaser-init", init, "(60,)", "(56,)")
     assert not out.exists()  # no prey trained, no selfplay.yml to refuse a corrected rerun
+
+
+def test_a_chaser_init_of_the_other_airframe_exits_2_before_writing(tmp_path, capsys):
+    """The fixed wing's agent has the hover game's shapes but flies another airframe."""
+    out = tmp_path / "pe"
+    init = "train/pretrained/FixedWingChase-v0"
+    assert selfplay.main([*TINY, "--rounds", "1", "--out", str(out), "--chaser-init", init]) == 2
+    _one_error_line(capsys, "--chaser-init", "FixedWingChase-v0", "hover")
+    assert not out.exists()
 
 
 def test_an_out_that_holds_a_training_run_is_refused(tmp_path, capsys):

@@ -43,7 +43,7 @@ from baselines.cli import (
 )
 from baselines.seeds import HELDOUT_SEED_START
 from train import rundir
-from train.common import parse_env_kwargs, training_seeds
+from train.common import airframe_of, parse_env_kwargs, training_seeds
 
 #: Settings that must match when a run is resumed.
 FIXED_SETTINGS = ("airframe", "prey_dynamics", "timesteps_per_round", "seed", "n_envs", "eval_episodes",
@@ -150,6 +150,19 @@ def _start_from(side: str, r: int, run: Path, settings: dict) -> tuple[Path, Pat
     return None
 
 
+def _recorded_env(folder: Path) -> str | None:
+    """The env id a run or exported agent folder records (``None`` if it records none)."""
+    try:
+        env = rundir.read_config(folder).get("env") if (folder / rundir.CONFIG).is_file() else None
+    except ValueError:
+        return None
+    try:
+        airframe_of(env)
+    except (ValueError, KeyError, TypeError):
+        return None
+    return env
+
+
 def check_start_agents(settings: dict) -> None:
     """Refuse a round-1 start agent (``--chaser-init``) that cannot play its side of the game.
 
@@ -174,6 +187,10 @@ def check_start_agents(settings: dict) -> None:
             model = load_files(*start, {"algo": "ppo"}, folder).model
         except ValueError as e:
             raise ValueError(f"invalid {flag} {folder}: {e}") from None
+        recorded = _recorded_env(folder)
+        if recorded is not None and airframe_of(recorded) != settings["airframe"]:
+            raise ValueError(f"invalid {flag} {folder}: an agent of {recorded} "
+                             f"({airframe_of(recorded)}), the game's {side} flies the {settings['airframe']}")
         env = make(_policy(opponent, Path(), cfg), num_games=1, **kw)
         have = (model.observation_space.shape, model.action_space.shape)
         want = (env.single_observation_space.shape, env.single_action_space.shape)
