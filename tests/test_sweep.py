@@ -326,6 +326,9 @@ def test_sweep_without_ray_is_one_line_and_writes_nothing(argv, monkeypatch, tmp
     (["n_steps=0,8"], "grid key 'n_steps': invalid n_steps=0"),
     (["n_envs=uniform:1:4", "--search", "optuna"], "grid key 'n_envs': uniform:1:4 is not an integer range"),
     (["timesteps=int:0:64", "--search", "optuna"], "grid key 'timesteps': invalid timesteps=0"),
+    # The seed check counts the grid's largest n_envs: seed 500 with 600 sub-envs leaves [0, 1000).
+    (["n_envs=2,600", "--seeds", "500"], "training seeds 500..1099 leave the training range"),
+    (["n_envs=int:2:600", "--seeds", "500", "--search", "optuna"], "training seeds 500..1099"),
 ])
 def test_train_sweep_refuses_a_bad_integer_grid_value_up_front(grid, match, monkeypatch, tmp_path, capsys):
     import train.sweeps.train_sweep as ts
@@ -438,3 +441,14 @@ def test_an_unreachable_cluster_address_is_refused_not_waited_for():
     check_reachable("auto")  # no port: Ray's to resolve
     with socket.create_server(("127.0.0.1", 0)) as live:
         check_reachable(f"127.0.0.1:{live.getsockname()[1]}", timeout=2.0)
+
+
+def test_an_optuna_search_without_a_grid_writes_nothing(monkeypatch, tmp_path, capsys):
+    import train.sweeps.train_sweep as ts
+
+    monkeypatch.setattr(ts, "_tune_run", lambda *a, **k: pytest.fail("Ray Tune was started"))
+    out = tmp_path / "sweep"
+    argv = ["train", "--algo", "ppo", "--env", "HoverChase-v0", "--out", str(out), "--search", "optuna"]
+    assert sweep.main(argv) == 2
+    assert "--search optuna needs at least one --grid key" in one_line_error(capsys)
+    assert not out.exists()

@@ -388,8 +388,6 @@ def run_train_sweep(
         raise ValueError(f"unknown search {search!r}; choose one of {', '.join(SEARCHES)}")
     if not seeds:
         raise ValueError("no seeds given (--seeds 0,1,2)")
-    for s in seeds:
-        training_seeds(int(s), int(n_envs or 1))
     if metric not in METRICS:
         raise ValueError(f"unknown metric {metric!r}; choose from {', '.join(METRICS)}")
     mode = mode or BETTER[metric]
@@ -402,6 +400,15 @@ def run_train_sweep(
     if ranges and search != "optuna":
         raise ValueError(f"grid key {ranges[0]!r} is a range: ranges need --search optuna")
     check_int_grid(grid)
+    if search == "optuna" and not grid:  # (before sweep.json is written)
+        raise ValueError("--search optuna needs at least one --grid key (a range or a value list)")
+    # Every seed's sub-env seeds must stay training seeds for the most sub-envs any trial runs.
+    most = int(n_envs or 1)
+    if "n_envs" in grid:
+        dom = grid["n_envs"]
+        most = max(most, int(dom[2]) if isinstance(dom, tuple) else max(int(v) for v in dom))
+    for seed in seeds:
+        training_seeds(int(seed), most)
     for k in grid:
         if k in env_kwargs or k in params or (k == "timesteps" and timesteps is not None) or (
                 k == "n_envs" and n_envs is not None):
