@@ -346,8 +346,6 @@ def test_train_sweep_refuses_a_bad_integer_grid_value_up_front(grid, match, monk
 
 def test_docs_failures_paragraph_matches_what_a_bad_grid_value_does(no_ray, tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
-    from train.sweeps.common import one_line
-    from train.sweeps.train_sweep import run_trial
 
     doc = " ".join(Path("docs/sweeps.md").read_text().split())
     # eval: refused up front, one error line, nothing written
@@ -356,14 +354,16 @@ def test_docs_failures_paragraph_matches_what_a_bad_grid_value_does(no_ray, tmp_
     err = one_line_error(capsys)
     assert not out.exists()
     assert f"`{err}`" in doc and "exit status 2, nothing written and no `failures.json`" in doc
-    # train: the trial fails with train.train's error line, as a RuntimeError
-    base = {"algo": "ppo", "env": "uav_chase_env/HoverChase-v0", "env_kwargs": {}, "params": {},
-            "timesteps": 64, "n_envs": None, "eval_episodes": 1, "eval_freq": None}
-    trial = make_trial(base, {"delay": 0.05}, 0, tmp_path / "tr")
-    with pytest.raises(RuntimeError) as exc:
-        run_trial(trial)
-    msg = one_line(exc.value).replace(str(tmp_path / "tr"), "DIR")
-    assert f"`FAILED trial {trial['name']}: {msg}`" in doc
+    # train: the same, before Ray starts
+    out = tmp_path / "tr"
+    argv = ["train", "--algo", "ppo", "--env", "HoverChase-v0", "--timesteps", "64", "--out", str(out),
+            "--grid", "delay=0.05"]
+    assert sweep.main(argv) == 2
+    assert one_line_error(capsys) == err and not out.exists()
+    argv = ["train", "--algo", "ppo", "--env", "HoverChase-v0", "--timesteps", "64", "--out", str(out),
+            "--search", "optuna", "--grid", "delay=0.0,0.05"]
+    assert sweep.main(argv) == 2
+    assert one_line_error(capsys) == err and not out.exists()
 
 
 def test_train_sweep_summary_over_seeds_and_rerun_skips_finished_trials(ray_2cpu, tmp_path, capsys):

@@ -139,6 +139,15 @@ def check_int_grid(grid: Mapping[str, Any]) -> None:
                 raise ValueError(f"grid key {key!r}: {e}") from None
 
 
+def _env_cells(env_grid: Mapping[str, Any], search: str) -> list[dict[str, Any]]:
+    """The env values a sweep's trials can take: every cell of a grid search; for an Optuna
+    search each listed value, or a range's two ends, one key at a time (what it samples lies
+    between them)."""
+    if search == "grid":
+        return cells(env_grid)
+    return [{k: v} for k, dom in env_grid.items() for v in (dom[1:] if isinstance(dom, tuple) else dom)]
+
+
 def split_values(values: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """``{"env": {...}, "hp": {...}, "cli": {...}}`` of a cell's values."""
     out: dict[str, dict[str, Any]] = {"env": {}, "hp": {}, "cli": {}}
@@ -416,6 +425,13 @@ def run_train_sweep(
     env_keys = [k for k in grid if route(k) == "env"]
     check_env_keys(env_keys + list(env_kwargs), "env kwarg")
     check_env_kwargs(env_id, env_kwargs)
+    # Every cell's env configuration, as the eval sweep builds it: a bad value (delay=0.05 with
+    # dt=0.1) is bad input, not trials that fail once Ray has started.
+    for values in _env_cells({k: grid[k] for k in env_keys}, search):
+        try:
+            check_env_kwargs(env_id, {**env_kwargs, **values})
+        except ValueError as e:
+            raise ValueError(f"grid cell {cell_id(values)}: {e}") from None
     check_hyperparam_keys(algo, [k for k in grid if route(k) == "hp"] + list(params))
     require_ray(optuna=search == "optuna")
 
