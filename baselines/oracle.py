@@ -10,13 +10,14 @@ prey track to an action), one per step of a rollout of ``plan_steps`` steps. At 
 candidate plans of every sub-env are rolled out together, as NumPy columns, on copies of the
 chaser's state with the env's own step (``core.step.advance`` with the env's
 ``core.params.Params``, wind and buildings: the airframe, the camera, the line of sight and the
-loss rule as the env computes them) against the true future prey positions. A plan scores the number of
-in-view steps of its rollout (steps after a simulated loss of track, ``n_lost`` consecutive
-out-of-view steps, and steps beyond the episode's horizon score nothing), minus a tie-break of
-its summed ``min(d/r, 2)`` weighted to stay below one in-view step in total (:data:`TIE_SHARE`;
-it only orders plans with the same count, preferring the prey nearer the footprint centre). The
-best plan is flown for ``replan_seconds`` (its laws applied to the env's true state, which the
-rollout predicted exactly), then the planner plans again from where the chaser is.
+loss rule as the env computes them) against the true future prey positions. A plan scores the
+number of in-view steps of its rollout (steps after a simulated loss of track, ``n_lost``
+consecutive out-of-view steps, and steps beyond the episode's horizon score nothing), minus a
+tie-break of its summed ``min(d/r, 2)`` weighted to stay below one in-view step in total
+(:data:`TIE_SHARE`; it only orders plans with the same count, preferring the prey nearer the
+footprint centre). The best plan is flown for ``replan_seconds`` (its laws applied to the env's
+true state, which the rollout predicted exactly), then the planner plans again from where the
+chaser is.
 
 Candidate plans: every law alone; every ordered pair of laws switching after each of the
 ``switch_seconds`` (so "orbit, then sprint when the prey accelerates away" is a plan); and the
@@ -135,8 +136,8 @@ class OraclePlanner:
         switch_seconds: switch times [s] of the two-law plans (each > 0).
 
     Raises:
-        ValueError: evasive or controlled prey, a gimbal, compiled backend, or a bad ``plan_seconds`` /
-            ``replan_seconds`` / ``switch_seconds``.
+        ValueError: evasive or controlled prey, a gimbal, compiled backend, or a bad
+            ``plan_seconds`` / ``replan_seconds`` / ``switch_seconds``.
     """
 
     def __init__(self, env: Any, plan_seconds: float = DEFAULT_PLAN_SECONDS,

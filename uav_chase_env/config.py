@@ -65,15 +65,15 @@ class FrozenMap(Mapping):
         raise AttributeError("FrozenMap is read-only")
 
 
+#: Largest magnitude of a finite float field: far beyond any physical setting, and small enough
+#: that the model's products of a few of them stay finite (1e308 gave NaN altitudes and winds).
+MAGNITUDE_CAP = 1e12
+
 #: Default reward weights. ``in_view`` (+1 per step the prey is inside the footprint) is the
 #: quantity users care about; ``fov_cost`` (the paper's J, capped) shapes the policy toward the
 #: centre of the footprint so it keeps margin against the delay; ``altitude`` prefers low flight
 #: (image resolution falls with altitude, and the paper keeps z near its start); ``smoothness``
 #: penalises jumps of the waypoint command that a real autopilot would not enjoy.
-#: Largest magnitude of a finite float field: far beyond any physical setting, and small enough
-#: that the model's products of a few of them stay finite (1e308 gave NaN altitudes and winds).
-MAGNITUDE_CAP = 1e12
-
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = FrozenMap(
     {"in_view": 1.0, "fov_cost": 0.25, "altitude": 0.1, "smoothness": 0.05}
 )

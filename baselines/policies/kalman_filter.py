@@ -21,11 +21,11 @@ captured at ``s``, so every measurement is used exactly once and in capture orde
 jitter. (A measurement delivered ``history_len`` or more steps before its capture settles, which
 happens only with ``n_jitter >= history_len``, has left the observation's window by then: the
 filter keeps each slot that leaves the window, for the ``n_jitter - history_len + 1`` steps it
-may still be needed.) The estimate of *now* is a copy advanced from ``s`` that also incorporates the newer,
-not-yet-settled measurements (only with jitter), then predicted to ``k`` with the model (no
-measurement), which is eq. (10) with the filtered acceleration. Dropouts and FOV-gated misses
-simply mean no update. Without jitter no measurement waits: ``s`` is the capture time of the
-newest one.
+may still be needed.) The estimate of *now* is a copy advanced from ``s`` that also
+incorporates the newer, not-yet-settled measurements (only with jitter), then predicted to
+``k`` with the model (no measurement), which is eq. (10) with the filtered acceleration.
+Dropouts and FOV-gated misses simply mean no update. Without jitter no measurement waits:
+``s`` is the capture time of the newest one.
 
 Frame. Observation positions are relative to the chaser's *current* position, which moves. The
 filter runs in a frame fixed at the episode start: its origin offset ``O`` is the chaser's

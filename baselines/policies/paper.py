@@ -59,7 +59,7 @@ class PaperController(ChasePolicy):
 
     def _control(self, obs, start, shift):
         est = self.tracker.step(obs, start, shift)
-        self.last_estimate = {k: v.copy() for k, v in est.items()}
+        self.last_estimate = est  # (the tracker's copies, the caller's to keep)
         wp = np.empty((obs.shape[0], 3))
         wp[:, :2] = tracking_waypoint(est["pos"], est["vel"], est["acc"], self.tau_x, self.tau_v)
         # Planar error: estimated prey position minus the chaser's (0 in this frame).
