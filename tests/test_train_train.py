@@ -400,13 +400,13 @@ def test_integer_hyperparameters_are_checked_by_name_before_a_folder_exists(para
 
 
 def test_a_zoo_style_float_budget_is_taken_as_an_integer():
-    from train.train import _check_counts
+    from train.hp_check import check_counts
 
     hp = {"n_timesteps": "1e6", "n_envs": 4}
-    _check_counts(hp)
+    check_counts(hp)
     assert hp == {"n_timesteps": 1_000_000, "n_envs": 4} and isinstance(hp["n_timesteps"], int)
     hp = {"n_timesteps": 2.0e5}
-    _check_counts(hp)
+    check_counts(hp)
     assert hp["n_timesteps"] == 200_000 and isinstance(hp["n_timesteps"], int)
 
 

@@ -116,6 +116,28 @@ def check_value(key: str, value: Any, rule: tuple[str, float | None, float | Non
         raise ValueError(f"invalid {key}={value!r}: must be {what}{lo}{' and' if lo and hi else ''}{hi}")
 
 
+def check_counts(hp: dict[str, Any]) -> None:
+    """``n_envs`` and ``n_timesteps``, where given, as integers >= 1 in place (ValueError naming
+    the key); ``train.train`` and ``train.imitate`` run it before :func:`check_hyperparams`.
+
+    The zoo writes a budget as a float (``1.0e6``, ``!!float 1e6``) or a string (``"1e6"``):
+    an integral finite value of either is taken; inf, NaN or a fraction is refused.
+    """
+    for key in ("n_envs", "n_timesteps"):
+        if key not in hp:
+            continue
+        v = hp[key]
+        if key == "n_timesteps" and isinstance(v, (float, str)):
+            try:
+                f = float(v)
+            except ValueError:
+                f = math.nan
+            if math.isfinite(f) and f.is_integer():
+                v = int(f)
+        check_value(key, v, ("int", 1, None))  # the message of the algorithm's own counts
+        hp[key] = v
+
+
 def check_hyperparams(algo: str, hp: dict[str, Any]) -> None:
     """Refuse what the algorithm would reject later (or silently misuse); see the module doc.
 

@@ -187,10 +187,9 @@ def run(args) -> int:
     from stable_baselines3.common.vec_env import VecNormalize
 
     from train.common import algo_class
-    from train.hp_check import check_hyperparams
+    from train.hp_check import check_counts, check_hyperparams
     from train.hyperparams import build_algo_kwargs, json_safe, load_hyperparams, normalize_kwargs
     from train.residual import KEY, ResidualVecEnv, parse_residual
-    from train.train import _check_counts
     from train.vec_adapter import make_vec_env, mix_groups
 
     full, _ = resolve_env_id(args.env)
@@ -200,7 +199,7 @@ def run(args) -> int:
     hp.update(parse_env_kwargs(args.params, PARAMS_ENTRY))
     # train.train's checks, before anything is built: the saved config must be one it accepts
     # (train.train --init-from fine-tunes with it), and SB3 would only assert on some values.
-    _check_counts(hp)
+    check_counts(hp)
     check_hyperparams("ppo", hp)
     residual = parse_residual(hp.get(KEY))
     groups = [{**env_kwargs, **g} for g in mix_groups({}, hp.get("env_mix"))]

@@ -24,7 +24,6 @@ and hyperparameters (``--env-kwargs`` / ``--params`` override all but the networ
 from __future__ import annotations
 
 import argparse
-import math
 import signal
 import sys
 import threading
@@ -57,7 +56,7 @@ from train.common import (
     resolve_env_id,
     training_seeds,
 )
-from train.hp_check import check_hyperparams, check_value
+from train.hp_check import check_counts, check_hyperparams
 from train.hyperparams import (
     build_algo_kwargs,
     build_callbacks,
@@ -165,7 +164,7 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
     short = resolve_env_id(full)[1]
     # The file's and --params' values are checked even where a flag replaces them: a typo there
     # would otherwise surface only in a later run without the flag.
-    _check_counts(hp)
+    check_counts(hp)
     if args.n_envs is not None:
         hp["n_envs"] = args.n_envs
     if args.timesteps is not None:
@@ -206,28 +205,6 @@ def _resolve_settings(args: argparse.Namespace) -> dict[str, Any]:
             "hyperparams": json_safe(hp), "n_envs": n_envs, "mix": hp.get("env_mix"),
             "n_timesteps": hp["n_timesteps"], "init_from": args.init_from,
             **freqs, "run_dir": run_dir, "block": 0, "config": None}
-
-
-def _check_counts(hp: dict[str, Any]) -> None:
-    """``n_envs`` and ``n_timesteps``, where given, as integers >= 1 in place (ValueError naming
-    the key).
-
-    The zoo writes a budget as a float (``1.0e6``, ``!!float 1e6``) or a string (``"1e6"``):
-    an integral finite value of either is taken; inf, NaN or a fraction is refused.
-    """
-    for key in ("n_envs", "n_timesteps"):
-        if key not in hp:
-            continue
-        v = hp[key]
-        if key == "n_timesteps" and isinstance(v, (float, str)):
-            try:
-                f = float(v)
-            except ValueError:
-                f = math.nan
-            if math.isfinite(f) and f.is_integer():
-                v = int(f)
-        check_value(key, v, ("int", 1, None))  # hp_check's message for the algorithm's own counts
-        hp[key] = v
 
 
 def _is_snapshot(folder: Path) -> bool:
