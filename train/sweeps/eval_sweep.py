@@ -113,13 +113,17 @@ def check_cells(env_id: str, fixed: Mapping[str, Any], grid_cells: Sequence[Mapp
 
 def _model_files(spec: str) -> list[Path]:
     """The files a learned run's policy is read from: ``model.zip`` + ``vecnormalize.pkl`` of a
-    ``train.train`` run, the zips and statistics of a zoo run folder, or the model zip itself."""
+    ``train.train`` run, the model and statistics ``train.zoo_run`` loads of a zoo run (a folder,
+    or a zip in one), or a bare model zip itself."""
+    from train import zoo_run
+
     p = Path(spec)
+    if zoo_run.is_zoo_run(p):
+        run = zoo_run.find_zoo_run(p)
+        return [run.model] + ([run.vecnormalize] if run.vecnormalize is not None else [])
     if p.is_file():
         return [p]
-    if (p / "model.zip").is_file() or (p / "config.yml").is_file():
-        return [p / "model.zip", p / "vecnormalize.pkl"]
-    return sorted(p.glob("*.zip")) + sorted(p.glob("*/vecnormalize.pkl"))
+    return [p / "model.zip", p / "vecnormalize.pkl"]
 
 
 def run_fingerprints(policies: Sequence[str]) -> dict[str, str]:
