@@ -43,7 +43,8 @@ def state_frame(state, model, i: int, obs: np.ndarray, prediction: Any = None) -
     step = int(state.t[i])
     k = model.P + step
     slots = observation.slot_view(obs, model.H)
-    valid = slots[:, 4] > 0
+    valid = slots[:, observation.MEAS_VALID] > 0
+    rel = slice(observation.REL_X, observation.REL_Y + 1)
     return {
         "t": float(step * model.dt),
         "step": step,
@@ -51,8 +52,8 @@ def state_frame(state, model, i: int, obs: np.ndarray, prediction: Any = None) -
         "chaser_vel": state.chaser_vel[i].copy(),
         "prey_pos": state.prey_pos[i, k % state.W].copy(),
         "prey_track": sim.full_track(state, model, i)[model.P: model.P + int(state.ep_len[i]) + 1],
-        "measurements": slots[:, :2][valid] + state.chaser_pos[i, :2],
-        "measurement_ages": slots[:, 5][valid].astype(np.float64),
+        "measurements": slots[:, rel][valid] + state.chaser_pos[i, :2],
+        "measurement_ages": slots[:, observation.MEAS_AGE][valid].astype(np.float64),
         "fov_radius": float(state.chaser_pos[i, 2] * model.tan),
         "in_fov": bool(state.in_fov_hist[i, k % state.W]),
         "waypoint": state.waypoint[i].copy(),
