@@ -12,7 +12,7 @@ from uav_chase_env.core.numba_kernels import sim as ks
 from uav_chase_env.core.numba_kernels import warmup
 warmup.first_use()
 # The entry kernels (a cached kernel brings the model functions it calls along, compiled).
-kernels = [ks._chunks]
+kernels = [ks._step_chunks, ks._reset_chunks]
 print(sum(k.stats.cache_misses.total() for k in kernels), sum(k.stats.cache_hits.total() for k in kernels))
 """
 
@@ -32,14 +32,14 @@ def test_a_second_process_loads_the_kernels_from_the_cache(tmp_path, monkeypatch
     env.pop(split_compile.ENV_VAR, None)
     misses, _, _ = _run(env)
     assert misses >= 1
-    # With two cores the run started a helper, which compiled the step's half into the cache.
+    # With two cores the run started a helper, which compiled the step kernel into the cache.
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     (where,) = split_compile.kernel_cache_dirs()
     if split_compile._cores() >= 2:
         deadline = time.monotonic() + 300
-        while not any(where.glob("sim._step_side-*.nbi")) and time.monotonic() < deadline:
+        while not any(where.glob("sim._step_chunks-*.nbi")) and time.monotonic() < deadline:
             time.sleep(0.5)
-        assert any(where.glob("sim._step_side-*.nbi"))
+        assert any(where.glob("sim._step_chunks-*.nbi"))
     misses, hits, err = _run(env)
     assert misses == 0, f"{misses} kernels were compiled again"
     assert hits >= 1  # the kernel was loaded from the cache

@@ -37,7 +37,7 @@ def test_a_helper_starts_only_for_an_empty_cache_on_two_cores(empty_cache, monke
     assert not split_compile.kernels_cached()
     assert isinstance(split_compile.start_helper(), _Popen)
     (cmd, kw), = _Popen.calls
-    assert cmd[1:] == ["-m", "uav_chase_env.core.numba_kernels.split_compile"]
+    assert cmd[1:] == ["-m", "uav_chase_env.core.numba_kernels.split_compile", "--after-reset"]
     assert kw["env"]["NUMBA_CACHE_DIR"] == os.environ["NUMBA_CACHE_DIR"]  # the same cache
     assert kw["env"]["PYTHONPATH"].split(os.pathsep)[0] == [p for p in sys.path if p][0]
     monkeypatch.setattr(split_compile, "_cores", lambda: 1)
@@ -47,7 +47,7 @@ def test_a_helper_starts_only_for_an_empty_cache_on_two_cores(empty_cache, monke
     assert split_compile.start_helper() is None  # switched off
     monkeypatch.delenv(split_compile.ENV_VAR)
     empty_cache.mkdir(parents=True, exist_ok=True)
-    (empty_cache / "sim._chunks-612.py311.nbi").write_bytes(b"")
+    (empty_cache / "sim._step_chunks-612.py311.nbi").write_bytes(b"")
     assert split_compile.kernels_cached()
     assert split_compile.start_helper() is None  # a cached kernel: loading is quick
     assert len(_Popen.calls) == 1
@@ -61,28 +61,44 @@ def _signatures() -> dict:
     return found
 
 
-def test_the_halves_compile_only_what_the_kernel_calls():
-    # Compiled for other argument types than the kernel's, a half would compile callees the
-    # kernel does not load (and the split would save nothing): no function may gain a
-    # signature.
+def test_the_helper_compiles_only_what_the_kernels_call():
+    # Compiled for other argument types than the envs' calls, the helper would compile a step
+    # kernel (and callees) the process does not load (and the split would save nothing): after
+    # a first use, no function may gain a signature, and both kernels have one.
     warmup.first_use()
     before = _signatures()
     env = UAVChaseEnv(backend="numba", airframe="fixed_wing", camera="gimbal", wind_speed=3.0, occlusion=True)
     env.reset(seed=1)
     state, model = env.unwrapped._state, env.unwrapped._model
-    ks.compile_step_side(state, model)
+    waited = []
+    ks.compile_step_kernel(state, model, lambda: waited.append(True))
+    assert waited == [True]
     n = state.n
     done, pending, keys = np.empty(n, dtype=bool), np.ones(n, dtype=bool), np.zeros(n, dtype=np.uint64)
     args = ks._kernel_args(state, model, state.head, ks._NO_ACTION, *ks._NO_BLOCKS, done,
                            pending, keys, ks._NO_KEYS, ks._NO_KEYS)
-    types = ks.kernel_types(ks.RESET, 1, args)
-    ks._reset_side.compile(types)
-    assert types == ks._chunks.signatures[0]  # the kernel's own
+    assert ks._step_chunks.signatures == [ks.kernel_types(ks.STEP, 1, args)]
+    assert ks._reset_chunks.signatures == [ks.kernel_types(ks.RESET, 1, args)]
     assert _signatures() == before
+
+
+def test_the_first_step_waits_for_the_helper(monkeypatch):
+    class Helper:
+        def __init__(self):
+            self.waited = 0
+
+        def wait(self, timeout=None):
+            self.waited += 1
+
+    helper = Helper()
+    monkeypatch.setattr(split_compile, "_HELPERS", [helper])
+    split_compile.wait_for_helper()
+    split_compile.wait_for_helper()  # once: the list is emptied
+    assert helper.waited == 1 and split_compile._HELPERS == []
 
 
 def test_the_helper_runs():
     env = dict(os.environ, **{split_compile.ENV_VAR: "1"})
-    out = subprocess.run([sys.executable, "-m", "uav_chase_env.core.numba_kernels.split_compile"],
-                         capture_output=True, text=True, timeout=600, env=env)
+    cmd = [sys.executable, "-m", "uav_chase_env.core.numba_kernels.split_compile", "--after-reset"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert out.returncode == 0, out.stderr

@@ -17,18 +17,19 @@ which backend stepped it (the per-sub-env scalars and short vectors are packed, 
 ``sim.PACKED_FLOAT``). The arrays enter the kernel as one positional list in the order of
 :class:`Arrays` (:func:`state_arrays`), are named inside, and are borrowed (:mod:`.borrow`).
 
-One compiled function, :func:`_chunks`, does all the work on a range of sub-envs: a step, the
-resets and the reset info are calls of it in different modes, so the model is compiled once. The
-serial path calls it on all sub-envs; the threaded kernel, :func:`_threaded`, is a loop over
-chunks of sub-envs calling it on each (a few lines to compile). Beyond ``core.sim``, a step also
-writes the observation of every sub-env (while its data are in cache) into ``state.obs_buf``,
-and a reset the reset sub-envs' observations. ``observe`` hands that buffer out once without a
-copy (a copy afterwards); a reset after the hand-out first copies it, so an array given to the
-caller is never written again. For the vector env's next-step autoreset a step resets the sub-
-envs whose episodes ended at the last step instead of stepping them (:func:`step_autoreset`):
-one compiled call per step, with the resets spread over the threads with the steps; for the
-same-step autoreset, a step resets the sub-envs whose episode ends right after their step
-(:func:`step_same_step`).
+Two compiled functions do the work on a range of sub-envs: the step kernel, :func:`_step_chunks`,
+and the reset kernel, :func:`_reset_chunks` (the explicit resets, the reset info and the
+autoresets), each compiled once, on its own core the first time (:mod:`.split_compile`). The
+serial path calls them on all sub-envs; the threaded kernel, :func:`_threaded`, is a loop over
+chunks of sub-envs calling them on each (compiled when a vector env first runs on threads). Beyond
+``core.sim``, a step also writes the observation of every sub-env (while its data are in cache)
+into ``state.obs_buf``, and a reset the reset sub-envs' observations. ``observe`` hands that
+buffer out once without a copy (a copy afterwards); a reset after the hand-out first copies it, so
+an array given to the caller is never written again. For the vector env's next-step autoreset a
+step resets the sub-envs whose episodes ended at the last step instead of stepping them
+(:func:`step_autoreset`), for the same-step autoreset those whose episode ends, right after their
+step (:func:`step_same_step`): on the thread pool within the step's own pass, chunk by chunk;
+serially, a reset kernel call beside the step's, only when some sub-env needs it.
 
 Agreement with the NumPy driver: the same functions, so the same arithmetic, except where the
 compiled namespace uses its own primitives (``ops.sincos`` and the sensing log/cos, within an
@@ -532,19 +533,26 @@ def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high,
     return o.terminated or o.truncated
 
 
-#: What a call does (the ``mode`` of :func:`_chunks`):
+#: What a kernel call does (its ``mode``). The step kernel, :func:`_step_chunks`:
 #:
-#: * ``STEP``: step every sub-env, except those ``pending`` (if not empty) marks, which are
-#:   reset instead as the vector env's next-step autoreset does: advance its episode counter,
-#:   derive its key (``rng.episode_keys``), write its reset info row. ``done``: terminated or
-#:   truncated, per sub-env.
-#: * ``RESET``: reset the sub-envs ``pending`` marks with the episode keys ``keys``.
-#: * ``INFO``: write the reset info rows of the sub-envs ``pending`` marks.
-#: * ``SAME``: step every sub-env, and reset those whose episode ended in the same call, as the
-#:   vector env's same-step autoreset does: their step's info rows and observation go to
-#:   ``final`` (``(ffin, bfin, fobs)``, rows of the ended sub-envs only), their reset info and
-#:   observation to ``fout``, ``bout`` and the observation buffer.
-STEP, RESET, INFO, SAME = 0, 1, 2, 3
+#: * ``STEP``: step every sub-env, except those ``pending`` (if not empty) marks, whose
+#:   ``done`` it clears: the vector env's next-step autoreset resets those in the same vector
+#:   step, with the reset kernel in mode ``NEXT``. ``done``: terminated or truncated, per sub-env.
+#: * ``SAME``: step every sub-env, as the vector env's same-step autoreset does: the rows of the
+#:   sub-envs whose episode ended go to ``final`` (``(ffin, bfin, fobs)``: the step's info rows
+#:   and observation), and the reset kernel (mode ``NEXT``, on ``done``) then resets them.
+#:
+#: The reset kernel, :func:`_reset_chunks`, on the sub-envs ``pending`` marks:
+#:
+#: * ``RESET``: reset them with the episode keys ``keys`` and the caller's horizon and track.
+#: * ``NEXT``: start their next episode: advance the episode counter, derive its key
+#:   (``rng.episode_keys``), keep the last episode's horizon and track, write the reset info row.
+#: * ``INFO``: write their reset info rows.
+#:
+#: Two kernels, not one with every mode, so that each compiles on its own core the first time
+#: (see :mod:`.split_compile`): a step calls no reset, a reset no step.
+STEP, SAME, RESET, NEXT, INFO = 0, 1, 2, 3, 4
+_NEXT = np.int64(NEXT)  # (a typed value: a literal would compile the reset kernel once more)
 
 
 @numba.njit(inline="always", cache=True)
@@ -555,49 +563,62 @@ def _copy_row(src, dst, i):
 
 
 @numba.njit(cache=True)
-def _chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
-            replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
-    """The work of a call (see :data:`STEP` ...) on the sub-envs of chunks ``c0 .. c1 - 1``
+def _step_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
+                 replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
+    """The step (``STEP`` or ``SAME``) of the sub-envs of chunks ``c0 .. c1 - 1``
     (``STEP_CHUNK`` sub-envs each, the last one maybe fewer), serially, with scratch row
-    ``c0``; ``h`` is the ring's head after the call.
+    ``c0``; ``h`` is the ring's head after the step.
 
-    The serial path calls it once on all the chunks; the threaded kernel (:func:`_threaded`)
-    once per chunk, on any thread. The model is compiled once, in here, and the arrays' pointers and
-    shapes are loaded once per call (a sub-env's step is inlined: as a call per sub-env it took
-    every array by value)."""
+    The serial path calls it once on all the chunks; the threaded kernel
+    (:func:`_threaded_step`) once per chunk, on any thread. The model is compiled once, in here,
+    and the arrays' pointers and shapes are loaded once per call (a sub-env's step is inlined:
+    as a call per sub-env it took every array by value). The reset kernel takes the same
+    arguments (one argument list for both)."""
     S = Arrays(*borrowed(arrays))
-    (action, fout, bout, done, pending, keys, base_keys, episode, rec, lay, wind, tables, R, sopt, plan, low,
-     high, scratch, final) = borrowed((action, fout, bout, done, pending, keys, base_keys, episode, rec, lay,
-                                       wind, tables, R, sopt, plan, low, high, scratch, final))
+    (action, fout, bout, done, pending, wind, tables, R, sopt, plan, low, high, scratch, final, rec,
+     lay) = borrowed((action, fout, bout, done, pending, wind, tables, R, sopt, plan, low, high, scratch,
+                      final, rec, lay))
     p, g = rec[0], lay[0]
-    stepping = mode == STEP or mode == SAME
     n_env = S.istate.shape[0]
     marked = pending.shape[0] > 0
-    prey_scratch, noise_scratch, pre = scratch[0][c0], scratch[1][c0], scratch[2][c0]
+    prey_scratch, noise_scratch = scratch[0][c0], scratch[1][c0]
     for i in range(c0 * STEP_CHUNK, min(n_env, c1 * STEP_CHUNK)):
-        if marked and pending[i]:  # reset instead of stepped
+        if marked and pending[i]:  # reset instead of stepped (by the reset kernel)
             done[i] = False
-            next_episode = mode == STEP  # (RESET: the caller's key)
-        elif stepping:
-            ahead = i + PREFETCH_AHEAD
-            if ahead < n_env:  # the prey rows that sub-env will read (see .prefetch)
-                k_now = p.P + S.istate[ahead, C_T] + 1
-                prefetch(S.prey, ahead, _wrap(k_now, g.W))
-                prefetch(S.prey, ahead, _wrap(k_now - p.n, g.W))
-            ended = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
-                              bout, prey_scratch, noise_scratch)
-            done[i] = ended
-            if not (mode == SAME and ended):
-                continue
-            ffin, bfin, fobs = final  # the step's rows, then reset right after it
+            continue
+        ahead = i + PREFETCH_AHEAD
+        if ahead < n_env:  # the prey rows that sub-env will read (see .prefetch)
+            k_now = p.P + S.istate[ahead, C_T] + 1
+            prefetch(S.prey, ahead, _wrap(k_now, g.W))
+            prefetch(S.prey, ahead, _wrap(k_now - p.n, g.W))
+        ended = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
+                          bout, prey_scratch, noise_scratch)
+        done[i] = ended
+        if mode == SAME and ended:  # the step's rows, before the reset kernel overwrites them
+            ffin, bfin, fobs = final
             _copy_row(fout, ffin, i)
             _copy_row(bout, bfin, i)
             _copy_row(S.obs_buf, fobs, i)
-            next_episode = True
-        else:
+
+
+@numba.njit(cache=True)
+def _reset_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
+                  replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
+    """The reset work (``RESET``, ``NEXT`` or ``INFO``) of the sub-envs ``pending`` marks in
+    chunks ``c0 .. c1 - 1``, as :func:`_step_chunks` steps them (``action``, ``wind`` and
+    ``final`` unused)."""
+    S = Arrays(*borrowed(arrays))
+    (fout, bout, pending, keys, base_keys, episode, tables, R, sopt, plan, low, high, scratch, rec,
+     lay) = borrowed((fout, bout, pending, keys, base_keys, episode, tables, R, sopt, plan, low, high,
+                      scratch, rec, lay))
+    p, g = rec[0], lay[0]
+    n_env = S.istate.shape[0]
+    prey_scratch, noise_scratch, pre = scratch[0][c0], scratch[1][c0], scratch[2][c0]
+    for i in range(c0 * STEP_CHUNK, min(n_env, c1 * STEP_CHUNK)):
+        if not pending[i]:
             continue
         if mode != INFO:
-            if next_episode:  # an autoreset: the next episode replays what the last one did
+            if mode == NEXT:  # an autoreset: the next episode replays what the last one did
                 episode[i] += np.uint64(1)
                 k = episode_key(base_keys[i], episode[i])
                 ep_len_i, replay_i = S.istate[i, C_EP_LEN], S.istate[i, C_REPLAY_ID]
@@ -612,32 +633,37 @@ def _chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys,
 @numba.njit(cache=True, parallel=True)
 def _threaded(mode, n_chunks, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
               replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
-    """:func:`_chunks` on every chunk, spread over Numba's thread pool."""
+    """A call of either kernel on every chunk, spread over Numba's thread pool; a step's
+    autoresets go with it, chunk by chunk (``NEXT``: before the step for the sub-envs
+    ``pending`` marks, after it for those whose episode ended with ``SAME``)."""
     for c in numba.prange(n_chunks):  # independent chunks: any thread, any order
-        _chunks(mode, c, c + 1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
-                replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays)
+        if mode == STEP or mode == SAME:
+            if mode == STEP and pending.shape[0] > 0:
+                _reset_chunks(_NEXT, c, c + 1, h, action, fout, bout, done, pending, keys, base_keys, episode,
+                              ep_len_new, replay_new, rec, lay, wind, tables, R, sopt, plan, low, high,
+                              scratch, final, arrays)
+            _step_chunks(mode, c, c + 1, h, action, fout, bout, done, pending, keys, base_keys, episode,
+                         ep_len_new, replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch,
+                         final, arrays)
+            if mode == SAME:
+                _reset_chunks(_NEXT, c, c + 1, h, action, fout, bout, done, done, keys, base_keys, episode,
+                              ep_len_new, replay_new, rec, lay, wind, tables, R, sopt, plan, low, high,
+                              scratch, final, arrays)
+        else:
+            _reset_chunks(mode, c, c + 1, h, action, fout, bout, done, pending, keys, base_keys, episode,
+                          ep_len_new, replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch,
+                          final, arrays)
 
 
 # --------------------------------------------------------------------------- split compile
-# Compiled (never run) on an empty cache only, to compile the kernels' callees on two cores
-# (see .split_compile): each takes :func:`_chunks`' arguments, so that its callees are compiled
-# for the very types :func:`_chunks` calls them with.
-@numba.njit(cache=True)
-def _reset_side(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
-                replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
-    """A sub-env's reset (:func:`_reset_one`): the prey routes, the start state."""
-    S = Arrays(*borrowed(arrays))
-    i = c0
-    _reset_one(i, keys[i], ep_len_new, replay_new, S, rec[0], lay[0], h, tables, R, sopt, plan, low, high,
-               scratch[0][c0], scratch[2][c0], scratch[1][c0])
-
-
+# Compiled (never run) by the helper of .split_compile on an empty cache, before the step
+# kernel: it takes the kernels' arguments, so that the callees it compiles are those of the
+# very types the step kernel calls them with.
 @numba.njit(cache=True)
 def _step_side(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_keys, episode, ep_len_new,
                replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
-    """What a sub-env's step calls beyond :func:`_reset_side`: the measurement delivery and the
-    observation first (the reset needs them too), then ``core.step.advance``'s callees (the
-    step kernel only), then the reset info row."""
+    """What a sub-env's step calls beside the prey refill: the measurement delivery and the
+    observation first (the reset needs them too), then ``core.step.advance``'s callees."""
     S = Arrays(*borrowed(arrays))
     p, g = rec[0], lay[0]
     i = c0
@@ -645,22 +671,27 @@ def _step_side(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_ke
     valid = _deliver_one(i, ti, S, p, g, h, plan, scratch[1][c0])
     _observe_one(i, S, p, h, low, high)
     o = _advance_one(i, ti, action, S, p, wind, _row4(S.prey, i, ti))
-    _reset_info_row(i, i, fout, bout, S, p, g, h)
     return valid, o.r
 
 
 def kernel_types(mode: int, n_chunks: int, args: tuple) -> tuple:
-    """Numba's types of a :func:`_chunks` call's arguments (``args``: those after ``c1``)."""
+    """Numba's types of a kernel call's arguments (``args``: those after ``c1``)."""
     return tuple(numba.typeof(a) for a in (mode, 0, n_chunks, *args))
 
 
-def compile_step_side(state, model) -> None:
-    """Compile :func:`_step_side` and the action clip for ``state``'s kernel calls."""
+def compile_step_kernel(state, model, before_kernel=None) -> None:
+    """Compile the step kernel and the action clip for ``state``'s kernel calls: first
+    :func:`_step_side` (the step's callees but the prey refill), then ``before_kernel()`` if
+    given, then :func:`_step_chunks` itself."""
     n = state.n
-    args = _kernel_args(state, model, state.head, _NO_ACTION, *_NO_BLOCKS, np.empty(n, dtype=np.bool_),
+    args = _kernel_args(state, model, state.head, np.zeros((n, 3)), *_NO_BLOCKS, np.empty(n, dtype=np.bool_),
                         _NO_PENDING, _NO_KEYS, _NO_KEYS, _NO_KEYS)
-    _step_side.compile(kernel_types(STEP, 1, args))
+    types = kernel_types(STEP, 1, args)
+    _step_side.compile(types)
     clip_actions(np.zeros((1, 3), dtype=np.float32))
+    if before_kernel is not None:
+        before_kernel()
+    _step_chunks.compile(types)
 
 
 _NO_PENDING = np.zeros(0, dtype=np.bool_)
@@ -672,13 +703,12 @@ _NO_ACTION = np.zeros((1, 1))
 _NO_BLOCKS = (np.zeros((0, N_INFO_FLOAT)), np.zeros((0, N_INFO_BOOL), dtype=np.bool_))
 _NO_FINAL = (*_NO_BLOCKS, np.zeros((0, 1), dtype=np.float32))
 
-
 _KERNEL_CALLED: list = []  # a kernel was called in this process
 
 
 def _kernel_args(state, m, h, action, fout, bout, done, pending, keys, base, episode, ep_len_new=0,
                  replay_new=-1, final=_NO_FINAL) -> tuple:
-    """The arguments of a :func:`_chunks` call after ``c1``."""
+    """The arguments of a kernel call after ``c1`` (the same for both kernels)."""
     cm = compiled(m, state)
     wind = state.wind if m.wind_on else cm.no_wind
     return (h, action, fout, bout, done, pending, keys, base, episode, ep_len_new, replay_new, cm.rec, cm.lay,
@@ -686,25 +716,25 @@ def _kernel_args(state, m, h, action, fout, bout, done, pending, keys, base, epi
             final, state_arrays(state))
 
 
-def _run(state, m, mode: int, n_work: int, action, fout, bout, done, pending, keys, base, episode,
-         ep_len_new: int = 0, replay_new: int = -1, min_parallel: int = PARALLEL_MIN_ENVS,
-         final: tuple = _NO_FINAL) -> int:
-    """Run a call of ``mode`` on the state (serially, or on the thread pool for ``n_work``
-    sub-envs of work); returns the ring's new head."""
-    cm = compiled(m, state)
-    h = (state.head - 1) % m.params.H if mode == STEP or mode == SAME else state.head
-    n_chunks = -(-state.n // STEP_CHUNK)
-    args = _kernel_args(state, m, h, action, fout, bout, done, pending, keys, base, episode, ep_len_new,
-                        replay_new, final)
+def _run(state, mode: int, threaded: bool, args: tuple) -> None:
+    """One call of the step kernel (``STEP``, ``SAME``) or the reset kernel (the other modes)
+    on all the sub-envs, serially, or of :func:`_threaded` (a step then also does its
+    autoresets).
+
+    On an empty cache the first call of the process starts the helper of :mod:`.split_compile`,
+    which compiles the step kernel while this process compiles the reset kernel (a reset comes
+    first); the first step waits for it and loads its work from the cache."""
     if not _KERNEL_CALLED:
         _KERNEL_CALLED.append(True)
-        if split_compile.start_helper():  # an empty cache: the step's callees on another core
-            first_use(_reset_side.compile)(kernel_types(mode, n_chunks, args))
-    if _threads_for(cm, n_work, min_parallel):
+        split_compile.start_helper()
+    stepping = mode == STEP or mode == SAME
+    if stepping:
+        split_compile.wait_for_helper()
+    n_chunks = -(-state.n // STEP_CHUNK)
+    if threaded:
         first_use(_threaded)(mode, n_chunks, *args)
     else:
-        first_use(_chunks)(mode, 0, n_chunks, *args)
-    return h
+        first_use(_step_chunks if stepping else _reset_chunks)(mode, 0, n_chunks, *args)
 
 
 def _mask(n: int, idx: np.ndarray) -> np.ndarray:
@@ -726,8 +756,9 @@ def reset(state, model, idx: np.ndarray, keys: np.ndarray, track: np.ndarray | N
     all_keys[idx] = keys
     ep_len_new, replay_new = _episode_setup(state, m, track)
     _own_obs_buffer(state)
-    _run(state, m, RESET, idx.shape[0], _NO_ACTION, *_NO_BLOCKS, np.empty(state.n, dtype=np.bool_),
-         _mask(state.n, idx), all_keys, _NO_KEYS, _NO_KEYS, ep_len_new, replay_new, PARALLEL_MIN_RESETS)
+    args = _kernel_args(state, m, state.head, _NO_ACTION, *_NO_BLOCKS, np.empty(state.n, dtype=np.bool_),
+                        _mask(state.n, idx), all_keys, _NO_KEYS, _NO_KEYS, ep_len_new, replay_new)
+    _run(state, RESET, _threads_for(compiled(m, state), idx.shape[0], PARALLEL_MIN_RESETS), args)
     _draw_wind(state, m, idx)
 
 
@@ -744,8 +775,8 @@ def reset_info(state, model, idx: np.ndarray | None = None) -> dict:
     fout = np.empty((n, N_INFO_FLOAT))
     bout = np.empty((n, N_INFO_BOOL), dtype=np.bool_)
     pending = np.ones(n, dtype=np.bool_) if idx is None else _mask(n, idx)
-    _run(state, model, INFO, 1, _NO_ACTION, fout, bout, np.empty(n, dtype=np.bool_), pending, _NO_KEYS,
-         _NO_KEYS, _NO_KEYS)
+    _run(state, INFO, False, _kernel_args(state, model, state.head, _NO_ACTION, fout, bout,
+                                          np.empty(n, dtype=np.bool_), pending, _NO_KEYS, _NO_KEYS, _NO_KEYS))
     if idx is not None:
         fout, bout = fout[idx], bout[idx]
     return observation.info_dict(fout, bout, reward.TERMS)
@@ -773,8 +804,20 @@ def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
     state.obs_buf = np.empty_like(state.obs_buf)  # every row is written by the kernel
     state.obs_given = False
     mode, pending, final = (STEP, pending, _NO_FINAL) if final is None else (SAME, _NO_PENDING, final)
-    state.head = _run(state, m, mode, n, action, fout, bout, done, pending, _NO_KEYS, base, episode,
-                      ep_len_new, replay_new, final=final)
+    h = (state.head - 1) % m.params.H  # the ring's head after the step
+    threaded = _threads_for(compiled(m, state), n)
+    args = _kernel_args(state, m, h, action, fout, bout, done, pending, _NO_KEYS, base, episode, ep_len_new,
+                        replay_new, final)
+    if threaded:  # the autoresets with the steps, chunk by chunk
+        _run(state, mode, True, args)
+    else:  # the autoresets and the steps touch different sub-envs: either kernel may go first
+        if pending.any():
+            _run(state, NEXT, False, args)
+        _run(state, mode, False, args)
+        if mode == SAME and done.any():  # reset right after their step
+            _run(state, NEXT, False, _kernel_args(state, m, h, action, fout, bout, done, done, _NO_KEYS, base,
+                                                  episode, ep_len_new, replay_new, final))
+    state.head = h
     return fout, bout, done
 
 
@@ -835,11 +878,12 @@ def step(state, model, action: np.ndarray):
 
 def step_autoreset(state, model, action: np.ndarray, pending: np.ndarray, base_keys: np.ndarray,
                    episode: np.ndarray):
-    """:func:`step` with the vector env's next-step autoreset in the same compiled call: the
-    sub-envs ``pending`` marks are reset instead of stepped (their ``episode`` counters
-    advanced, keys ``rng.episode_keys(base_keys, episode)``, the horizon and replayed track of
-    their last episode), and their rows of the info hold their reset info with zero reward
-    and flags: what stepping every sub-env and then resetting these would return.
+    """:func:`step` with the vector env's next-step autoreset in the same kernel pass (threaded) or a
+    reset kernel call beside it (serial, when any is pending): the sub-envs ``pending`` marks are
+    reset instead of stepped (their ``episode`` counters advanced, keys
+    ``rng.episode_keys(base_keys, episode)``, the horizon and replayed track of their last
+    episode), and their rows of the info hold their reset info with zero reward and flags: what
+    stepping every sub-env and then resetting these would return.
 
     Returns:
         reward, terminated, truncated, the info arrays, and terminated or truncated (a new
@@ -852,11 +896,11 @@ def step_autoreset(state, model, action: np.ndarray, pending: np.ndarray, base_k
 
 
 def step_same_step(state, model, action: np.ndarray, base_keys: np.ndarray, episode: np.ndarray):
-    """The step with the vector env's same-step autoreset in the same compiled call: every
-    sub-env is stepped, and those whose episode ends are reset right after (their ``episode``
-    counters advanced, keys ``rng.episode_keys(base_keys, episode)``, the horizon and replayed
-    track of their last episode): what stepping every sub-env and then resetting the ended ones
-    gives.
+    """The step with the vector env's same-step autoreset in the same kernel pass (threaded) or a
+    reset kernel call after it (serial, when an episode ended): every sub-env is stepped, and
+    those whose episode ends are reset right after (their ``episode`` counters advanced, keys
+    ``rng.episode_keys(base_keys, episode)``, the horizon and replayed track of their last
+    episode): what stepping every sub-env and then resetting the ended ones gives.
 
     Returns:
         ``(fout, bout, done, ffin, bfin, final_obs)``: the info blocks (the reset info in the

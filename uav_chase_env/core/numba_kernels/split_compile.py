@@ -1,19 +1,23 @@
 """Compile the kernels on two cores the first time, when Numba's cache holds none of them.
 
-Numba compiles in one thread, and the compiled step (:func:`.sim._chunks`) with its callees is
-most of a new user's first ``make`` + ``reset`` + ``step`` (about 20 s here). Its callees form
-two halves that share little: what a reset calls (the prey routes, the start state) and what
-``core.step.advance`` calls (the chaser, camera and reward models). On its first kernel call a
-process whose cache is empty starts a helper process (``python -m`` this module), which
-compiles the second half (:func:`.sim._step_side`) while the process itself compiles the first
-(:func:`.sim._reset_side`); Numba's disk cache carries the helper's work over, so compiling
-:func:`.sim._chunks` afterwards only loads it. Both halves are compiled for the argument types
-of a real call, so what is loaded is what the kernel asks for. The compiled code is the same
-whichever process compiles it.
+Numba compiles in one thread, and compiling is most of a new user's first ``make`` + ``reset``
++ ``step`` (about 20 s here). The compiled driver has two kernels that share little: the reset
+kernel (:func:`.sim._reset_chunks`: the prey routes, the start state) and the step kernel
+(:func:`.sim._step_chunks`: ``core.step.advance``, the measurement delivery, the observation).
+On its first kernel call a process whose cache has no step kernel starts a helper process
+(``python -m`` this module), which compiles the step kernel while the process itself
+compiles the reset kernel for the reset that comes first; the first step waits for the helper
+(:func:`wait_for_helper`) and loads its work from Numba's disk cache. The helper compiles for
+the argument types of a real call, so what is loaded is what the kernel asks for, and the
+compiled code is the same whichever process compiles it.
 
-Nothing waits for the helper: if it is slow, or fails, the process compiles what it still
-needs itself. It is started only with two or more cores and no step kernel in the cache (set
-``UAV_CHASE_ENV_SPLIT_COMPILE=0`` to never start it); the helper itself never starts one.
+The one callee both kernels call and neither compiles cheaply is the prey refill
+(``sim._fill_prey_one``, the routes' positions): the process compiles it first, with the reset,
+and the helper compiles the rest of the step's callees first and then waits for it
+(:data:`FILL_WAIT_S` at most) rather than compile it twice. If the helper fails, the process
+compiles what it still needs itself. A helper is started only with two or more cores and no
+step kernel in the cache (set ``UAV_CHASE_ENV_SPLIT_COMPILE=0`` to never start one); the helper
+itself never starts one.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from uav_chase_env.core.numba_kernels import cache
@@ -45,13 +50,24 @@ def kernel_cache_dirs() -> list[Path]:
     return [d for d in dirs if d.is_relative_to(user)] if user else dirs
 
 
+def _cached(name: str) -> bool:
+    """Whether Numba's cache has an index file of ``sim.<name>`` where it looks for this
+    package's kernels (:func:`kernel_cache_dirs`)."""
+    return any(any(d.glob(f"sim.{name}-*.nbi")) for d in kernel_cache_dirs() if d.is_dir())
+
+
 def kernels_cached() -> bool:
-    """Whether Numba's cache has a compiled step kernel (index files of ``sim._chunks``) where
-    it looks for this package's kernels (:func:`kernel_cache_dirs`)."""
-    return any(any(d.glob("sim._chunks-*.nbi")) for d in kernel_cache_dirs() if d.is_dir())
+    """Whether Numba's cache has a compiled step kernel (``sim._step_chunks``)."""
+    return _cached("_step_chunks")
 
 
 _HELPERS: list = []  # the started helpers (kept, so that none is reported as lost at exit)
+#: The helper's flag: a process compiling the reset kernel started it (so the prey refill comes).
+_AFTER_RESET = "--after-reset"
+#: How long [s] the helper waits for the process's prey refill before compiling it itself.
+FILL_WAIT_S = 120.0
+#: How long [s] the first step waits for the helper before compiling the step kernel itself.
+HELPER_WAIT_S = 900.0
 
 
 def start_helper() -> subprocess.Popen | None:
@@ -64,22 +80,44 @@ def start_helper() -> subprocess.Popen | None:
         return None
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))  # this process's imports
     try:
-        helper = subprocess.Popen([sys.executable, "-m", __name__], env=env, stdin=subprocess.DEVNULL,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        quiet = {"stdin": subprocess.DEVNULL, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+        helper = subprocess.Popen([sys.executable, "-m", __name__, _AFTER_RESET], env=env, **quiet)
     except OSError:
         return None
     _HELPERS.append(helper)
     return helper
 
 
-def main() -> int:
-    """The helper: compile the step's half for a single env's kernel calls."""
+def wait_for_helper() -> None:
+    """Wait for the helpers this process started (at most :data:`HELPER_WAIT_S`; one still
+    running then is stopped, and the caller compiles what it lacks itself)."""
+    while _HELPERS:
+        helper = _HELPERS.pop()
+        try:
+            helper.wait(timeout=HELPER_WAIT_S)
+        except subprocess.TimeoutExpired:
+            helper.kill()
+            helper.wait()
+
+
+def _wait_for_fill() -> None:
+    """Until the process that started the helper has cached the prey refill, it is alive, and
+    :data:`FILL_WAIT_S` has not passed."""
+    parent, deadline = os.getppid(), time.monotonic() + FILL_WAIT_S
+    while not _cached("_fill_prey_one") and os.getppid() == parent and time.monotonic() < deadline:
+        time.sleep(0.05)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The helper: compile the step kernel for a single env's kernel calls (with
+    ``--after-reset``, waiting for the starting process's prey refill before the kernel)."""
+    argv = sys.argv[1:] if argv is None else argv
     os.environ[ENV_VAR] = "0"  # (never a helper of its own)
     from uav_chase_env.core.numba_kernels import sim
     from uav_chase_env.envs.chase_env import UAVChaseEnv
 
     env = UAVChaseEnv(backend="numba")
-    sim.compile_step_side(env._state, env._model)
+    sim.compile_step_kernel(env._state, env._model, _wait_for_fill if _AFTER_RESET in argv else None)
     return 0
 
 
