@@ -706,6 +706,9 @@ _NO_FINAL = (*_NO_BLOCKS, np.zeros((0, 1), dtype=np.float32))
 _KERNEL_CALLED: list = []  # a kernel was called in this process
 
 
+_PENDING = 5  # the place of ``pending`` in :func:`_kernel_args`
+
+
 def _kernel_args(state, m, h, action, fout, bout, done, pending, keys, base, episode, ep_len_new=0,
                  replay_new=-1, final=_NO_FINAL) -> tuple:
     """The arguments of a kernel call after ``c1`` (the same for both kernels)."""
@@ -811,12 +814,11 @@ def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
     if threaded:  # the autoresets with the steps, chunk by chunk
         _run(state, mode, True, args)
     else:  # the autoresets and the steps touch different sub-envs: either kernel may go first
-        if pending.any():
+        if pending.shape[0] and pending.any():
             _run(state, NEXT, False, args)
         _run(state, mode, False, args)
-        if mode == SAME and done.any():  # reset right after their step
-            _run(state, NEXT, False, _kernel_args(state, m, h, action, fout, bout, done, done, _NO_KEYS, base,
-                                                  episode, ep_len_new, replay_new, final))
+        if mode == SAME and done.any():  # reset right after their step: ``done`` as ``pending``
+            _run(state, NEXT, False, args[:_PENDING] + (done,) + args[_PENDING + 1:])
     state.head = h
     return fout, bout, done
 
