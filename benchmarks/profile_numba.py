@@ -12,7 +12,7 @@ For each airframe, after warm-up, best of ``--repeats``:
 * the step kernel alone per env-step, with no episode ending (``lost_time=inf``), the sensing
   and prey refills included, serially and with ``--threads`` threads;
 * one sub-env reset, in batches of 54 (the fixed wing's autoresets per step at N = 4096 with
-  random actions), and the same resets inside the step kernel (54 sub-envs marked for the
+  random actions), and the same resets as a vector step's autoresets (54 sub-envs marked for the
   vector env's next-step autoreset each step, scattered, against none marked);
 * a reset and its parts (the route's parameters and first prey samples, the pre-roll sensing
   rows) as compiled loops, and the vector step on one thread with random actions against one
@@ -103,8 +103,10 @@ def step_kernel(env_id: str, n: int, threads: int, repeats: int) -> float:
 
 
 def reset_in_step_cost(env_id: str, n: int, repeats: int, batch: int = 54) -> float:
-    """Seconds per sub-env reset inside the step kernel: a step with ``batch`` scattered sub-envs
-    marked for the next-step autoreset, less one with none marked, over ``batch``."""
+    """Seconds per sub-env autoreset in a vector step (one thread: the reset kernel's call
+    beside the step kernel's): a step with ``batch`` scattered sub-envs marked for the next-step
+    autoreset, less one with none marked, over ``batch`` (a marked sub-env is reset instead of
+    stepped, so this is a reset's cost less a step's)."""
     env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="numba",
                        threads=1, lost_time=float("inf"))
     env.reset(seed=0)
@@ -265,8 +267,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{airframe:10s} step kernel alone, {threads} thread(s), no resets: "
                   f"{step_kernel(env_id, n, threads, reps) * 1e9:.0f} ns/env-step")
         print(f"{airframe:10s} reset: {reset_cost(env_id, n, reps) * 1e6:.2f} us per sub-env "
-              f"(batches of 54), "
-              f"{reset_in_step_cost(env_id, n, reps) * 1e6:.2f} us inside the step (54 a step, 1 thread)")
+              f"(batches of 54), {reset_in_step_cost(env_id, n, reps) * 1e6:.2f} us as autoresets in a step "
+              f"(54 a step, 1 thread)")
         for name, sec in reset_parts(env_id, n, reps).items():
             print(f"{airframe:10s} reset, compiled loop: {name}: {sec * 1e6:.2f} us")
         with_resets, few = resets_share(env_id, n)
