@@ -7,7 +7,8 @@ import pytest
 
 from baselines.evaluate import horizon_steps, make_eval_env
 from baselines.registry import make_policy
-from train.evaluation import evaluate_on_seeds, evaluate_with_baselines, paper_reference
+from train.common import eval_seeds
+from train.evaluation import eval_settings, evaluate_on_seeds, evaluate_with_baselines, paper_reference
 
 KW = {"episode_seconds": 4.0, "lost_time": 0.5, "delay": 1.0}
 
@@ -64,3 +65,11 @@ def test_in_view_counts_only_visible_steps():
 def test_a_gimbal_cameras_actions_pass_unchanged():
     res = evaluate_on_seeds(_Hold(5), "HoverChase-v0", {**KW, "camera": "gimbal"}, [1000, 1001])
     assert [e["length"] for e in res["episodes"]] == [40, 40]  # held, never lost (lost_time 0.5 s)
+
+
+def test_eval_settings_split_the_seeds_over_a_mix():
+    assert eval_settings({"delay": 1.0}, None, 3) == [({"delay": 1.0}, eval_seeds(3))]
+    parts = eval_settings({"delay": 1.0}, [{"noise_std": 5.0}, {"delay": 0.0}], 5)
+    assert [kw for kw, _ in parts] == [{"delay": 1.0, "noise_std": 5.0}, {"delay": 0.0}]
+    assert [len(seeds) for _, seeds in parts] == [3, 2]  # the first setting gets the extra one
+    assert [x for _, seeds in parts for x in seeds] == eval_seeds(5)  # each seed once, in order

@@ -77,16 +77,15 @@ def training_cost(run_dir: str | Path, references: Sequence[str]) -> dict[str, A
     Raises:
         ValueError: not a run folder, or it has no evaluations.
     """
-    from train.train import _eval_settings
+    from train.evaluation import eval_settings
 
     d = Path(run_dir)
     cfg = rundir.read_config(d)
     log = _eval_log(d)
     if "eval/mean_reward" not in log:
         raise ValueError(f"{d} has no evaluations (train with --eval-freq)")
-    s = {"env_kwargs": dict(cfg.get("env_kwargs") or {}),
-         "mix": (cfg.get("hyperparams") or {}).get("env_mix"), "eval_episodes": cfg["eval_episodes"]}
-    settings = _eval_settings(s)
+    settings = eval_settings(dict(cfg.get("env_kwargs") or {}), (cfg.get("hyperparams") or {}).get("env_mix"),
+                             cfg["eval_episodes"])
     out: dict[str, Any] = {"run": str(d), "timesteps_done": cfg.get("timesteps_done"),
                            "wall_seconds": cfg.get("wall_seconds"), "references": {}}
     for spec in references:

@@ -57,6 +57,22 @@ def evaluate_on_seeds(policy, env_id: str, env_kwargs: dict[str, Any],
     }
 
 
+def eval_settings(env_kwargs: dict[str, Any], mix, n_episodes: int) -> list[tuple[dict[str, Any], list[int]]]:
+    """``(env_kwargs, seeds)`` of each setting of a run's evaluation env: one, or one per group
+    of an ``env_mix`` (``mix``), the ``n_episodes`` evaluation seeds split between them as the
+    training envs are."""
+    from train.common import eval_seeds
+    from train.vec_adapter import mix_groups, split_counts
+
+    groups = mix_groups(env_kwargs, mix)
+    seeds = eval_seeds(n_episodes)
+    out, start = [], 0
+    for kw, c in zip(groups, split_counts(len(seeds), len(groups)), strict=True):
+        out.append((kw, seeds[start:start + c]))
+        start += c
+    return out
+
+
 def evaluate_with_baselines(env_id: str, specs: list[str], seeds: Sequence[int],
                             env_kwargs: dict[str, Any]) -> dict[str, Any]:
     """``baselines.evaluate.evaluate_policies`` on ``seeds`` (consecutive)."""

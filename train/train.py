@@ -394,7 +394,7 @@ def _set_up(s: dict[str, Any], args: argparse.Namespace, argv: Sequence[str], ca
     from stable_baselines3.common.callbacks import CheckpointCallback
 
     from train.callbacks import ChaseEvalCallback, SaveBestCallback
-    from train.evaluation import paper_reference
+    from train.evaluation import eval_settings, paper_reference
 
     run_dir: Path = s["run_dir"]
     hp, algo = s["hyperparams"], s["algo"]
@@ -421,7 +421,7 @@ def _set_up(s: dict[str, Any], args: argparse.Namespace, argv: Sequence[str], ca
 
         reference = json.loads(ref_path.read_text())
     else:
-        reference = paper_reference(s["env"], _eval_settings(s))
+        reference = paper_reference(s["env"], eval_settings(s["env_kwargs"], s["mix"], s["eval_episodes"]))
         if reference is not None:
             rundir.write_json(ref_path, reference)
 
@@ -530,19 +530,6 @@ def _load_for_resume(cls, run_dir: Path, venv, algo: str, verbose: int):
     return model
 
 
-def _eval_settings(s: dict[str, Any]) -> list[tuple[dict[str, Any], list[int]]]:
-    """``(env_kwargs, seeds)`` of each setting of the evaluation env (one unless ``env_mix``)."""
-    from train.vec_adapter import mix_groups, split_counts
-
-    groups = mix_groups(s["env_kwargs"], s["mix"])
-    seeds = eval_seeds(s["eval_episodes"])
-    out, start = [], 0
-    for kw, c in zip(groups, split_counts(len(seeds), len(groups)), strict=True):
-        out.append((kw, seeds[start:start + c]))
-        start += c
-    return out
-
-
 def _final_eval(run_dir: Path, s: dict[str, Any], reference: dict[str, Any] | None) -> None:
     """``eval.json``: the final model (and the paper controller) on the eval seeds.
 
@@ -550,10 +537,10 @@ def _final_eval(run_dir: Path, s: dict[str, Any], reference: dict[str, Any] | No
     lists every setting of an ``env_mix``.
     """
     from train.agent import load_run
-    from train.evaluation import evaluate_on_seeds, evaluate_with_baselines
+    from train.evaluation import eval_settings, evaluate_on_seeds, evaluate_with_baselines
 
     settings = []
-    for kw, seeds in _eval_settings(s):
+    for kw, seeds in eval_settings(s["env_kwargs"], s["mix"], s["eval_episodes"]):
         res = None
         try:
             res = evaluate_with_baselines(s["env"], [str(run_dir), "paper"], seeds, kw)
