@@ -73,8 +73,8 @@ def test_numba_profile_runs():
                           capture_output=True, text=True, timeout=240)
     assert proc.returncode == 0, proc.stderr
     for what in ("vector step, 2 thread(s)", "step kernel alone, 1 thread(s)", "reset:",
-                 "us inside the step", "sensing row", "observation", "reset, compiled loop: whole reset",
-                 "with lost_time=inf"):
+                 "us as autoresets in a step", "sensing row", "observation",
+                 "reset, compiled loop: whole reset", "with lost_time=inf"):
         assert what in proc.stdout
 
 

@@ -4,6 +4,8 @@ it compiles for the kernel's own argument types, and that it runs."""
 import os
 import subprocess
 import sys
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -88,13 +90,47 @@ def test_the_first_step_waits_for_the_helper(monkeypatch):
             self.waited = 0
 
         def wait(self, timeout=None):
+            time.sleep(0.3)
             self.waited += 1
 
     helper = Helper()
     monkeypatch.setattr(split_compile, "_HELPERS", [helper])
+    assert split_compile.helper_running()
+    # A second thread stepping meanwhile waits too (or it would compile the step kernel itself).
+    first = threading.Thread(target=split_compile.wait_for_helper)
+    first.start()
+    time.sleep(0.05)
     split_compile.wait_for_helper()
-    split_compile.wait_for_helper()  # once: the list is emptied
-    assert helper.waited == 1 and split_compile._HELPERS == []
+    assert helper.waited == 1  # returned only after the first thread's wait
+    first.join()
+    assert helper.waited == 1 and not split_compile.helper_running()
+    split_compile.wait_for_helper()  # nothing left to wait for
+    assert helper.waited == 1
+
+
+@pytest.mark.parametrize("first, starts", [("reset", True), ("step", False)])
+def test_only_a_first_reset_starts_the_helper(monkeypatch, first, starts):
+    # A first step (an env unpickled after its reset) would wait for a helper that waits for
+    # the reset kernel's prey refill: it compiles both kernels itself instead.
+    env = UAVChaseEnv(backend="numba")
+    env.reset(seed=0)
+    started = []
+    monkeypatch.setattr(split_compile, "start_helper", lambda: started.append(True))
+    monkeypatch.setattr(ks, "_KERNEL_CALLED", [])
+    if first == "reset":
+        env.reset(seed=1)
+    env.step(np.zeros(3, dtype=np.float32))
+    env.reset(seed=2)
+    assert started == ([True] if starts else [])
+
+
+def test_the_threaded_kernel_calls_the_serial_signatures():
+    # The threaded kernel calls both kernels with the serial calls' argument types: it adds
+    # no signature of its own (which the process would compile while the helper compiles the
+    # step kernel).
+    warmup.everything()
+    assert len(ks._step_chunks.signatures) == 1
+    assert len(ks._reset_chunks.signatures) == 1
 
 
 def test_the_helper_runs():

@@ -152,7 +152,7 @@ class ChaseVecEnv(VecEnv):
 
     def _step_group(self, venv, actions, infos: list[dict[str, Any]], offset: int):
         native = venv.unwrapped  # (the game's side envs step through their own step)
-        if isinstance(native, UAVChaseVectorEnv) and native.backend == "numba":  # one kernel call
+        if isinstance(native, UAVChaseVectorEnv) and native.backend == "numba":  # the compiled step
             obs, rew, term, trunc, fout, bout, ffin, bfin, final_obs = native.same_step_blocks(actions)
             info = None
             if self.info_keys:  # the info dicts only when asked for

@@ -232,7 +232,7 @@ class ChaseState:
 def step_autoreset(state: ChaseState, model: Model, action: np.ndarray, pending: np.ndarray,
                    base_keys: np.ndarray, episode: np.ndarray):
     """The compiled backend's step with the next-step autoreset of the sub-envs ``pending``
-    marks in the same call (see ``numba_kernels.sim.step_autoreset``)."""
+    marks (see ``numba_kernels.sim.step_autoreset``)."""
     if not model.numba:
         raise ValueError("step_autoreset needs backend='numba'")
     return _compiled().step_autoreset(state, model, action, pending, base_keys, episode)
@@ -241,7 +241,7 @@ def step_autoreset(state: ChaseState, model: Model, action: np.ndarray, pending:
 def step_same_step(state: ChaseState, model: Model, action: np.ndarray, base_keys: np.ndarray,
                    episode: np.ndarray):
     """The compiled backend's step with the same-step autoreset of the sub-envs whose episode
-    ends, in the same call (see ``numba_kernels.sim.step_same_step``)."""
+    ends (see ``numba_kernels.sim.step_same_step``)."""
     if not model.numba:
         raise ValueError("step_same_step needs backend='numba'")
     return _compiled().step_same_step(state, model, action, base_keys, episode)

@@ -170,7 +170,7 @@ class UAVChaseVectorEnv(VectorEnv):
                                "(reset(options={'reset_mask': mask}))")
         mode = self.autoreset_mode
         if m.numba and mode == AutoresetMode.NEXT_STEP:
-            # The step and the resets of the sub-envs that ended last step: one compiled call.
+            # The step and the resets of the sub-envs that ended last step, in the compiled driver.
             pending = self._autoreset
             rew, term, trunc, info, self._autoreset = sim.step_autoreset(
                 st, m, a, pending, self._base_keys, self._episode)
@@ -249,8 +249,8 @@ class UAVChaseVectorEnv(VectorEnv):
                 fout, bout, ffin, bfin, final_obs)
 
     def _step_same_compiled(self, a: np.ndarray):
-        """:meth:`step` in ``SAME_STEP`` on the compiled backend (checked actions ``a``): one
-        kernel call steps every sub-env and resets those that ended."""
+        """:meth:`step` in ``SAME_STEP`` on the compiled backend (checked actions ``a``): the
+        compiled driver steps every sub-env and resets those that ended."""
         obs, rew, term, trunc, fout, bout, ffin, bfin, final_obs = self._same_blocks(a)
         done = term | trunc
         info = self._add_masks(observation.info_dict(fout, bout, reward.TERMS))

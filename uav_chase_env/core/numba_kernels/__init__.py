@@ -1,10 +1,11 @@
 """The compiled backend (``backend="numba"``, what ``"auto"`` resolves to): Numba kernels.
 
 This package runs the per-sub-env work (resets, lazy prey blocks, sensing rows, the step, the
-observation) as loops over sub-envs compiled by Numba, so a step costs one kernel call instead
-of a few hundred NumPy calls. Nothing of the model is rewritten here: the column functions of
-``core`` (step, chaser, reward, observation, scenarios, rng, sensing) are compiled as they are
-(:mod:`.compile`), with :mod:`.ops` as their ``xp`` namespace.
+observation) as loops over sub-envs compiled by Numba, so a step costs a kernel call (two with
+autoresets, on one thread) instead of a few hundred NumPy calls. Nothing of the model is
+rewritten here: the column functions of ``core`` (step, chaser, reward, observation, scenarios,
+rng, sensing) are compiled as they are (:mod:`.columns`), with :mod:`.ops` as their ``xp``
+namespace.
 
 Results agree with the NumPy backend up to the rounding of transcendental functions: NumPy
 dispatches ``log1p``, ``hypot`` and ``arctan2`` to SIMD kernels (SVML on AVX-512 machines) that

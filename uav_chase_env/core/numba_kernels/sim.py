@@ -42,6 +42,7 @@ way bit for bit, whatever the thread count.
 from __future__ import annotations
 
 import operator
+import threading
 from typing import NamedTuple
 
 import numba
@@ -570,7 +571,7 @@ def _step_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_
     ``c0``; ``h`` is the ring's head after the step.
 
     The serial path calls it once on all the chunks; the threaded kernel
-    (:func:`_threaded_step`) once per chunk, on any thread. The model is compiled once, in here,
+    (:func:`_threaded`) once per chunk, on any thread. The model is compiled once, in here,
     and the arrays' pointers and shapes are loaded once per call (a sub-env's step is inlined:
     as a call per sub-env it took every array by value). The reset kernel takes the same
     arguments (one argument list for both)."""
@@ -636,7 +637,8 @@ def _threaded(mode, n_chunks, h, action, fout, bout, done, pending, keys, base_k
     """A call of either kernel on every chunk, spread over Numba's thread pool; a step's
     autoresets go with it, chunk by chunk (``NEXT``: before the step for the sub-envs
     ``pending`` marks, after it for those whose episode ended with ``SAME``)."""
-    for c in numba.prange(n_chunks):  # independent chunks: any thread, any order
+    for chunk in numba.prange(n_chunks):  # independent chunks: any thread, any order
+        c = np.int64(chunk)  # (the serial calls' type: the kernels' own signatures, not a second one)
         if mode == STEP or mode == SAME:
             if mode == STEP and pending.shape[0] > 0:
                 _reset_chunks(_NEXT, c, c + 1, h, action, fout, bout, done, pending, keys, base_keys, episode,
@@ -704,6 +706,7 @@ _NO_BLOCKS = (np.zeros((0, N_INFO_FLOAT)), np.zeros((0, N_INFO_BOOL), dtype=np.b
 _NO_FINAL = (*_NO_BLOCKS, np.zeros((0, 1), dtype=np.float32))
 
 _KERNEL_CALLED: list = []  # a kernel was called in this process
+_FIRST_CALL = threading.Lock()  # (two threads' first calls start one helper)
 
 
 _PENDING = 5  # the place of ``pending`` in :func:`_kernel_args`
@@ -724,16 +727,21 @@ def _run(state, mode: int, threaded: bool, args: tuple) -> None:
     on all the sub-envs, serially, or of :func:`_threaded` (a step then also does its
     autoresets).
 
-    On an empty cache the first call of the process starts the helper of :mod:`.split_compile`,
-    which compiles the step kernel while this process compiles the reset kernel (a reset comes
-    first); the first step waits for it and loads its work from the cache."""
-    if not _KERNEL_CALLED:
-        _KERNEL_CALLED.append(True)
-        split_compile.start_helper()
+    On an empty cache a first call that is a reset starts the helper of :mod:`.split_compile`,
+    which compiles the step kernel while this process compiles the reset kernel; the first step
+    (and the threaded kernel, which calls both) waits for it and loads its work from the cache.
+    A first call that is a step (an env unpickled after its reset) compiles both here."""
     stepping = mode == STEP or mode == SAME
-    if stepping:
-        split_compile.wait_for_helper()
+    with _FIRST_CALL:
+        if not _KERNEL_CALLED:
+            _KERNEL_CALLED.append(True)
+            if not stepping:
+                split_compile.start_helper()
     n_chunks = -(-state.n // STEP_CHUNK)
+    if threaded and split_compile.helper_running():  # the reset kernel here while the helper works
+        first_use(_reset_chunks.compile)(kernel_types(mode, n_chunks, args))
+    if stepping or threaded:
+        first_use(split_compile.wait_for_helper)()
     if threaded:
         first_use(_threaded)(mode, n_chunks, *args)
     else:

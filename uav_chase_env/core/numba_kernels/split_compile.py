@@ -4,12 +4,13 @@ Numba compiles in one thread, and compiling is most of a new user's first ``make
 + ``step`` (about 20 s here). The compiled driver has two kernels that share little: the reset
 kernel (:func:`.sim._reset_chunks`: the prey routes, the start state) and the step kernel
 (:func:`.sim._step_chunks`: ``core.step.advance``, the measurement delivery, the observation).
-On its first kernel call a process whose cache has no step kernel starts a helper process
-(``python -m`` this module), which compiles the step kernel while the process itself
-compiles the reset kernel for the reset that comes first; the first step waits for the helper
-(:func:`wait_for_helper`) and loads its work from Numba's disk cache. The helper compiles for
-the argument types of a real call, so what is loaded is what the kernel asks for, and the
-compiled code is the same whichever process compiles it.
+When its first kernel call is a reset (a step comes after one, except in an env unpickled
+after its reset, which compiles both kernels itself), a process whose cache has no step kernel
+starts a helper process (``python -m`` this module), which compiles the step kernel while the
+process itself compiles the reset kernel; the first step, and the threaded kernel, which calls
+both, wait for the helper (:func:`wait_for_helper`) and load its work from Numba's disk cache.
+The helper compiles for the argument types of a real call, so what is loaded is what the
+kernel asks for, and the compiled code is the same whichever process compiles it.
 
 The one callee both kernels call and neither compiles cheaply is the prey refill
 (``sim._fill_prey_one``, the routes' positions): the process compiles it first, with the reset,
@@ -25,6 +26,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -66,8 +68,10 @@ _HELPERS: list = []  # the started helpers (kept, so that none is reported as lo
 _AFTER_RESET = "--after-reset"
 #: How long [s] the helper waits for the process's prey refill before compiling it itself.
 FILL_WAIT_S = 120.0
-#: How long [s] the first step waits for the helper before compiling the step kernel itself.
-HELPER_WAIT_S = 900.0
+#: How long [s] the first step waits for the helper before compiling the step kernel itself
+#: (several times a slow machine's whole compile).
+HELPER_WAIT_S = 300.0
+_WAIT = threading.Lock()
 
 
 def start_helper() -> subprocess.Popen | None:
@@ -88,16 +92,23 @@ def start_helper() -> subprocess.Popen | None:
     return helper
 
 
+def helper_running() -> bool:
+    """Whether this process started a helper that :func:`wait_for_helper` has not waited for."""
+    return bool(_HELPERS)
+
+
 def wait_for_helper() -> None:
     """Wait for the helpers this process started (at most :data:`HELPER_WAIT_S`; one still
-    running then is stopped, and the caller compiles what it lacks itself)."""
-    while _HELPERS:
-        helper = _HELPERS.pop()
-        try:
-            helper.wait(timeout=HELPER_WAIT_S)
-        except subprocess.TimeoutExpired:
-            helper.kill()
-            helper.wait()
+    running then is stopped, and the caller compiles what it lacks itself). Another thread
+    calling it meanwhile waits too, so that no thread compiles what the helper is compiling."""
+    with _WAIT:
+        for helper in _HELPERS:
+            try:
+                helper.wait(timeout=HELPER_WAIT_S)
+            except subprocess.TimeoutExpired:
+                helper.kill()
+                helper.wait()
+        _HELPERS.clear()
 
 
 def _wait_for_fill() -> None:
