@@ -722,6 +722,16 @@ def _kernel_args(state, m, h, action, fout, bout, done, pending, keys, base, epi
             final, state_arrays(state))
 
 
+def _first_call(stepping: bool) -> None:
+    """The process's first kernel call: a reset starts the helper of :mod:`.split_compile` (on
+    an empty cache), a step does not (see :func:`_run`)."""
+    with _FIRST_CALL:
+        if not _KERNEL_CALLED:
+            _KERNEL_CALLED.append(True)
+            if not stepping:
+                split_compile.start_helper()
+
+
 def _run(state, mode: int, threaded: bool, args: tuple) -> None:
     """One call of the step kernel (``STEP``, ``SAME``) or the reset kernel (the other modes)
     on all the sub-envs, serially, or of :func:`_threaded` (a step then also does its
@@ -732,16 +742,14 @@ def _run(state, mode: int, threaded: bool, args: tuple) -> None:
     (and the threaded kernel, which calls both) waits for it and loads its work from the cache.
     A first call that is a step (an env unpickled after its reset) compiles both here."""
     stepping = mode == STEP or mode == SAME
-    with _FIRST_CALL:
-        if not _KERNEL_CALLED:
-            _KERNEL_CALLED.append(True)
-            if not stepping:
-                split_compile.start_helper()
+    if not _KERNEL_CALLED:  # (once per process: the checks below cost nothing after it)
+        _first_call(stepping)
     n_chunks = -(-state.n // STEP_CHUNK)
-    if threaded and split_compile.helper_running():  # the reset kernel here while the helper works
-        first_use(_reset_chunks.compile)(kernel_types(mode, n_chunks, args))
-    if stepping or threaded:
-        first_use(split_compile.wait_for_helper)()
+    if split_compile.helper_running():  # (only while this process's helper compiles)
+        if threaded:  # the reset kernel here while the helper works
+            first_use(_reset_chunks.compile)(kernel_types(mode, n_chunks, args))
+        if stepping or threaded:
+            first_use(split_compile.wait_for_helper)()
     if threaded:
         first_use(_threaded)(mode, n_chunks, *args)
     else:
