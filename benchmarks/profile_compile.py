@@ -43,6 +43,16 @@ for ts, e in rec.buffer:
 print(f"first use: {total:.1f} s, {len(spans)} compiled functions")
 for name, sec in sorted(spans.items(), key=lambda kv: -kv[1])[:int(sys.argv[1])]:
     print(f"{sec:7.2f} s  {name}")
+# The kernels' own compile by Numba pass (those compiled in this process; callees' compiles
+# fall in the pass that reached them, mostly type inference).
+from uav_chase_env.core.numba_kernels import sim
+for kernel in (sim._step_chunks, sim._reset_chunks):
+    for cres in kernel.overloads.values():
+        times = getattr(cres, "metadata", None) or {}
+        for passes in times.get("pipeline_times", {}).values():
+            top = sorted(((t.init + t.run + t.finalize, k.split("_", 1)[1]) for k, t in passes.items()),
+                         reverse=True)[:3]
+            print(f"{kernel.__name__} by pass: " + ", ".join(f"{name} {sec:.2f} s" for sec, name in top))
 """
 
 

@@ -165,7 +165,7 @@ def _dynamics(cpos, cvel, a, rec, heights, out, fw):
 
 
 @numba.njit
-def _reset_parts(which, reps, stride, ep_len, h, rec, lay, tables, R, sopt, plan, low, high, scratch, arrays):
+def _reset_parts(which, reps, stride, rec, lay, tables, R, sopt, plan, low, high, scratch, arrays):
     S = compiled_sim.Arrays(*compiled_sim.borrowed(arrays))
     p, g = rec[0], lay[0]
     prey_scratch, noise_scratch, pre = scratch[0][0], scratch[1][0], scratch[2][0]
@@ -173,10 +173,7 @@ def _reset_parts(which, reps, stride, ep_len, h, rec, lay, tables, R, sopt, plan
     for r in range(reps):
         for i in range(0, S.istate.shape[0], stride):
             k = compiled_sim.episode_key(np.uint64(i), np.uint64(r + 1))
-            if which == 0:  # the whole reset
-                compiled_sim._reset_one(i, k, ep_len, -1, S, p, g, h, tables, R, sopt, plan, low, high,
-                                        prey_scratch, pre, noise_scratch)
-            elif which == 3:  # the pre-roll sensing rows
+            if which == 3:  # the pre-roll sensing rows
                 acc += compiled_sensing.draw_rows_one(k, 0, p.H, -1, pre, 0, noise_scratch, plan)
             else:  # the route's parameters, and with which == 2 its first prey samples
                 compiled_routes.params_one(g.code, k, i, R, sopt, g.n_route, p.dt)
@@ -194,15 +191,21 @@ def reset_parts(env_id: str, n: int, repeats: int, stride: int = 64) -> dict[str
     env.reset(seed=0)
     st, m = env.unwrapped.state, env.unwrapped.model
     cm = compiled_sim.compiled(m, st)
-    args = (m.K, st.head, cm.rec, cm.lay, compiled_sim.cm_tables(st), cm.route(st), cm.sopt, cm.plan,
+    args = (cm.rec, cm.lay, compiled_sim.cm_tables(st), cm.route(st), cm.sopt, cm.plan,
             m.obs_low64, m.obs_high64, cm.scratch, compiled_sim.state_arrays(st))
     names = ("whole reset", "route parameters", "route parameters + first prey samples",
              "pre-roll sensing rows")
+    idx = np.arange(0, n, stride)
+
+    def whole(reps: int) -> None:  # the reset kernel on those sub-envs (one kernel call each)
+        for r in range(reps):
+            compiled_sim.reset(st, m, idx, (idx + r + 1).astype(np.uint64), None)
+
     out = {}
     for which, name in enumerate(names):
-        _reset_parts(which, 1, stride, *args)
-        sec = best_per_call(lambda w=which: _reset_parts(w, 20, stride, *args), repeats, 1)
-        out[name] = sec / (20 * (-(-n // stride)))
+        run = whole if which == 0 else (lambda reps, w=which: _reset_parts(w, reps, stride, *args))
+        run(1)
+        out[name] = best_per_call(lambda f=run: f(20), repeats, 1) / (20 * idx.shape[0])
     return out
 
 

@@ -189,3 +189,32 @@ def test_the_oracle_refuses_the_gimbal_camera(capsys, main, argv):
 def test_a_json_path_that_is_a_folder_is_refused_before_planning(tmp_path, capsys):
     assert main(["--env", "HoverChase-v0", "--episodes", "1", "--json", str(tmp_path)]) == 2
     assert f"--json {tmp_path}: is a folder" in one_line_error(capsys)
+
+
+def test_the_published_headroom_of_the_best_fixed_wing_agent():
+    # docs/bounds.md: the gap closed by the residual on standoff, standoff and orbit, from the
+    # comparison file its table was written from (and the table from the file).
+    import json
+    from pathlib import Path
+
+    from train.compare import BOUND_ROW, gap_closed, markdown
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    stem = "bounds/headroom_FixedWingChase-v0-residual-standoff-dagger"
+    res = json.loads((docs / f"{stem}.json").read_text())
+    # (the JSON's keys are sorted, the table has the comparison's order)
+    assert sorted((docs / f"{stem}.md").read_text().splitlines()) == sorted(markdown(res).splitlines())
+    text = " ".join((docs / "bounds.md").read_text().split())
+
+    def closed(setting: str, label: str) -> str:
+        pols = res["settings"][setting]["policies"]
+        return f"{gap_closed(pols[label], pols['paper'], pols[BOUND_ROW]):.2f}"
+
+    agent = "learned:FixedWingChase-v0-residual-standoff-dagger"
+    readme = " ".join((docs.parent / "README.md").read_text().split())
+    assert (f"it closes {closed('default', agent)} of the gap between the paper's controller and a "
+            f"clairvoyant bound, orbit {closed('default', 'orbit')}") in readme
+    assert (f"imitated the oracle closes {closed('default', agent)} "
+            f"(standoff alone {closed('default', 'standoff')})") in text
+    assert (f"The residual on standoff closes {closed('lost_time_inf', agent)} of that gap, standoff "
+            f"{closed('lost_time_inf', 'standoff')}, orbit {closed('lost_time_inf', 'orbit')}.") in text

@@ -57,7 +57,7 @@ def test_a_helper_starts_only_for_an_empty_cache_on_two_cores(empty_cache, monke
 
 def _signatures() -> dict:
     found = {f: len(f.signatures) for f in columns._COMPILED.values() if hasattr(f, "signatures")}
-    for d in (ks._reset_one, ks._fill_prey_one, ks._reset_info_row, routes.params_one, routes.positions_one,
+    for d in (ks._fill_prey_one, ks._reset_info_row, routes.params_one, routes.positions_one,
               draw_rows_one):
         found[d] = len(d.signatures)
     return found

@@ -78,11 +78,14 @@ def test_compare_table(tiny_run):
     assert res["settings"]["delay"]["env_kwargs"] == {"delay": 1.0, "episode_seconds": 1.0}
     table = markdown(res)
     assert table.count("\n") == 2 + 2 * 3 and "paper)" in table
-    # The per-episode in-view fractions (seed order) that pair the policies in train.verdict.
+    # The per-episode values (seed order) that pair the policies in train.verdict.
     for s in res["settings"].values():
         for m in s["policies"].values():
             assert "episodes" not in m and len(m["in_view_per_episode"]) == 2
             assert abs(sum(m["in_view_per_episode"]) / 2 - m["in_view_fraction"]) < 1e-6
+            assert abs(sum(m["in_view_horizon_per_episode"]) / 2 - m["in_view_horizon_fraction"]) < 1e-6
+            assert abs(sum(m["time_to_loss_per_episode"]) / 2 - m["mean_time_to_loss"]) < 1e-3
+            assert all(0 < t <= 1.0 for t in m["time_to_loss_per_episode"])  # the 1 s horizon
 
 
 def test_compare_with_the_bound_row_and_the_paper_and_stop_and_go_settings(tiny_run):

@@ -111,6 +111,59 @@ def test_paired_margin_from_the_per_episode_fractions():
         verdict(_result(pol(ours), orbit=pol(base[:5])))
 
 
+def _horizon_pol(fov, horizon, times):
+    """A policy entry with per-episode in-view horizon fractions and times to loss."""
+    import numpy as np
+
+    from baselines.metrics import mean_ci95
+
+    def ci(xs):
+        m, h = mean_ci95(np.asarray(xs, dtype=float))
+        return [m - h, m + h]
+
+    return {**_pol(fov), "in_view_horizon_fraction": float(np.mean(horizon)),
+            "in_view_horizon_ci95": ci(horizon), "in_view_horizon_per_episode": horizon,
+            "mean_time_to_loss": float(np.mean(times)), "time_to_loss_ci95": ci(times),
+            "time_to_loss_per_episode": times}
+
+
+def test_the_horizon_verdict_judges_the_horizon_fraction_and_pairs_the_time_to_loss():
+    import numpy as np
+
+    from baselines.metrics import Z95
+
+    times = [8.0, 12.0, 10.0, 14.0, 9.0, 11.0]  # route-driven spread, shared
+    base = _horizon_pol(0.75, [t / 40 * 0.75 for t in times], times)
+    later = [t + d for t, d in zip(times, [1.0, 0.5, 1.5, 1.0, 0.5, 1.0], strict=True)]
+    # The agent loses the prey later in every episode at the same in-view fraction while it sees it.
+    ours = _horizon_pol(0.75, [t / 40 * 0.75 for t in later], later)
+    other = _horizon_pol(0.80, [t / 40 * 0.5 for t in times], times)  # higher in-view, lower horizon
+    res = _result(ours, orbit=base, standoff=other)
+    in_view = verdict(res)[0]
+    assert in_view["best"] == "standoff" and in_view["verdict"] == "loss" and in_view["metric"] == "in_view"
+    row = verdict(res, "in_view_horizon")[0]
+    assert row["metric"] == "in_view_horizon" and row["best"] == "orbit"  # the best by the judged metric
+    assert row["verdict"] == "win" and row["paired"] and row["time_to_loss_paired"]
+    d = np.subtract(later, times)
+    assert row["time_to_loss_difference"] == pytest.approx(d.mean())
+    half = Z95 * d.std(ddof=1) / np.sqrt(6)
+    assert row["time_to_loss_ci95"] == pytest.approx([d.mean() - half, d.mean() + half])
+    table = markdown_table([row])
+    assert "in-view/horizon" in table and "time to loss, difference [s, 95 % CI]" in table
+    assert f"+{d.mean():.1f} [+{d.mean() - half:.1f}, +{d.mean() + half:.1f}] |" in table
+    assert "time to loss" not in markdown_table(verdict(res))  # the in-view table is as it was
+
+
+def test_the_horizon_verdict_refuses_a_file_without_the_time_to_loss(tmp_path, capsys):
+    f = tmp_path / "c.json"
+    f.write_text(json.dumps(_result(_pol(0.8), orbit=_pol(0.7))))
+    assert main([str(f), "--metric", "in_view_horizon"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "has no 'in_view_horizon_fraction'" in err
+    with pytest.raises(ValueError, match="metric must be one of in_view, in_view_horizon"):
+        verdict(_result(_pol(0.8), orbit=_pol(0.7)), "horizon")
+
+
 def _fresh_seeds(name: str) -> tuple[dict, list[dict]]:
     """The comparison of agent ``name`` on the 200 fresh seeds 1050-1249 and its verdict rows,
     after checking that its published verdict file and docs/training.md show exactly them."""
@@ -361,3 +414,44 @@ def test_the_planar_residual_on_kalman_climb_is_behind_no_classical_controller_o
     cfg = yaml.safe_load((ROOT / f"train/pretrained/{name}/config.yml").read_text())
     assert cfg["hyperparams"]["residual"] == {"base": "kalman_climb", "scale": [0.4, 0.4, 0.0]}
     _assert_residual_on_the_default_reward(name, "kalman_climb")
+
+
+def _horizon_rows(stem: str, name: str) -> dict[str, dict]:
+    """The horizon verdict rows of comparison ``stem``, by setting, after checking that the
+    published table ``verdict_horizon_<name>.md`` and docs/training.md show exactly them."""
+    result = json.loads((DOCS / f"results/{stem}.json").read_text())
+    rows = verdict(result, "in_view_horizon")
+    text = markdown_table(rows)
+    assert (DOCS / f"results/verdict_horizon_{name}.md").read_text() == text
+    assert text in (DOCS / "training.md").read_text()
+    return {r["setting"]: r for r in rows}
+
+
+def test_the_published_horizon_verdicts():
+    # docs/training.md, "Judged over the whole horizon".
+    fw = "FixedWingChase-v0-residual-standoff-dagger"
+    fresh = _horizon_rows(f"fresh_seeds_{fw}", f"fresh_seeds_{fw}")
+    wins = {s for s, r in fresh.items() if r["verdict"] == "win"}
+    assert wins == {"default", "delay", "noise", "fov_gated", "stop_and_go"}
+    assert {r["verdict"] for s, r in fresh.items() if s not in wins} == {"ahead"}
+    lost = [r["time_to_loss_difference"] for r in fresh.values() if r["agent_loss"] > 0]
+    assert len(lost) == 7 and 0.35 < min(lost) and max(lost) < 1.55  # later, by 0.4-1.5 s
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert "loses the prey 0.4-1.5 s later than orbit and, over the whole 40 s horizon, wins five" in readme
+    held = _horizon_rows(f"learned_vs_classical_{fw}", fw)
+    assert sorted(s for s, r in held.items() if r["verdict"] in ("behind", "loss")) == ["delay", "dropout"]
+    assert all(r["verdict"] == "behind" for s, r in held.items() if s in ("delay", "dropout"))
+    orbit = "FixedWingChase-v0-residual-orbit"
+    o_fresh = _horizon_rows(f"fresh_seeds_{orbit}", f"fresh_seeds_{orbit}")
+    assert {s for s, r in o_fresh.items() if r["verdict"] == "win"} == {
+        "default", "noise", "dropout", "fov_gated", "stop_and_go"}
+    assert sorted(s for s, r in o_fresh.items() if r["verdict"] == "behind") == ["delay", "lost_time_inf"]
+    assert _horizon_rows(f"learned_vs_classical_{orbit}", orbit)["delay"]["verdict"] == "loss"
+    hover = "HoverChase-v0-residual-kalman-climb"
+    h_fresh = _horizon_rows(f"fresh_seeds_{hover}", f"fresh_seeds_{hover}")
+    assert {s for s, r in h_fresh.items() if r["verdict"] == "ahead"} == {"dropout", "combined"}
+    assert {r["verdict"] for s, r in h_fresh.items() if s not in ("dropout", "combined")} == {"even"}
+    h_held = _horizon_rows(f"learned_vs_classical_{hover}", hover)
+    assert [s for s, r in h_held.items() if r["verdict"] in ("behind", "loss")] == ["dropout"]
+    dropout = h_held["dropout"]
+    assert dropout["difference"] > -0.001 and dropout["agent_loss"] == dropout["best_loss"]

@@ -53,6 +53,12 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "stop_and_go": {"scenario": "stop_and_go"},
 }
 
+#: The per-episode lists a comparison keeps of each policy (episode metric -> list key), in the
+#: order of the seeds: ``train.verdict`` pairs the policies episode by episode with them.
+PER_EPISODE = {"in_view_fraction": "in_view_per_episode",
+               "in_view_horizon_fraction": "in_view_horizon_per_episode",
+               "time_to_loss": "time_to_loss_per_episode"}
+
 #: Label of the oracle reference's row.
 BOUND_ROW = "bound"
 
@@ -109,10 +115,12 @@ def compare(env: str, agent: str, episodes: int, seed: int, settings: Sequence[s
             res["policies"][BOUND_ROW] = {**ref["bound"], "reachability_upper":
                                           ref["reachability"]["in_view_horizon_fraction"]}
         for p in res["policies"].values():
-            # Keep the summary small, but the per-episode in-view fractions pair the policies
-            # seed by seed (train.verdict's interval of the difference).
+            # Keep the summary small, but the per-episode values pair the policies seed by seed
+            # (train.verdict's intervals of the differences).
             if "episodes" in p:
-                p["in_view_per_episode"] = [row["in_view_fraction"] for row in p.pop("episodes")]
+                eps = p.pop("episodes")
+                for key, per in PER_EPISODE.items():
+                    p[per] = [row[key] for row in eps]
             # Planar distance in metres: d/r alone rewards flying higher (r grows with altitude).
             p["mean_distance_m"] = p["mean_planar_distance"]
         out["settings"][name] = {"env_kwargs": res["env_kwargs"], "policies": res["policies"]}

@@ -2,7 +2,8 @@
 
 Usage::
 
-    python -m train.verdict docs/results/learned_vs_classical_<id>.json [--markdown out.md]
+    python -m train.verdict docs/results/learned_vs_classical_<id>.json [--markdown out.md] \\
+        [--metric in_view|in_view_horizon]
 
 Reads the JSON of ``train.compare`` and, per setting, sets the agent (the comparison's
 ``--agent``) against the classical controller with the highest in-view fraction there (the
@@ -19,6 +20,13 @@ existed gets the unpaired margin, the ``hypot`` of both policies' half-widths (w
 table says so. ``win``: the difference exceeds the margin and neither loss rate nor d/r is
 worse; ``loss``: the deficit exceeds the margin; inside it ``ahead`` (higher, nothing worse),
 ``even`` (equal, nothing worse) or ``behind`` (lower, or a worse loss rate or d/r).
+
+``--metric in_view_horizon`` judges the in-view fraction over the whole horizon instead (steps
+after a loss count as out of view: it does not flatter an episode lost early), against the
+classical controller with the highest one, by the same rule, and adds the difference of the
+time to loss [s] with its interval (paired from ``time_to_loss_per_episode``). Where every
+policy loses the prey in every episode (the fixed wing under the 3 s rule) the loss rates are
+all 1.00 and the time to loss is what tells them apart.
 """
 
 from __future__ import annotations
@@ -40,16 +48,29 @@ def _half(ci: Sequence[float]) -> float:
     return (ci[1] - ci[0]) / 2
 
 
-def _margin(a: dict[str, Any], b: dict[str, Any]) -> tuple[float, bool]:
-    """Half-width of the 95 % interval of ``a``'s in-view fraction minus ``b``'s, and whether it
-    is paired (per episode over the same seeds) rather than the ``hypot`` of the two intervals."""
-    xa, xb = a.get("in_view_per_episode"), b.get("in_view_per_episode")
+#: What a verdict can judge: ``--metric`` -> (the summary's key, its 95 % interval's key, the
+#: per-episode list of ``train.compare``, the metric's upper bound).
+METRICS: dict[str, tuple[str, str, str, float]] = {
+    "in_view": ("in_view_fraction", "in_view_ci95", "in_view_per_episode", 1.0),
+    "in_view_horizon": ("in_view_horizon_fraction", "in_view_horizon_ci95", "in_view_horizon_per_episode",
+                        1.0),
+}
+#: The time to loss [s]: its summary, interval and per-episode keys.
+TIME_TO_LOSS = ("mean_time_to_loss", "time_to_loss_ci95", "time_to_loss_per_episode", math.inf)
+
+
+def _margin(a: dict[str, Any], b: dict[str, Any], keys: tuple = METRICS["in_view"]) -> tuple[float, bool]:
+    """Half-width of the 95 % interval of ``a``'s metric minus ``b``'s (``keys``: an entry of
+    :data:`METRICS`), and whether it is paired (per episode over the same seeds) rather than the
+    ``hypot`` of the two intervals."""
+    _, ci_key, per_key, _ = keys
+    xa, xb = a.get(per_key), b.get(per_key)
     if xa is not None and xb is not None:
         if len(xa) != len(xb):
-            raise ValueError(f"in_view_per_episode has {len(xa)} and {len(xb)} episodes: not the same seeds")
+            raise ValueError(f"{per_key} has {len(xa)} and {len(xb)} episodes: not the same seeds")
         if len(xa) >= 2:
             return mean_ci95(np.subtract(xa, xb, dtype=np.float64))[1], True
-    return math.hypot(_half(a["in_view_ci95"]), _half(b["in_view_ci95"])), False
+    return math.hypot(_half(a[ci_key]), _half(b[ci_key])), False
 
 
 def _number(x: Any, where: str, low: float, high: float) -> None:
@@ -59,35 +80,48 @@ def _number(x: Any, where: str, low: float, high: float) -> None:
         raise ValueError(f"{where} must be a finite number{bounds}, got {x!r}")
 
 
-def _check_policy(p: Any, where: str) -> None:
+def _check_measure(p: dict, where: str, keys: tuple) -> None:
+    """One measure of a policy's entry: its value, its interval and its per-episode list if any."""
+    key, ci_key, per_key, high = keys
+    if key not in p:
+        raise ValueError(f"{where} has no {key!r}")
+    _number(p[key], f"{where}: {key}", 0, high)
+    ci = p.get(ci_key)
+    if ci is None:  # what summarize writes for a single episode
+        raise ValueError(f"{where} has no {ci_key} (one episode has no interval: compare at least 2)")
+    if not isinstance(ci, list) or len(ci) != 2:
+        raise ValueError(f"{where}: {ci_key} must be [low, high], got {ci!r}")
+    for x in ci:
+        _number(x, f"{where}: {ci_key}", 0, high)
+    per = p.get(per_key)
+    if per is not None:
+        if not isinstance(per, list):
+            raise ValueError(f"{where}: {per_key} must be a list, got {per!r}")
+        for x in per:
+            _number(x, f"{where}: {per_key}", 0, high)
+
+
+def _check_policy(p: Any, where: str, metric: str = "in_view") -> None:
     """The metrics :func:`verdict` and :func:`markdown` read of one policy's entry."""
     if not isinstance(p, dict):
         raise ValueError(f"{where} must be a mapping of metrics, got {p!r}")
-    for key, low, high in (("in_view_fraction", 0, 1), ("loss_rate", 0, 1),
-                           ("mean_norm_distance", 0, math.inf)):
+    for key, low, high in (("loss_rate", 0, 1), ("mean_norm_distance", 0, math.inf)):
         if key not in p:
             raise ValueError(f"{where} has no {key!r}")
         _number(p[key], f"{where}: {key}", low, high)
-    ci = p.get("in_view_ci95")
-    if ci is None:  # what summarize writes for a single episode
-        raise ValueError(f"{where} has no in_view_ci95 (one episode has no interval: compare at least 2)")
-    if not isinstance(ci, list) or len(ci) != 2:
-        raise ValueError(f"{where}: in_view_ci95 must be [low, high], got {ci!r}")
-    for x in ci:
-        _number(x, f"{where}: in_view_ci95", 0, 1)
-    per = p.get("in_view_per_episode")
-    if per is not None:
-        if not isinstance(per, list):
-            raise ValueError(f"{where}: in_view_per_episode must be a list, got {per!r}")
-        for x in per:
-            _number(x, f"{where}: in_view_per_episode", 0, 1)
+    _check_measure(p, where, METRICS[metric])
+    if metric == "in_view_horizon":
+        _check_measure(p, where, TIME_TO_LOSS)
 
 
-def check_result(result: Any) -> None:
+def check_result(result: Any, metric: str = "in_view") -> None:
     """``ValueError`` naming the setting and key where ``result`` is not a ``train.compare`` JSON
-    :func:`verdict` can read (the agent's and the classical controllers' entries are checked)."""
+    :func:`verdict` can read for ``metric`` (the agent's and the classical controllers' entries
+    are checked)."""
     from baselines.registry import policy_label
 
+    if metric not in METRICS:
+        raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
     if not isinstance(result, dict):
         raise ValueError(f"expected a train.compare result (a mapping with 'agent' and 'settings'), "
                          f"got a {type(result).__name__}")
@@ -107,15 +141,23 @@ def check_result(result: Any) -> None:
                              f"got {got}")
         for label, p in pols.items():
             if label == agent_key or _is_classical(label):
-                _check_policy(p, f"setting {name!r}, policy {label!r}")
+                _check_policy(p, f"setting {name!r}, policy {label!r}", metric)
 
 
 def _is_classical(label: str) -> bool:
     return not label.startswith("learned:") and label != BOUND_ROW
 
 
-def verdict(result: dict[str, Any]) -> list[dict[str, Any]]:
+def verdict(result: dict[str, Any], metric: str = "in_view") -> list[dict[str, Any]]:
     """One row per setting: the agent, the best classical controller and the verdict.
+
+    Args:
+        result: a ``train.compare`` JSON.
+        metric: what is judged, a key of :data:`METRICS`: the in-view fraction (``in_view``) or
+            the in-view fraction over the whole horizon (``in_view_horizon``). The rows' keys
+            ``agent_in_view``, ``best_in_view``, ``agent_ci95``, ``best_ci95``, ``difference``
+            hold that metric (``metric`` names it); with ``in_view_horizon`` a row also has
+            ``time_to_loss_difference`` [s] and its ``time_to_loss_ci95``.
 
     Raises:
         ValueError: ``result`` is malformed (:func:`check_result`), or a setting lacks the agent
@@ -123,7 +165,8 @@ def verdict(result: dict[str, Any]) -> list[dict[str, Any]]:
     """
     from baselines.registry import policy_label
 
-    check_result(result)
+    check_result(result, metric)
+    key, ci_key = METRICS[metric][:2]
     agent_key = policy_label(result["agent"])
     order = {k: i for i, k in enumerate(SETTINGS)}  # the JSON's keys are sorted: use the table's order
     rows = []
@@ -135,11 +178,10 @@ def verdict(result: dict[str, Any]) -> list[dict[str, Any]]:
         if not classical:
             raise ValueError(f"setting {name!r} has no classical controller to compare with")
         # Highest in-view fraction; among equals (every hover controller holds 1.000) the closest.
-        best_key = max(classical, key=lambda k: (classical[k]["in_view_fraction"],
-                                                 -classical[k]["mean_norm_distance"]))
+        best_key = max(classical, key=lambda k: (classical[k][key], -classical[k]["mean_norm_distance"]))
         a, b = pols[agent_key], classical[best_key]
-        diff = a["in_view_fraction"] - b["in_view_fraction"]
-        margin, paired = _margin(a, b)
+        diff = a[key] - b[key]
+        margin, paired = _margin(a, b, METRICS[metric])
         not_worse = (a["loss_rate"] <= b["loss_rate"]
                      and a["mean_norm_distance"] <= b["mean_norm_distance"])
         if diff < -margin:
@@ -150,28 +192,41 @@ def verdict(result: dict[str, Any]) -> list[dict[str, Any]]:
             word = "win"
         else:
             word = "even" if diff == 0 else ("ahead" if diff > 0 else "behind")
-        rows.append({"setting": name, "agent": agent_key, "best": best_key,
-                     "agent_in_view": a["in_view_fraction"],
-                     "agent_ci95": a["in_view_ci95"], "best_in_view": b["in_view_fraction"],
-                     "best_ci95": b["in_view_ci95"], "difference": diff, "margin": margin,
-                     "difference_ci95": [diff - margin, diff + margin], "paired": paired,
-                     "agent_loss": a["loss_rate"], "best_loss": b["loss_rate"],
-                     "agent_norm_distance": a["mean_norm_distance"],
-                     "best_norm_distance": b["mean_norm_distance"], "verdict": word})
+        row = {"setting": name, "metric": metric, "agent": agent_key, "best": best_key,
+               "agent_in_view": a[key], "agent_ci95": a[ci_key], "best_in_view": b[key],
+               "best_ci95": b[ci_key], "difference": diff, "margin": margin,
+               "difference_ci95": [diff - margin, diff + margin], "paired": paired,
+               "agent_loss": a["loss_rate"], "best_loss": b["loss_rate"],
+               "agent_norm_distance": a["mean_norm_distance"],
+               "best_norm_distance": b["mean_norm_distance"], "verdict": word}
+        if metric == "in_view_horizon":
+            t_diff = a[TIME_TO_LOSS[0]] - b[TIME_TO_LOSS[0]]
+            t_margin, t_paired = _margin(a, b, TIME_TO_LOSS)
+            row.update(time_to_loss_difference=t_diff, time_to_loss_paired=t_paired,
+                       time_to_loss_ci95=[t_diff - t_margin, t_diff + t_margin])
+        rows.append(row)
     return rows
 
 
 def markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """The verdict rows as a markdown table."""
-    lines = ["| setting | agent in-view [95 % CI] | best classical | its in-view [95 % CI] "
-             "| difference [95 % CI] | loss rate (agent / best) | mean d/r (agent / best) | verdict |",
-             "|---|---|---|---|---|---|---|---|"]
+    """The verdict rows as a markdown table (with a time-to-loss column for ``in_view_horizon``)."""
+    horizon = bool(rows) and rows[0].get("metric") == "in_view_horizon"
+    what = "in-view/horizon" if horizon else "in-view"
+    ttl = " time to loss, difference [s, 95 % CI] |" if horizon else ""
+    lines = [f"| setting | agent {what} [95 % CI] | best classical | its {what} [95 % CI] "
+             f"| difference [95 % CI] |{ttl} loss rate (agent / best) | mean d/r (agent / best) | verdict |",
+             "|---|---|---|---|---|" + ("---|" if horizon else "") + "---|---|---|"]
     for r in rows:
         ci_a, ci_b, ci_d = r["agent_ci95"], r["best_ci95"], r["difference_ci95"]
         unpaired = "" if r["paired"] else " (unpaired)"
+        t_cell = ""
+        if horizon:
+            t_ci = r["time_to_loss_ci95"]
+            t_cell = (f" {r['time_to_loss_difference']:+.1f} [{t_ci[0]:+.1f}, {t_ci[1]:+.1f}]"
+                      f"{'' if r['time_to_loss_paired'] else ' (unpaired)'} |")
         lines.append(f"| {r['setting']} | {r['agent_in_view']:.3f} [{ci_a[0]:.3f}, {ci_a[1]:.3f}] | "
                      f"{r['best']} | {r['best_in_view']:.3f} [{ci_b[0]:.3f}, {ci_b[1]:.3f}] | "
-                     f"{r['difference']:+.3f} [{ci_d[0]:+.3f}, {ci_d[1]:+.3f}]{unpaired} | "
+                     f"{r['difference']:+.3f} [{ci_d[0]:+.3f}, {ci_d[1]:+.3f}]{unpaired} |{t_cell} "
                      f"{r['agent_loss']:.2f} / {r['best_loss']:.2f} | "
                      f"{r['agent_norm_distance']:.3f} / {r['best_norm_distance']:.3f} | {r['verdict']} |")
     return "\n".join(lines) + "\n"
@@ -181,6 +236,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = ArgumentParser(prog="python -m train.verdict", description=__doc__.split("\n\n")[0])
     p.add_argument("json", help="a train.compare --json file")
     p.add_argument("--markdown", help="write the table here")
+    p.add_argument("--metric", choices=list(METRICS), default="in_view",
+                   help="what is judged: the in-view fraction, or the in-view fraction over the whole "
+                        "horizon (with the time to loss)")
     args = p.parse_args(argv)
 
     def body() -> int:
@@ -189,7 +247,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             with open(args.json) as f:
                 result = json.load(f)
-            table = markdown(verdict(result))
+            table = markdown(verdict(result, args.metric))
         except (OSError, ValueError, KeyError, TypeError) as e:  # the input file's fault: name it
             what = f"missing entry {e}" if isinstance(e, KeyError) else str(e)
             raise ValueError(f"{args.json}: {what}") from None

@@ -333,76 +333,6 @@ def _reset_info_row(i, row, fout, bout, S, p, g, head):
 
 
 # --------------------------------------------------------------------------- reset
-@numba.njit(cache=True)
-def _reset_one(i, k, ep_len_new, replay_new, S, p, g, head, tables, R, sopt, plan, low, high,
-               prey_scratch, pre, noise_scratch):
-    """``sim.reset`` of sub-env ``i`` with episode key ``k`` (``head``: the ring's head after
-    the call; scratch as the kernels allocate it per chunk: ``prey_scratch`` at least
-    ``first_fill + 1`` rows, ``pre`` ``(1, H, 6)``, ``noise_scratch`` at least ``4 H``)."""
-    fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
-    H, P, W, dt = p.H, p.P, g.W, p.dt
-    S.key[i] = k
-    ist[C_T] = 0
-    ist[C_EP_LEN] = ep_len_new
-    # Prey.
-    if p.integrated:
-        v0x, v0y, fs[C_WEAVE], fs[C_WEAVE + 1] = _evasive_start(
-            ops, uniform_at(k, _SALT_ROUTE, 0), uniform_at(k, _SALT_ROUTE, 1), uniform_at(k, _SALT_ROUTE, 2),
-            p.ev_heading_random, p.ev_cruise_speed)
-        for s in range(g.L):  # driven at constant velocity up to t = 0
-            tau = min(s - P, 0) * dt
-            S.prey[i, s, 0] = v0x * tau
-            S.prey[i, s, 1] = v0y * tau
-            S.prey[i, s, 2] = v0x
-            S.prey[i, s, 3] = v0y
-        ist[C_PREY_END] = g.L
-    else:
-        ist[C_REPLAY_ID] = replay_new
-        if replay_new < 0:
-            routes.params_one(g.code, k, i, R, sopt, g.n_route, dt)
-        _fill_prey_one(i, k, _I0, g.first_fill, S, tables, R, sopt, g, dt, prey_scratch)
-    s0 = P % W
-    p0x, p0y, vpx, vpy = _row4(S.prey, i, s0)
-    # The episode's buildings, then the chaser, the camera at rest and what it sees
-    # (core.step.start_state).
-    for q in range(S.heights.shape[1]):
-        S.heights[i, q] = _height_cols(p, uniform_at(k, _SALT_BUILDINGS, q))
-    st0 = _start_state(ops, p, uniform_at(k, _SALT_INIT, 0), uniform_at(k, _SALT_INIT, 1),
-                       uniform_at(k, _SALT_INIT, 2), uniform_at(k, _SALT_INIT, 3), p0x, p0y, vpx, vpy,
-                       S.heights[i])
-    for q in range(3):
-        fs[C_CHASER_POS + q] = st0.pos[q]
-        fs[C_CHASER_VEL + q] = st0.vel[q]
-        fs[C_CAMERA_DIR + q] = st0.bore[q]
-        fs[C_WAYPOINT + q] = st0.wp[q]
-        fs[C_LAST_ACTION + q] = st0.last_action[q]
-    fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1] = st0.fw
-    for q in range(4):
-        fs[C_GIMBAL + q] = st0.gim[q]
-    # FOV history: the pre-roll counts as in view, then t = 0's own flag.
-    for s in range(W):
-        S.in_fov_hist[i, s] = True
-    S.in_fov_hist[i, s0] = st0.visible
-    ist[C_OOV] = st0.oov
-    # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
-    ist[C_DROP_RUN] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, plan)
-    ist[C_SENSE_START] = H - g.block
-    best = _NEVER
-    for row in range(H):
-        jit = np.int64(pre[0, row, _JIT])
-        cap = _capture_index(p, _delivery_step(p, row), jit)
-        cs = _wrap(cap, W)
-        slot, valid = _measurement(ops, p, _row4(pre, 0, row), pre[0, row, _DROP], jit, _row4(S.prey, i, cs),
-                                   S.in_fov_hist[i, cs])
-        q = (head + (H - 1 - row)) % H
-        for c in range(SLOT):
-            S.ring[i, q, c] = slot[c]
-        if valid and cap > best:
-            best = cap
-    ist[C_LAST_VALID_C] = best
-    _observe_one(i, S, p, head, low, high)
-
-
 #: Explicit resets of many sub-envs happen once per vector env ``reset`` (the autoresets run in
 #: the step), so threading them pays only for large vector envs; below this count they
 #: run serially, which also spares smaller vector envs compiling the threaded kernel.
@@ -485,55 +415,6 @@ def _deliver_one(i, t, S, p, g, h_new, plan, noise_scratch):
     return valid
 
 
-# Inlined into the kernel: as a call it took the state's nine arrays and a dozen more by value
-# per sub-env, with a reference-count call for each array it read; inlined, the kernel loads
-# their pointers and shapes once per chunk (a 4096-sub-env step: 352 -> 203 ns per env-step,
-# hover, one thread).
-@numba.njit(cache=True, inline="always")
-def _step_one(i, action, S, p, g, h_new, wind, tables, R, sopt, plan, low, high, fout, bout,
-              prey_scratch, noise_scratch):
-    """Step sub-env ``i``: ``core.step.advance``, the state written back, the measurement of
-    the new step delivered into ring slot ``h_new``, the info row and the observation.
-    Returns whether its episode ended."""
-    fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
-    W, dt = g.W, p.dt
-    ti = ist[C_T]
-    i_now = p.P + ti
-    if p.integrated:
-        prey_now = _row4(S.prey, i, _wrap(i_now, W))
-    else:
-        if i_now + 1 >= ist[C_PREY_END]:
-            _fill_prey_one(i, S.key[i], ist[C_PREY_END], g.prey_block, S, tables, R, sopt, g, dt,
-                           prey_scratch)
-        prey_now = _row4(S.prey, i, _wrap(i_now + 1, W))
-    o = _advance_one(i, ti, action, S, p, wind, prey_now)
-    # State.
-    for q in range(3):
-        fs[C_WAYPOINT + q] = o.wp[q]
-        fs[C_CHASER_POS + q] = o.pos[q]
-        fs[C_CHASER_VEL + q] = o.vel[q]
-        fs[C_LAST_ACTION + q] = action[i, q]
-    fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1] = o.fw
-    i_new = i_now + 1
-    if p.integrated:
-        for q in range(4):
-            S.prey[i, i_new, q] = o.prey[q]
-    ist[C_T] = o.t
-    S.in_fov_hist[i, _wrap(i_new, W)] = o.visible
-    ist[C_OOV] = o.oov
-    if p.cam_body or p.cam_gimbal:
-        for q in range(3):
-            fs[C_CAMERA_DIR + q] = o.bore[q]
-    if p.cam_gimbal:
-        for q in range(4):
-            fs[C_GIMBAL + q] = o.gim[q]
-    valid = _deliver_one(i, o.t, S, p, g, h_new, plan, noise_scratch)
-    _write_info(fout, bout, i, o.pos, o.vel, o.prey, o.wp, o.r, o.d, o.t * dt, o.terms, o.reward,
-                o.inside, valid, o.terminated, o.truncated, o.bore, o.clear, o.visible)
-    _observe_one(i, S, p, h_new, low, high)
-    return o.terminated or o.truncated
-
-
 #: What a kernel call does (its ``mode``). The step kernel, :func:`_step_chunks`:
 #:
 #: * ``STEP``: step every sub-env, except those ``pending`` (if not empty) marks, whose
@@ -572,9 +453,12 @@ def _step_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_
 
     The serial path calls it once on all the chunks; the threaded kernel
     (:func:`_threaded`) once per chunk, on any thread. The model is compiled once, in here,
-    and the arrays' pointers and shapes are loaded once per call (a sub-env's step is inlined:
-    as a call per sub-env it took every array by value). The reset kernel takes the same
-    arguments (one argument list for both)."""
+    and the arrays' pointers and shapes are loaded once per call. A sub-env's step is written
+    in the loop: as a call per sub-env it took the state's nine arrays and a dozen more by
+    value, with a reference-count call for each (a 4096-sub-env step: 352 -> 203 ns per
+    env-step, hover, one thread); as an ``inline="always"`` function Numba copies its IR
+    block by block, each copy with the whole variable scope, which took seconds of the first
+    compile. The reset kernel takes the same arguments (one argument list for both)."""
     S = Arrays(*borrowed(arrays))
     (action, fout, bout, done, pending, wind, tables, R, sopt, plan, low, high, scratch, final, rec,
      lay) = borrowed((action, fout, bout, done, pending, wind, tables, R, sopt, plan, low, high, scratch,
@@ -583,6 +467,7 @@ def _step_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_
     n_env = S.istate.shape[0]
     marked = pending.shape[0] > 0
     prey_scratch, noise_scratch = scratch[0][c0], scratch[1][c0]
+    W, dt = g.W, p.dt
     for i in range(c0 * STEP_CHUNK, min(n_env, c1 * STEP_CHUNK)):
         if marked and pending[i]:  # reset instead of stepped (by the reset kernel)
             done[i] = False
@@ -592,8 +477,42 @@ def _step_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_
             k_now = p.P + S.istate[ahead, C_T] + 1
             prefetch(S.prey, ahead, _wrap(k_now, g.W))
             prefetch(S.prey, ahead, _wrap(k_now - p.n, g.W))
-        ended = _step_one(i, action, S, p, g, h, wind, tables, R, sopt, plan, low, high, fout,
-                          bout, prey_scratch, noise_scratch)
+        fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
+        ti = ist[C_T]
+        i_now = p.P + ti
+        if p.integrated:
+            prey_now = _row4(S.prey, i, _wrap(i_now, W))
+        else:
+            if i_now + 1 >= ist[C_PREY_END]:
+                _fill_prey_one(i, S.key[i], ist[C_PREY_END], g.prey_block, S, tables, R, sopt, g, dt,
+                               prey_scratch)
+            prey_now = _row4(S.prey, i, _wrap(i_now + 1, W))
+        o = _advance_one(i, ti, action, S, p, wind, prey_now)
+        # State.
+        for q in range(3):
+            fs[C_WAYPOINT + q] = o.wp[q]
+            fs[C_CHASER_POS + q] = o.pos[q]
+            fs[C_CHASER_VEL + q] = o.vel[q]
+            fs[C_LAST_ACTION + q] = action[i, q]
+        fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1] = o.fw
+        i_new = i_now + 1
+        if p.integrated:
+            for q in range(4):
+                S.prey[i, i_new, q] = o.prey[q]
+        ist[C_T] = o.t
+        S.in_fov_hist[i, _wrap(i_new, W)] = o.visible
+        ist[C_OOV] = o.oov
+        if p.cam_body or p.cam_gimbal:
+            for q in range(3):
+                fs[C_CAMERA_DIR + q] = o.bore[q]
+        if p.cam_gimbal:
+            for q in range(4):
+                fs[C_GIMBAL + q] = o.gim[q]
+        valid = _deliver_one(i, o.t, S, p, g, h, plan, noise_scratch)
+        _write_info(fout, bout, i, o.pos, o.vel, o.prey, o.wp, o.r, o.d, o.t * dt, o.terms, o.reward,
+                    o.inside, valid, o.terminated, o.truncated, o.bore, o.clear, o.visible)
+        _observe_one(i, S, p, h, low, high)
+        ended = o.terminated or o.truncated
         done[i] = ended
         if mode == SAME and ended:  # the step's rows, before the reset kernel overwrites them
             ffin, bfin, fobs = final
@@ -607,7 +526,8 @@ def _reset_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base
                   replay_new, rec, lay, wind, tables, R, sopt, plan, low, high, scratch, final, arrays):
     """The reset work (``RESET``, ``NEXT`` or ``INFO``) of the sub-envs ``pending`` marks in
     chunks ``c0 .. c1 - 1``, as :func:`_step_chunks` steps them (``action``, ``wind`` and
-    ``final`` unused)."""
+    ``final`` unused): a reset is ``core.sim.reset`` of one sub-env, ``h`` the ring's head
+    after it. Its body is written in the loop, as the step's is in :func:`_step_chunks`."""
     S = Arrays(*borrowed(arrays))
     (fout, bout, pending, keys, base_keys, episode, tables, R, sopt, plan, low, high, scratch, rec,
      lay) = borrowed((fout, bout, pending, keys, base_keys, episode, tables, R, sopt, plan, low, high,
@@ -615,6 +535,7 @@ def _reset_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base
     p, g = rec[0], lay[0]
     n_env = S.istate.shape[0]
     prey_scratch, noise_scratch, pre = scratch[0][c0], scratch[1][c0], scratch[2][c0]
+    H, P, W, dt = p.H, p.P, g.W, p.dt
     for i in range(c0 * STEP_CHUNK, min(n_env, c1 * STEP_CHUNK)):
         if not pending[i]:
             continue
@@ -625,8 +546,67 @@ def _reset_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base
                 ep_len_i, replay_i = S.istate[i, C_EP_LEN], S.istate[i, C_REPLAY_ID]
             else:
                 k, ep_len_i, replay_i = keys[i], ep_len_new, replay_new
-            _reset_one(i, k, ep_len_i, replay_i, S, p, g, h, tables, R, sopt, plan, low, high,
-                       prey_scratch, pre, noise_scratch)
+            fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
+            S.key[i] = k
+            ist[C_T] = 0
+            ist[C_EP_LEN] = ep_len_i
+            # Prey.
+            if p.integrated:
+                v0x, v0y, fs[C_WEAVE], fs[C_WEAVE + 1] = _evasive_start(
+                    ops, uniform_at(k, _SALT_ROUTE, 0), uniform_at(k, _SALT_ROUTE, 1),
+                    uniform_at(k, _SALT_ROUTE, 2), p.ev_heading_random, p.ev_cruise_speed)
+                for s in range(g.L):  # driven at constant velocity up to t = 0
+                    tau = min(s - P, 0) * dt
+                    S.prey[i, s, 0] = v0x * tau
+                    S.prey[i, s, 1] = v0y * tau
+                    S.prey[i, s, 2] = v0x
+                    S.prey[i, s, 3] = v0y
+                ist[C_PREY_END] = g.L
+            else:
+                ist[C_REPLAY_ID] = replay_i
+                if replay_i < 0:
+                    routes.params_one(g.code, k, i, R, sopt, g.n_route, dt)
+                _fill_prey_one(i, k, _I0, g.first_fill, S, tables, R, sopt, g, dt, prey_scratch)
+            s0 = P % W
+            p0x, p0y, vpx, vpy = _row4(S.prey, i, s0)
+            # The episode's buildings, then the chaser, the camera at rest and what it sees
+            # (core.step.start_state).
+            for q in range(S.heights.shape[1]):
+                S.heights[i, q] = _height_cols(p, uniform_at(k, _SALT_BUILDINGS, q))
+            st0 = _start_state(ops, p, uniform_at(k, _SALT_INIT, 0), uniform_at(k, _SALT_INIT, 1),
+                               uniform_at(k, _SALT_INIT, 2), uniform_at(k, _SALT_INIT, 3), p0x, p0y, vpx, vpy,
+                               S.heights[i])
+            for q in range(3):
+                fs[C_CHASER_POS + q] = st0.pos[q]
+                fs[C_CHASER_VEL + q] = st0.vel[q]
+                fs[C_CAMERA_DIR + q] = st0.bore[q]
+                fs[C_WAYPOINT + q] = st0.wp[q]
+                fs[C_LAST_ACTION + q] = st0.last_action[q]
+            fs[C_FW_SPEED], fs[C_FW_HEADING], fs[C_FW_TRIG], fs[C_FW_TRIG + 1] = st0.fw
+            for q in range(4):
+                fs[C_GIMBAL + q] = st0.gim[q]
+            # FOV history: the pre-roll counts as in view, then t = 0's own flag.
+            for s in range(W):
+                S.in_fov_hist[i, s] = True
+            S.in_fov_hist[i, s0] = st0.visible
+            ist[C_OOV] = st0.oov
+            # Sensing: draw and deliver the H pre-roll rows; the next row starts a fresh block.
+            ist[C_DROP_RUN] = draw_rows_one(k, _I0, H, -_I1, pre, _I0, noise_scratch, plan)
+            ist[C_SENSE_START] = H - g.block
+            best = _NEVER
+            for row in range(H):
+                jit = np.int64(pre[0, row, _JIT])
+                cap = _capture_index(p, _delivery_step(p, row), jit)
+                cs = _wrap(cap, W)
+                slot, valid = _measurement(ops, p, _row4(pre, 0, row), pre[0, row, _DROP], jit,
+                                           _row4(S.prey, i, cs), S.in_fov_hist[i, cs])
+                q = (h + (H - 1 - row)) % H
+                for c in range(SLOT):
+                    S.ring[i, q, c] = slot[c]
+                if valid and cap > best:
+                    best = cap
+            ist[C_LAST_VALID_C] = best
+            _observe_one(i, S, p, h, low, high)
         if mode != RESET:
             _reset_info_row(i, i, fout, bout, S, p, g, h)
 
