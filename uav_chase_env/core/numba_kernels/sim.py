@@ -475,8 +475,8 @@ def _step_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base_
         ahead = i + PREFETCH_AHEAD
         if ahead < n_env:  # the prey rows that sub-env will read (see .prefetch)
             k_now = p.P + S.istate[ahead, C_T] + 1
-            prefetch(S.prey, ahead, _wrap(k_now, g.W))
-            prefetch(S.prey, ahead, _wrap(k_now - p.n, g.W))
+            prefetch(S.prey, ahead, _wrap(k_now, W))
+            prefetch(S.prey, ahead, _wrap(k_now - p.n, W))
         fs, ist = S.fstate[i], S.istate[i]  # sub-env i's packed state
         ti = ist[C_T]
         i_now = p.P + ti
@@ -527,7 +527,9 @@ def _reset_chunks(mode, c0, c1, h, action, fout, bout, done, pending, keys, base
     """The reset work (``RESET``, ``NEXT`` or ``INFO``) of the sub-envs ``pending`` marks in
     chunks ``c0 .. c1 - 1``, as :func:`_step_chunks` steps them (``action``, ``wind`` and
     ``final`` unused): a reset is ``core.sim.reset`` of one sub-env, ``h`` the ring's head
-    after it. Its body is written in the loop, as the step's is in :func:`_step_chunks`."""
+    after it. Its body is written in the loop, as the step's is in :func:`_step_chunks`. The
+    chunk's scratch rows (``cm.scratch``) must hold ``prey_scratch`` at least ``first_fill + 1``
+    rows, ``pre`` ``(1, H, 6)`` and ``noise_scratch`` at least ``4 H`` floats."""
     S = Arrays(*borrowed(arrays))
     (fout, bout, pending, keys, base_keys, episode, tables, R, sopt, plan, low, high, scratch, rec,
      lay) = borrowed((fout, bout, pending, keys, base_keys, episode, tables, R, sopt, plan, low, high,
