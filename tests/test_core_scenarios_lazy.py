@@ -13,24 +13,45 @@ def _keys(n, salt=0):
 
 @pytest.mark.parametrize("name", scenarios.LAZY)
 @pytest.mark.parametrize("dt", [0.1, 0.03])
-def test_blocks_equal_whole_track(name, dt):
+@pytest.mark.parametrize("start", ["route_params", "route_start"])  # legs built at reset, or lazily
+def test_blocks_equal_whole_track(name, dt, start):
+    # The whole tracks are one episode each (the driver's Python-scalar path), the blocks six
+    # at once (NumPy columns): the same bits.
     opt = scenarios.validate_options(name, {})
     n_samples, m = 300, 6
     keys = _keys(m, salt=int(dt * 1000))
     whole = np.concatenate([scenarios.exogenous_tracks(name, keys[i : i + 1], n_samples, dt, opt)
                             for i in range(m)])
-    params = scenarios.route_params(name, keys, n_samples, dt, opt)
+    params = getattr(scenarios, start)(name, keys, n_samples, dt, opt)
     got = np.full((m, n_samples + 64, 2), np.nan)
     # Uneven blocks, and the sub-envs of a call in a shuffled order.
     first = np.zeros(m, dtype=np.int64)
     for size in [17, 33, 5, 64, 2] * 20:
         rows = np.array([4, 0, 5, 2, 1, 3])
-        blk = scenarios.route_block(name, params, rows, first[rows], size, n_samples, dt, opt)
+        blk = scenarios.route_block(name, params, rows, first[rows], size, n_samples, dt, opt, keys[rows])
         got[rows[:, None], first[rows, None] + np.arange(size)] = blk
         first += size - 1
         if first.min() >= n_samples:
             break
     np.testing.assert_array_equal(got[:, :n_samples], whole)
+    if name == "paper":  # every leg reached is built, in whatever rounds, as at reset
+        whole_params = scenarios.route_params(name, keys, n_samples, dt, opt)
+        built = int(params["resume"][:, 0].min())
+        np.testing.assert_array_equal(params["leg"][:, :built], whole_params["leg"][:, :built])
+
+
+def test_the_paper_route_needs_the_keys_to_build_its_legs():
+    opt = scenarios.validate_options("paper", {})
+    keys = _keys(3, salt=2)
+    params = scenarios.route_start("paper", keys, 100, 0.1, opt)
+    before = {k: v.copy() for k, v in params.items()}
+    with pytest.raises(ValueError, match="keys=None"):
+        scenarios.route_block("paper", params, np.arange(3), np.zeros(3, dtype=np.int64), 10, 100, 0.1, opt)
+    for k, v in params.items():  # nothing half-built
+        np.testing.assert_array_equal(v, before[k])
+    whole = scenarios.route_params("paper", keys, 100, 0.1, opt)  # all built: no keys needed
+    blk = scenarios.route_block("paper", whole, np.arange(3), np.zeros(3, dtype=np.int64), 10, 100, 0.1, opt)
+    np.testing.assert_array_equal(blk, scenarios.exogenous_tracks("paper", keys, 100, 0.1, opt)[:, :10])
 
 
 @pytest.mark.parametrize("scenario", ["paper", "random", "stop_and_go", "replay"])

@@ -16,8 +16,8 @@ from uav_chase_env.core import routes as cols  # noqa: E402
 from uav_chase_env.core.numba_kernels import routes  # noqa: E402
 
 # Defaults and non-default sets that take other branches: a block that is no whole number of
-# metres, a single row (no vertical legs, no turns), component counts that NumPy sums pairwise
-# (>= 8), zero stop times (pieces starting at the same sample) and a fixed heading.
+# metres, a single row (no vertical legs, no turns), many components, zero stop times (pieces
+# starting at the same sample) and a fixed heading.
 OPTIONS = {
     "paper": [
         {},
@@ -107,18 +107,6 @@ def test_positions_agree_with_numpy_over_whole_episodes(name, options, n_samples
     _close(_track(kernel, keys, range(M), 0, [n_samples], n_samples, dt), whole, f"{name} whole")
 
 
-def test_a_component_sum_that_numpy_adds_pairwise_differs_by_rounding_only():
-    # Not bit for bit: NumPy sums 20 components pairwise, the compiled loop in order. (If this
-    # ever passes bit for bit, the tolerance test above no longer exercises the tolerance.)
-    opt = scenarios.validate_options("random", {"n_components": 20})
-    keys = _keys(M, salt=9)
-    _, _, kernel = _compiled("random", keys, 300, 0.1, opt)
-    whole = scenarios.exogenous_tracks("random", keys, 300, 0.1, opt)
-    got = _track(kernel, keys, range(M), 0, [300], 300, 0.1)
-    assert not np.array_equal(got, whole)
-    _close(got, whole, "random, 20 components")
-
-
 @pytest.mark.parametrize(("name", "options"), CASES, ids=CASE_IDS)
 def test_parameters_agree_with_numpy(name, options):
     opt = scenarios.validate_options(name, options)
@@ -127,7 +115,6 @@ def test_parameters_agree_with_numpy(name, options):
     ref, got, kernel = _compiled(name, keys, n_samples, dt, opt)
     if name == "paper":  # the legs are built as samples reach them: reach them all
         _track(kernel, keys, range(M), n_samples + cols.SAMPLE_CAP_MARGIN, [2], n_samples, dt)
-        got.pop("resume")
     assert set(got) == set(ref)
     for field, want in ref.items():
         if field == "first_k":  # a start time an ulp off a sample time may round across it
@@ -202,8 +189,8 @@ def test_route_tuple_shares_arrays_and_checks_them():
     with pytest.raises(ValueError, match="fields"):
         routes.route_tuple(dict(params, amp=np.zeros((3, 2, 4))))
     paper = scenarios.route_params("paper", keys, 50, 0.1, scenarios.validate_options("paper", {}))
-    with pytest.raises(ValueError, match="fields"):  # the compiled paper route needs its resume rows
-        routes.route_tuple(paper)
+    with pytest.raises(ValueError, match="fields"):  # the paper route needs its resume rows
+        routes.route_tuple({k: v for k, v in paper.items() if k != "resume"})
 
 
 def test_kernels_reject_codes_rows_and_blocks_they_have_no_branch_or_room_for():

@@ -1,32 +1,36 @@
-"""The exogenous prey routes (``paper``, ``random``, ``stop_and_go``), written once in column form.
+"""The exogenous prey routes (``paper``, ``random``, ``stop_and_go``), written once.
 
 An episode's route is fixed at reset by a few parameters drawn from its key (``core.rng``,
 streams ``ROUTE`` and ``ROUTE_B``); its positions are then evaluated in blocks of samples as
-the episode reaches them. The model of each scenario is the ``*_cols`` functions below:
-elementwise expressions over columns (``core.ops``: NumPy arrays of any shape, or scalars)
-and an ``xp`` namespace. Two drivers run them:
+the episode reaches them. Everything a route computes is written here, once, and run by both
+drivers:
 
-* NumPy (:func:`route_params`, :func:`route_block` here): the columns are arrays over episodes,
-  legs, components or samples, one call each;
-* compiled (``core.numba_kernels.routes``): the same functions compiled with
-  ``core.numba_kernels.ops`` as ``xp``, one episode and one sample at a time.
+* the ``*_cols`` functions: elementwise expressions over columns (``core.ops``: NumPy arrays of
+  any shape, or scalars) and an ``xp`` namespace;
+* the ``*_rows`` functions: what a reset writes into the route arrays (:data:`ROUTE_FIELDS`,
+  laid out by :func:`route_arrays`) for the episodes ``i``, and the piece of a route at a
+  sample. ``i`` is an index array in NumPy (``arr[i, j]`` is then a column over those
+  episodes) and one episode's row when compiled (a scalar); loops over legs, cycles and
+  components are plain loops, the same in both.
 
-What a driver does itself is what NumPy and compiled code do differently: drawing the uniforms
-(``rng.uniform`` for a whole table, ``uniform_at`` for one entry: the same numbers), gathering
-a piece's parameters, running sums (piece start times, distances, the random route's
-positions), sums over sinusoid components, and finding the piece active at a sample (a sorted
-search in NumPy, a forward scan compiled; both count the pieces whose first sample is at or
-before it, exact integer arithmetic).
+The drivers keep only what NumPy and compiled code do differently: NumPy (:func:`route_params`,
+:func:`route_block` here) calls the functions once over all episodes (and all samples of a
+block), the compiled driver (``core.numba_kernels.routes``) compiles them with
+``core.numba_kernels.ops`` as ``xp`` and calls them one episode and one sample at a time.
+Besides that loop, a driver finds the piece active at a sample (a sorted search in NumPy, a
+forward scan compiled; both count the pieces whose first sample is at or before it, exact
+integer arithmetic) and keeps the random route's running sum of positions. The compiled driver
+builds the paper route's legs as the samples reach them, NumPy all of them at reset: the same
+function per leg, so the same table.
 
 Reproducibility. Each backend reproduces itself bit for bit for a key, and a track evaluated in
 blocks of any sizes equals the track evaluated in one block. Between the two backends the
 routes agree within a tolerance, not bit for bit: NumPy may round ``cos``, ``sin`` and
-``arctan2`` differently from the C library the compiled code calls (SIMD kernels), and it sums
-sinusoid components pairwise where the compiled code sums them in order. The prey positions
-of the two backends agree within ``1e-9`` relative plus ``1e-9`` m over a whole episode
-(:data:`BACKEND_RTOL`, :data:`BACKEND_ATOL`; ``tests/test_numba_routes.py``): a piece start that
-rounds across a sample time moves a piece boundary by one sample, where the route is
-continuous, so the positions still agree to rounding.
+``arctan2`` differently from the compiled code. The prey positions of the two backends agree
+within ``1e-9`` relative plus ``1e-9`` m over a whole episode (:data:`BACKEND_RTOL`,
+:data:`BACKEND_ATOL`; ``tests/test_numba_routes.py``): a piece start that rounds across a sample
+time moves a piece boundary by one sample, where the route is continuous, so the positions
+still agree to rounding.
 """
 
 from __future__ import annotations
@@ -37,9 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from uav_chase_env.core import rng
-from uav_chase_env.core.ops import NUMPY
-from uav_chase_env.core.rng import Stream
+from uav_chase_env.core.ops import NUMPY, SCALAR
+from uav_chase_env.core.rng import Stream, stream_salt, uniform_at
 
 #: Scenarios whose prey follows an exogenous route (evaluated lazily, in blocks of samples).
 LAZY = ("paper", "random", "stop_and_go")
@@ -65,8 +68,39 @@ P_BLOCK, P_ROWS, P_EAST, P_VERT, P_VT, P_VMAX, P_ACC = range(7)
 R_VMAX, R_AMAX, R_BW = range(3)
 S_ACC, S_VMIN, S_VMAX, S_CLO, S_CHI, S_SLO, S_SHI, S_HEAD = range(8)
 
+#: Numbers per row of the paper route's ``resume`` array: the next leg to build, the grid row,
+#: corners ``cx, cy, nx, ny``, the directions of the leg before and of the next leg, and the
+#: running time [s].
+RESUME_LEN = 11
+
+#: The route arrays, in the order the compiled kernels take them (``numba_kernels.routes``).
+ROUTE_FIELDS = ("t_start", "first_k", "leg", "amp", "w", "phase", "mean", "carry", "cyc", "heading",
+                "resume")
+#: dtype and number of dimensions of each field.
+FIELD_KIND = {
+    "t_start": (np.float64, 2), "first_k": (np.int64, 2), "leg": (np.float64, 3),
+    "amp": (np.float64, 3), "w": (np.float64, 3), "phase": (np.float64, 3),
+    "mean": (np.float64, 2), "carry": (np.float64, 2), "cyc": (np.float64, 3),
+    "heading": (np.float64, 2), "resume": (np.float64, 2),
+}
+#: The fields each route keeps.
+FIELDS = {
+    "paper": ("t_start", "first_k", "leg", "resume"),
+    "random": ("amp", "w", "phase", "mean", "carry"),
+    "stop_and_go": ("t_start", "first_k", "cyc", "heading"),
+}
+#: Fixed sizes: ``field: (axis, size)``.
+FIXED = {"leg": (2, LEG_FIELDS), "cyc": (2, CYC_FIELDS), "mean": (1, 2), "carry": (1, 2), "heading": (1, 2),
+         "resume": (1, RESUME_LEN)}
+
 _TWO_PI = 2 * math.pi
 _SQRT2 = math.sqrt(2.0)
+# Module-level NumPy scalars are frozen into the compiled code as constants.
+_SALT_ROUTE = stream_salt(Stream.ROUTE)
+_SALT_ROUTE_B = stream_salt(Stream.ROUTE_B)
+# False and 0 as typed values, not literals: a literal argument would compile the callee once more.
+_NOT_VERTICAL = np.bool_(False)
+_PIECE_0 = np.int64(0)
 
 
 def pack_options(scenario: str, opt: Mapping[str, Any]) -> np.ndarray:
@@ -123,9 +157,9 @@ def paper_n_legs(n_samples: int, dt: float, c: np.ndarray) -> int:
     return int(math.ceil(n_samples * dt * c[P_VMAX] / c[P_BLOCK])) + 3
 
 
-def paper_vertical(leg: int, c: np.ndarray) -> bool:
+def paper_vertical_cols(leg, c):
     """Whether leg ``leg`` runs north-south (odd legs on a grid of several rows)."""
-    return c[P_ROWS] > 1.0 and leg % 2 == 1
+    return (leg % 2 == 1) & (c[P_ROWS] > 1.0)
 
 
 def grid_start_cols(xp, u2, c):
@@ -145,15 +179,15 @@ def grid_leg_cols(xp, u0, u1, vertical, row, c):
         ``(dx, dy, ex, ey, row)``.
     """
     block = c[P_BLOCK]
-    if not vertical:
-        k = 1.0 + xp.floor(u0 * c[P_EAST])
-        return 1.0, 0.0, k * block, 0.0, row
+    k_east = 1.0 + xp.floor(u0 * c[P_EAST])
     up_room, down_room = c[P_ROWS] - 1.0 - row, row
     go_up = xp.where(up_room == 0.0, False, xp.where(down_room == 0.0, True, u1 < 0.5))
     room = xp.where(go_up, up_room, down_room)
     k = 1.0 + xp.floor(u0 * xp.minimum(room, c[P_VERT]))
     sgn = xp.where(go_up, 1.0, -1.0)
-    return 0.0, sgn, 0.0, sgn * (k * block), row + sgn * k
+    return (xp.where(vertical, 0.0, 1.0), xp.where(vertical, sgn, 0.0),
+            xp.where(vertical, 0.0, k_east * block), xp.where(vertical, sgn * (k * block), 0.0),
+            xp.where(vertical, row + sgn * k, row))
 
 
 def turn_cols(dx, dy, d1x, d1y):
@@ -272,120 +306,175 @@ def stop_and_go_position_cols(xp, tau, going, v_c, t_acc, t_cr, dist, s_start, h
     return s * hx, s * hy
 
 
+# --------------------------------------------------------------------------- route arrays
+def n_pieces(scenario: str, n_samples: int, dt: float, c: np.ndarray) -> tuple[int, int]:
+    """Rows of the route's table (legs, cycles or sinusoid components) and its pieces (straights
+    and arcs, go and stop phases; 0 for the random route) for tracks of ``n_samples`` samples."""
+    if scenario == "paper":
+        legs = paper_n_legs(n_samples, dt, c)
+        return legs, 2 * legs - 1
+    if scenario == "stop_and_go":
+        cycles = stop_and_go_n_cycles(n_samples, dt, c)
+        return cycles, 2 * cycles
+    raise ValueError(f"invalid scenario={scenario!r}: pieces exist for 'paper' and 'stop_and_go'")
+
+
+def route_arrays(scenario: str, m: int, n_samples: int, dt: float,
+                 opt: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """Zeroed route arrays ``{field: (m, ...)}`` of :data:`FIELDS` ``[scenario]`` for tracks of
+    ``n_samples`` samples (the layout both drivers fill and read).
+
+    Raises:
+        ValueError: if ``scenario`` has no route.
+    """
+    c = pack_options(scenario, opt)
+    if scenario == "random":
+        nc = opt["n_components"]
+        shapes = {"amp": (2, nc), "w": (2, nc), "phase": (2, nc), "mean": (2,), "carry": (2,)}
+    else:
+        rows, pieces = n_pieces(scenario, n_samples, dt, c)
+        shapes = {"t_start": (pieces,), "first_k": (pieces,), "leg": (rows, LEG_FIELDS),
+                  "resume": (RESUME_LEN,), "cyc": (rows, CYC_FIELDS), "heading": (2,)}
+    return {f: np.zeros((m,) + shapes[f], FIELD_KIND[f][0]) for f in FIELDS[scenario]}
+
+
+# --------------------------------------------------------------------------- rows (both drivers)
+def set_first_rows(xp, t_start, first_k, i, p, t, dt, cap):
+    """Piece ``p`` of episodes ``i`` starts at ``t`` [s]: its start time and first sample."""
+    t_start[i, p] = t
+    first_k[i, p] = xp.floor_int(first_sample_cols(xp, t, dt, float(cap)))
+
+
+def paper_start_rows(xp, key, i, t_start, first_k, resume, c, n_samples, dt):
+    """Start the road routes of episodes ``i`` (keys ``key``): piece 0 and the state before leg 0
+    in ``resume``; :func:`paper_leg_rows` builds the legs. Later pieces get a first sample past
+    the cap, so that no sample selects them before they are built."""
+    cap = n_samples + SAMPLE_CAP_MARGIN
+    row = grid_start_cols(xp, uniform_at(key, _SALT_ROUTE, 2), c)
+    dx, dy, ex, ey, row = grid_leg_cols(xp, uniform_at(key, _SALT_ROUTE, 0), 0.0, _NOT_VERTICAL, row, c)
+    set_first_rows(xp, t_start, first_k, i, _PIECE_0, 0.0, dt, cap)
+    for p in range(1, t_start.shape[1]):
+        first_k[i, p] = cap + 1
+    cy = row * c[P_BLOCK]
+    resume[i, 0], resume[i, 1], resume[i, 2], resume[i, 3] = 0.0, row, 0.0, cy
+    resume[i, 4], resume[i, 5], resume[i, 6], resume[i, 7] = ex, cy + ey, 0.0, 0.0
+    resume[i, 8], resume[i, 9], resume[i, 10] = dx, dy, 0.0
+
+
+def paper_leg_rows(xp, key, i, leg, t_start, first_k, table, resume, c, n_samples, dt):
+    """Build leg ``leg`` of episodes ``i`` (keys ``key``) from their ``resume`` state, which must
+    be at that leg: its table row, the start times and first samples of its arc and of the next
+    straight, and the state before the next leg (whose direction comes from draws
+    ``u[leg + 1, 0:2]``). ``leg`` is a column too: the episodes may be at different legs."""
+    cap = n_samples + SAMPLE_CAP_MARGIN
+    n_legs, n_pieces = table.shape[1], t_start.shape[1]
+    row, cx, cy, nx, ny = resume[i, 1], resume[i, 2], resume[i, 3], resume[i, 4], resume[i, 5]
+    dpx, dpy, dx, dy, t_run = resume[i, 6], resume[i, 7], resume[i, 8], resume[i, 9], resume[i, 10]
+    last = leg == n_legs - 1  # no leg after it: no direction, no arc, the corner stays
+    j = 3 * (leg + 1)
+    d1x, d1y, ex, ey, row1 = grid_leg_cols(xp, uniform_at(key, _SALT_ROUTE, j),
+                                           uniform_at(key, _SALT_ROUTE, j + 1),
+                                           paper_vertical_cols(leg + 1, c), row, c)
+    d1x, d1y = xp.where(last, 0.0, d1x), xp.where(last, 0.0, d1y)
+    ex, ey, row = xp.where(last, 0.0, ex), xp.where(last, 0.0, ey), xp.where(last, row, row1)
+    v = paper_leg_cols(xp, cx, cy, nx, ny, dpx, dpy, dx, dy, d1x, d1y, last, c)
+    for q in range(LEG_FIELDS):
+        table[i, leg, q] = v[q]
+    t_arc = t_run + v[LEG_FIELDS]
+    t_next = t_arc + v[LEG_FIELDS + 1]
+    # The arc and the next straight; after the last leg both indices are its own straight,
+    # rewritten with its own start.
+    p_arc, p_next = xp.minimum(2 * leg + 1, n_pieces - 1), xp.minimum(2 * leg + 2, n_pieces - 1)
+    set_first_rows(xp, t_start, first_k, i, p_arc, xp.where(last, t_start[i, p_arc], t_arc), dt, cap)
+    set_first_rows(xp, t_start, first_k, i, p_next, xp.where(last, t_start[i, p_next], t_next), dt, cap)
+    resume[i, 0], resume[i, 1], resume[i, 2], resume[i, 3] = leg + 1.0, row, nx, ny
+    resume[i, 4], resume[i, 5], resume[i, 6], resume[i, 7] = nx + ex, ny + ey, dx, dy
+    resume[i, 8], resume[i, 9], resume[i, 10] = d1x, d1y, xp.where(last, t_arc, t_next)
+
+
+def paper_piece_cols(xp, table, i, piece, tau, arc, c):
+    """Position ``tau`` s into piece ``piece`` of episodes ``i``: the straight of leg
+    ``piece // 2``, or the quarter circle after it where ``arc`` (``piece`` odd; one value for
+    all the columns of a call)."""
+    leg = piece // 2
+    if arc:
+        return paper_arc_cols(xp, tau, table[i, leg, 7], table[i, leg, 8], table[i, leg, 9],
+                              table[i, leg, 10], c)
+    return paper_straight_cols(xp, tau, table[i, leg, 0], table[i, leg, 1], table[i, leg, 2],
+                               table[i, leg, 3], table[i, leg, 4], table[i, leg, 5], table[i, leg, 6], c)
+
+
+def random_start_rows(xp, key, i, amp, w, phase, mean, carry, c):
+    """The band-limited routes of episodes ``i``: each axis' sinusoids (draws ``u[axis, comp,
+    0:3]``), scaled by :func:`random_gain_cols`, the mean velocity, and the position carried
+    into the first block (zero)."""
+    nc = amp.shape[2]
+    v_mean, mx, my = random_mean_cols(xp, uniform_at(key, _SALT_ROUTE_B, 0),
+                                      uniform_at(key, _SALT_ROUTE_B, 1), c)
+    mean[i, 0], mean[i, 1] = mx, my
+    for a in range(2):
+        sum_rel, sum_rel_w = 0.0, 0.0
+        for j in range(nc):
+            base = 3 * (a * nc + j)
+            wj, pj, rel = random_component_cols(xp, uniform_at(key, _SALT_ROUTE, base),
+                                                uniform_at(key, _SALT_ROUTE, base + 1),
+                                                uniform_at(key, _SALT_ROUTE, base + 2), c)
+            w[i, a, j], phase[i, a, j], amp[i, a, j] = wj, pj, rel  # rel, scaled below
+            sum_rel = sum_rel + rel
+            sum_rel_w = sum_rel_w + rel * wj
+        gain = random_gain_cols(xp, v_mean, sum_rel, sum_rel_w, c)
+        for j in range(nc):
+            amp[i, a, j] = gain * amp[i, a, j]
+    carry[i, 0], carry[i, 1] = 0.0, 0.0
+
+
+def random_velocity_cols(xp, amp, w, phase, mean, i, t):
+    """Velocity ``(vx, vy)`` [m/s] of episodes ``i`` at time ``t`` [s]: the mean plus the
+    sinusoids, summed in order."""
+    vx, vy = 0.0, 0.0
+    for q in range(amp.shape[2]):
+        vx = vx + sinusoid_cols(xp, amp[i, 0, q], w[i, 0, q], phase[i, 0, q], t)
+        vy = vy + sinusoid_cols(xp, amp[i, 1, q], w[i, 1, q], phase[i, 1, q], t)
+    return mean[i, 0] + vx, mean[i, 1] + vy
+
+
+def stop_and_go_start_rows(xp, key, i, t_start, first_k, cyc, heading, c, n_samples, dt):
+    """The go/stop cycles of episodes ``i`` (draws ``u[cycle, 0:3]``), their pieces' start
+    times and first samples, and the road's heading."""
+    cap = n_samples + SAMPLE_CAP_MARGIN
+    t_run, s_run = 0.0, 0.0
+    for j in range(cyc.shape[1]):
+        v_c, t_acc, t_cr, dist, t_go, t_st = stop_and_go_cycle_cols(
+            xp, uniform_at(key, _SALT_ROUTE, 3 * j), uniform_at(key, _SALT_ROUTE, 3 * j + 1),
+            uniform_at(key, _SALT_ROUTE, 3 * j + 2), c)
+        cyc[i, j, 0], cyc[i, j, 1], cyc[i, j, 2], cyc[i, j, 3], cyc[i, j, 4] = v_c, t_acc, t_cr, dist, s_run
+        s_run = s_run + dist
+        set_first_rows(xp, t_start, first_k, i, 2 * j, t_run, dt, cap)
+        t_run = t_run + t_go
+        set_first_rows(xp, t_start, first_k, i, 2 * j + 1, t_run, dt, cap)
+        t_run = t_run + t_st
+    heading[i, 0], heading[i, 1] = stop_and_go_heading_cols(xp, uniform_at(key, _SALT_ROUTE_B, 0), c)
+
+
+def stop_and_go_piece_cols(xp, cyc, heading, i, piece, tau, c):
+    """Position ``tau`` s into piece ``piece`` of episodes ``i``: the go (even) or the stop
+    phase of cycle ``piece // 2``."""
+    q = piece // 2
+    return stop_and_go_position_cols(xp, tau, piece % 2 == 0, cyc[i, q, 0], cyc[i, q, 1], cyc[i, q, 2],
+                                     cyc[i, q, 3], cyc[i, q, 4], heading[i, 0], heading[i, 1], c)
+
+
 # --------------------------------------------------------------------------- NumPy driver
-def _exclusive_cumsum(x: np.ndarray) -> np.ndarray:
-    """Running sums along axis 1 starting at zero (``[0, x0, x0 + x1, ...]``, same length)."""
-    out = np.zeros_like(x)
-    np.cumsum(x[:, :-1], axis=1, out=out[:, 1:])
-    return out
-
-
-def _interleaved_starts(first: np.ndarray, second: np.ndarray, n_pieces: int) -> np.ndarray:
-    """Start times of pieces alternating between durations ``first`` and ``second``
-    ``(M, n)``: running sums from zero, ``n_pieces`` of them."""
-    dur = np.empty((first.shape[0], 2 * first.shape[1]))
-    dur[:, 0::2], dur[:, 1::2] = first, second
-    return _exclusive_cumsum(dur[:, :n_pieces])
-
-
-def _first_samples(t_start: np.ndarray, dt: float, cap: int) -> np.ndarray:
-    return first_sample_cols(NUMPY, t_start, dt, float(cap)).astype(np.int64)
-
-
-def _paper_params(keys, n_samples, dt, c):
-    m = keys.shape[0]
-    n_legs = paper_n_legs(n_samples, dt, c)
-    u = rng.uniform(keys, Stream.ROUTE, (n_legs, 3))
-    direc = np.zeros((m, n_legs + 2, 2))  # a zero direction before the first and after the last
-    corner = np.empty((m, n_legs + 1, 2))
-    row = grid_start_cols(NUMPY, u[:, 0, 2], c)
-    corner[:, 0, 0], corner[:, 0, 1] = 0.0, row * c[P_BLOCK]
-    for leg in range(n_legs):  # the row after a leg depends on the row before it
-        dx, dy, ex, ey, row = grid_leg_cols(NUMPY, u[:, leg, 0], u[:, leg, 1], paper_vertical(leg, c),
-                                            row, c)
-        direc[:, leg + 1, 0], direc[:, leg + 1, 1] = dx, dy
-        corner[:, leg + 1, 0] = corner[:, leg, 0] + ex
-        corner[:, leg + 1, 1] = corner[:, leg, 1] + ey
-    last = np.arange(n_legs) == n_legs - 1
-    *row_vals, t_go, t_arc = paper_leg_cols(
-        NUMPY, corner[:, :-1, 0], corner[:, :-1, 1], corner[:, 1:, 0], corner[:, 1:, 1],
-        direc[:, :-2, 0], direc[:, :-2, 1], direc[:, 1:-1, 0], direc[:, 1:-1, 1],
-        direc[:, 2:, 0], direc[:, 2:, 1], last, c)
-    leg_table = np.empty((m, n_legs, LEG_FIELDS))
-    for q, v in enumerate(row_vals):
-        leg_table[:, :, q] = v
-    t_start = _interleaved_starts(t_go, t_arc, 2 * n_legs - 1)
-    return {"t_start": t_start, "first_k": _first_samples(t_start, dt, n_samples + SAMPLE_CAP_MARGIN),
-            "leg": leg_table}
-
-
-def _random_params(keys, n_samples, dt, c, nc):
-    u = rng.uniform(keys, Stream.ROUTE, (2, nc, 3))
-    w, phase, rel = random_component_cols(NUMPY, u[..., 0], u[..., 1], u[..., 2], c)
-    head = rng.uniform(keys, Stream.ROUTE_B, (2,))
-    v_mean, mx, my = random_mean_cols(NUMPY, head[:, 0], head[:, 1], c)
-    gain = random_gain_cols(NUMPY, v_mean[:, None], rel.sum(-1), (rel * w).sum(-1), c)
-    return {"amp": gain[..., None] * rel, "w": w, "phase": phase, "mean": np.stack([mx, my], -1),
-            "carry": np.zeros((keys.shape[0], 2))}
-
-
-def _stop_and_go_params(keys, n_samples, dt, c):
-    n_cyc = stop_and_go_n_cycles(n_samples, dt, c)
-    u = rng.uniform(keys, Stream.ROUTE, (n_cyc, 3))
-    v_c, t_acc, t_cr, dist, t_go, t_st = stop_and_go_cycle_cols(NUMPY, u[..., 0], u[..., 1], u[..., 2], c)
-    t_start = _interleaved_starts(t_go, t_st, 2 * n_cyc)
-    hx, hy = stop_and_go_heading_cols(NUMPY, rng.uniform(keys, Stream.ROUTE_B, (1,))[:, 0], c)
-    return {"t_start": t_start, "first_k": _first_samples(t_start, dt, n_samples + SAMPLE_CAP_MARGIN),
-            "cyc": np.stack([v_c, t_acc, t_cr, dist, _exclusive_cumsum(dist)], -1),
-            "heading": np.stack([hx, hy], -1)}
-
-
 def _block_pieces(first_k: np.ndarray, rows: np.ndarray, k: np.ndarray, cap: int) -> np.ndarray:
     """Active piece ``(M, B)`` at samples ``k`` of episodes ``rows``: the pieces whose first
     sample is at or before ``min(k, cap)``, minus one, clipped to the table (one sorted search
     over all episodes: each row's non-decreasing first samples are offset into their own range)."""
-    fk = first_k[rows]  # (M, J), values in [0, cap]
+    fk = first_k[rows]  # (M, J), values in [0, cap + 1]
     m, j = fk.shape
-    off = (np.arange(m, dtype=np.int64) * (cap + 1))[:, None]
+    off = (np.arange(m, dtype=np.int64) * (cap + 2))[:, None]
     started = np.searchsorted((fk + off).ravel(), (np.minimum(k, cap) + off).ravel(), side="right")
-    started = started.reshape(k.shape) - off // (cap + 1) * j
+    started = started.reshape(k.shape) - off // (cap + 2) * j
     return np.minimum(np.maximum(started - 1, 0), j - 1)
-
-
-def _paper_block(p, rows, k, dt, c, cap):
-    piece = _block_pieces(p["first_k"], rows, k, cap)
-    tau = k * dt - p["t_start"][rows[:, None], piece]
-    table = p["leg"]
-    base = (rows[:, None] * table.shape[1] + piece // 2) * LEG_FIELDS
-    flat = table.ravel()
-    g = [flat.take(base + q) for q in range(LEG_FIELDS)]
-    sx, sy = paper_straight_cols(NUMPY, tau, *g[:7], c)
-    ax, ay = paper_arc_cols(NUMPY, tau, *g[7:], c)
-    is_arc = (piece % 2) == 1
-    return np.stack([np.where(is_arc, ax, sx), np.where(is_arc, ay, sy)], -1)
-
-
-def _random_block(p, rows, k, dt, c, cap):
-    # Positions are the running sum of velocity * dt: block [k0, k0 + B] continues from the
-    # carried position at k0 (the last sample of the block before).
-    t = (k[:, :-1] * dt)[:, :, None, None]
-    terms = sinusoid_cols(NUMPY, p["amp"][rows][:, None], p["w"][rows][:, None],
-                          p["phase"][rows][:, None], t)
-    out = np.empty(k.shape + (2,))
-    out[:, 0] = p["carry"][rows]
-    out[:, 1:] = (p["mean"][rows][:, None, :] + terms.sum(-1)) * dt
-    np.cumsum(out, axis=1, out=out)
-    return out
-
-
-def _stop_and_go_block(p, rows, k, dt, c, cap):
-    piece = _block_pieces(p["first_k"], rows, k, cap)
-    tau = k * dt - p["t_start"][rows[:, None], piece]
-    cyc = p["cyc"][rows[:, None], piece // 2]  # (M, B, CYC_FIELDS)
-    head = p["heading"][rows][:, None, :]
-    x, y = stop_and_go_position_cols(NUMPY, tau, piece % 2 == 0, *np.moveaxis(cyc, -1, 0),
-                                     head[..., 0], head[..., 1], c)
-    return np.stack([x, y], -1)
 
 
 def _check(scenario: str) -> None:
@@ -393,8 +482,42 @@ def _check(scenario: str) -> None:
         raise ValueError(f"invalid scenario={scenario!r}: routes exist for {list(LAZY)}")
 
 
+def _scalar_or_columns(keys: np.ndarray):
+    """How the NumPy driver calls the row functions on episodes ``keys``: every row at once (a
+    slice: views, not gathers), or one episode as Python scalars, which costs a tenth of
+    NumPy's per-call overhead on arrays of one (the same bits, ``core.ops``)."""
+    if keys.shape[0] == 1:
+        return SCALAR, 0, keys[0]
+    return NUMPY, slice(None), keys
+
+
+def route_start(scenario: str, keys: np.ndarray, n_samples: int, dt: float, opt) -> dict[str, np.ndarray]:
+    """Route arrays ``{name: (M, ...)}`` of episodes ``keys`` as a reset leaves them:
+    :func:`route_arrays` filled by the scenario's ``*_start_rows``. The paper route's legs are
+    built by :func:`route_block` as its samples reach them (or all by :func:`route_params`).
+
+    Raises:
+        ValueError: if ``scenario`` has no route.
+    """
+    _check(scenario)
+    keys = np.asarray(keys, dtype=np.uint64)
+    c = pack_options(scenario, opt)
+    r = route_arrays(scenario, keys.shape[0], n_samples, dt, opt)
+    xp, i, key = _scalar_or_columns(keys)
+    with np.errstate(over="ignore"):  # the draws' hash wraps around on purpose (``core.rng``)
+        if scenario == "paper":
+            paper_start_rows(xp, key, i, r["t_start"], r["first_k"], r["resume"], c, n_samples, dt)
+        elif scenario == "random":
+            random_start_rows(xp, key, i, r["amp"], r["w"], r["phase"], r["mean"], r["carry"], c)
+        else:
+            stop_and_go_start_rows(xp, key, i, r["t_start"], r["first_k"], r["cyc"], r["heading"], c,
+                                   n_samples, dt)
+    return r
+
+
 def route_params(scenario: str, keys: np.ndarray, n_samples: int, dt: float, opt) -> dict[str, np.ndarray]:
-    """Per-episode parameters ``{name: (M, ...)}`` of routes drawn for ``n_samples`` samples.
+    """Per-episode parameters ``{name: (M, ...)}`` of routes drawn for ``n_samples`` samples,
+    whole: :func:`route_start`, and every leg of the paper route.
 
     Args:
         scenario: one of :data:`LAZY`.
@@ -405,45 +528,93 @@ def route_params(scenario: str, keys: np.ndarray, n_samples: int, dt: float, opt
 
     Returns:
         paper: ``t_start``, ``first_k`` (start time [s] and first sample of each piece:
-        straights and arcs alternating), ``leg`` (``(M, legs, LEG_FIELDS)``); random: ``amp``,
-        ``w``, ``phase`` (``(M, 2, n_components)``), ``mean`` and ``carry`` (the position at the
-        first sample of the next block, updated by :func:`route_block`); stop_and_go:
-        ``t_start``, ``first_k`` (go and stop phases alternating), ``cyc``
-        (``(M, cycles, CYC_FIELDS)``) and ``heading``.
+        straights and arcs alternating), ``leg`` (``(M, legs, LEG_FIELDS)``) and ``resume``
+        (the construction's state after the last leg); random: ``amp``, ``w``, ``phase``
+        (``(M, 2, n_components)``), ``mean`` and ``carry`` (the position at the first sample of
+        the next block, updated by :func:`route_block`); stop_and_go: ``t_start``, ``first_k``
+        (go and stop phases alternating), ``cyc`` (``(M, cycles, CYC_FIELDS)``) and ``heading``.
 
     Raises:
         ValueError: if ``scenario`` has no route.
     """
-    _check(scenario)
-    c = pack_options(scenario, opt)
+    r = route_start(scenario, keys, n_samples, dt, opt)
     if scenario == "paper":
-        return _paper_params(keys, n_samples, dt, c)
-    if scenario == "random":
-        return _random_params(keys, n_samples, dt, c, opt["n_components"])
-    return _stop_and_go_params(keys, n_samples, dt, c)
+        keys = np.asarray(keys, dtype=np.uint64)
+        xp, i, key = _scalar_or_columns(keys)
+        c = pack_options(scenario, opt)
+        with np.errstate(over="ignore"):
+            for leg in range(r["leg"].shape[1]):
+                paper_leg_rows(xp, key, i, leg, r["t_start"], r["first_k"], r["leg"], r["resume"], c,
+                               n_samples, dt)
+    return r
 
 
-_BLOCKS = {"paper": _paper_block, "random": _random_block, "stop_and_go": _stop_and_go_block}
+def _build_legs(params, rows, keys, q_last, c, n_samples, dt) -> None:
+    """Build the paper route's legs of episodes ``rows`` until the next one's straight starts
+    after sample ``q_last`` (per row), one leg per row and round."""
+    table, resume, first_k = params["leg"], params["resume"], params["first_k"]
+    n_legs = table.shape[1]
+    todo = np.arange(rows.shape[0])
+    while True:
+        leg = resume[rows[todo], 0].astype(np.int64)
+        if (leg < 0).any():
+            raise ValueError("invalid route: a resume row out of range")
+        need = leg < n_legs
+        need[need] = first_k[rows[todo][need], 2 * leg[need]] <= q_last[todo][need]
+        todo, leg = todo[need], leg[need]
+        if todo.size == 0:
+            return
+        if keys is None:
+            raise ValueError("invalid keys=None: the paper route's legs are built from the episode keys")
+        key = np.asarray(keys, dtype=np.uint64)[todo]
+        xp, i, key, leg = (SCALAR, int(rows[todo[0]]), key[0], int(leg[0])) if todo.size == 1 else \
+            (NUMPY, rows[todo], key, leg)
+        with np.errstate(over="ignore"):
+            paper_leg_rows(xp, key, i, leg, params["t_start"], first_k, table, resume, c, n_samples, dt)
 
 
 def route_block(scenario: str, params: dict[str, np.ndarray], rows: np.ndarray, first: np.ndarray,
-                n: int, n_samples: int, dt: float, opt) -> np.ndarray:
+                n: int, n_samples: int, dt: float, opt, keys: np.ndarray | None = None) -> np.ndarray:
     """Positions ``(M, n, 2)`` [m] at samples ``first .. first + n - 1`` of the routes ``rows``.
 
-    ``params`` are :func:`route_params` of all episodes (``rows`` index them) for tracks of
-    ``n_samples`` samples. Blocks of an episode are evaluated in order from sample 0, each
+    ``params`` are :func:`route_start` or :func:`route_params` of all episodes (``rows`` index
+    them) for tracks of ``n_samples`` samples; ``keys`` are the episode keys of ``rows``, from
+    which the paper route builds the legs the block reaches (not needed once all are built).
+    Blocks of an episode are evaluated in order from sample 0, each
     starting at the previous one's last sample (``first`` = previous ``first + n - 1``): the
     random route continues its running sum from there and updates ``params["carry"][rows]``.
     Any block sizes give the same positions, bit for bit (samples up to
     ``n_samples + SAMPLE_CAP_MARGIN`` take their own piece; later ones the piece there).
 
     Raises:
-        ValueError: if ``scenario`` has no route.
+        ValueError: if ``scenario`` has no route, or legs are to be built without ``keys``.
     """
     _check(scenario)
+    c = pack_options(scenario, opt)
     k = first[:, None] + np.arange(n)
-    out = _BLOCKS[scenario](params, rows, k.astype(np.float64) if scenario == "random" else k, dt,
-                            pack_options(scenario, opt), n_samples + SAMPLE_CAP_MARGIN)
+    i = rows[:, None]
+    out = np.empty(k.shape + (2,))
     if scenario == "random":
+        # The running sum of velocity * dt from the carried position at the block's first sample.
+        vx, vy = random_velocity_cols(NUMPY, params["amp"], params["w"], params["phase"], params["mean"],
+                                      i, k[:, :-1].astype(np.float64) * dt)
+        out[:, 0] = params["carry"][rows]
+        out[:, 1:, 0], out[:, 1:, 1] = vx * dt, vy * dt
+        np.cumsum(out, axis=1, out=out)
         params["carry"][rows] = out[:, -1]
+        return out
+    cap = n_samples + SAMPLE_CAP_MARGIN
+    if scenario == "paper":
+        _build_legs(params, rows, keys, np.minimum(first + n - 1, cap), c, n_samples, dt)
+    piece = _block_pieces(params["first_k"], rows, k, cap)
+    tau = k * dt - params["t_start"][i, piece]
+    if scenario == "stop_and_go":
+        out[..., 0], out[..., 1] = stop_and_go_piece_cols(NUMPY, params["cyc"], params["heading"], i, piece,
+                                                          tau, c)
+        return out
+    ib = np.broadcast_to(i, k.shape)
+    for arc in (False, True):
+        sel = (piece % 2 == 1) == arc
+        out[sel, 0], out[sel, 1] = paper_piece_cols(NUMPY, params["leg"], ib[sel], piece[sel], tau[sel],
+                                                    arc, c)
     return out

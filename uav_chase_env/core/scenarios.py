@@ -2,7 +2,7 @@
 
 Every exogenous scenario produces a planar position track sampled at ``dt`` for a batch of
 episodes at once (no Python loop over episodes), either whole (``exogenous_tracks``) or lazily:
-per-episode parameters at reset (``route_params``) and blocks of samples on demand
+per-episode parameters at reset (``route_start``) and blocks of samples on demand
 (``route_block``), bit-identical to the whole track. The routes themselves are written once in
 column form in ``core.routes`` (which both backends run). Velocities are forward differences,
 ``v(k) = (x(k+1) - x(k)) / T``, so the prey obeys eq. (1) of the paper *exactly*:
@@ -55,9 +55,9 @@ import numpy as np
 from uav_chase_env.core import rng
 from uav_chase_env.core.ops import NUMPY
 from uav_chase_env.core.rng import Stream
-from uav_chase_env.core.routes import LAZY, route_block, route_params
+from uav_chase_env.core.routes import LAZY, route_block, route_params, route_start
 
-__all__ = ["LAZY", "route_block", "route_params"]  # the routes' NumPy driver, re-exported
+__all__ = ["LAZY", "route_block", "route_params", "route_start"]  # the routes' NumPy driver, re-exported
 
 SCENARIO_DEFAULTS: dict[str, dict[str, Any]] = {
     "paper": {
@@ -245,9 +245,9 @@ def stop_and_go_tracks(keys: np.ndarray, n_samples: int, dt: float, opt: Mapping
 def _whole(scenario: str, keys: np.ndarray, n_samples: int, dt: float, opt) -> np.ndarray:
     """A whole track: the lazy route evaluated as a single block from sample 0."""
     m = keys.shape[0]
-    params = route_params(scenario, keys, n_samples, dt, opt)
+    params = route_start(scenario, keys, n_samples, dt, opt)
     return route_block(scenario, params, np.arange(m), np.zeros(m, dtype=np.int64), n_samples,
-                       n_samples, dt, opt)
+                       n_samples, dt, opt, keys)
 
 
 EXOGENOUS = {"paper": paper_tracks, "random": random_tracks, "stop_and_go": stop_and_go_tracks}

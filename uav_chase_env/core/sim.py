@@ -365,7 +365,7 @@ def _start_tracks(state: ChaseState, m: Model, idx: np.ndarray, keys: np.ndarray
         state.prey_end[idx] = m.L
         return
     if track is None:
-        params = scenarios.route_params(m.cfg.scenario, keys, m.L, m.dt, m.cfg.scenario_options)
+        params = scenarios.route_start(m.cfg.scenario, keys, m.L, m.dt, m.cfg.scenario_options)
         if state.route is None:
             state.route = {name: np.zeros((state.n,) + v.shape[1:], v.dtype) for name, v in params.items()}
         for name, v in params.items():
@@ -419,7 +419,7 @@ def _fill_prey(state: ChaseState, m: Model, idx: np.ndarray, first: np.ndarray, 
     if every or on_route.any():
         sel = slice(None) if every else on_route
         pos = scenarios.route_block(m.cfg.scenario, state.route, idx[sel], first[sel], count + 1,
-                                    m.L, m.dt, m.cfg.scenario_options)
+                                    m.L, m.dt, m.cfg.scenario_options, state.key[idx[sel]])
         out = rows[sel] if not every else rows
         out[..., :2] = pos[:, :-1]
         np.subtract(pos[:, 1:], pos[:, :-1], out=out[..., 2:])

@@ -1,18 +1,19 @@
-"""The compiled driver of the exogenous prey routes: ``core.routes``' column functions, compiled,
-run one episode and one sample at a time.
+"""The compiled driver of the exogenous prey routes: ``core.routes``' functions, compiled, run
+one episode and one sample at a time.
 
-The kernels read and write the arrays ``route_params`` returns, in its layout, so the compiled
-backend keeps the route state where the NumPy backend keeps it. :func:`params_one` fills row
-``i`` with the parameters of that episode's key, :func:`positions_one` evaluates one block of
-samples of row ``i`` (the random route continues from and updates ``carry[i]``). The model is
-``core.routes``' (see its docstring for what agrees with the NumPy driver and how closely);
-this module only draws the uniforms, keeps the running sums, gathers a piece's numbers and
-finds the active piece by a forward scan.
+The kernels read and write the arrays of ``core.routes.route_arrays``, in its layout, so the
+compiled backend keeps the route state where the NumPy backend keeps it. :func:`params_one`
+fills row ``i`` with the parameters of that episode's key (the scenario's ``*_start_rows``),
+:func:`positions_one` evaluates one block of samples of row ``i`` (the scenario's piece
+function or velocity at each sample). Everything a route computes is ``core.routes``' (see its
+docstring for what agrees with the NumPy driver and how closely); this module only loops over
+the samples, keeps the random route's running sum, finds the active piece by a forward scan and
+dispatches on the scenario's code.
 
 The paper route's legs are built as the samples reach them: a reset only starts the route
-(the state of the leg-by-leg construction goes into a ``resume`` row of :data:`RESUME_LEN`
-numbers, which the compiled backend's route state carries), and a block first builds the legs
-it reaches; a 400-step episode reaches about a third of the legs drawn for it.
+(the state of the leg-by-leg construction is its ``resume`` row), and a block first builds the
+legs it reaches with ``core.routes.paper_leg_rows``; a 400-step episode reaches about a third of
+the legs drawn for it.
 """
 
 from __future__ import annotations
@@ -23,9 +24,8 @@ import numpy as np
 from uav_chase_env.core import routes as cols
 from uav_chase_env.core import scenarios
 from uav_chase_env.core.numba_kernels import ops
-from uav_chase_env.core.numba_kernels.columns import jit_columns
-from uav_chase_env.core.numba_kernels.rng import stream_salt, uniform_at
-from uav_chase_env.core.rng import Stream
+from uav_chase_env.core.numba_kernels import rng as _compiled_rng  # noqa: F401  (the inlined draws)
+from uav_chase_env.core.numba_kernels.columns import jit_model
 
 #: The scenarios this driver evaluates, by the code the kernels dispatch on.
 SCENARIO_CODE = {"paper": 0, "random": 1, "stop_and_go": 2}
@@ -33,57 +33,30 @@ SCENARIO_CODE = {"paper": 0, "random": 1, "stop_and_go": 2}
 NO_ROUTE = -1
 _PAPER, _RANDOM, _STOP_AND_GO = SCENARIO_CODE["paper"], SCENARIO_CODE["random"], SCENARIO_CODE["stop_and_go"]
 
-ROUTE_FIELDS = ("t_start", "first_k", "leg", "amp", "w", "phase", "mean", "carry", "cyc", "heading",
-                "resume")
-#: Length of a row of the paper route's ``resume`` array: the next leg to build, the grid row,
-#: corners ``cx, cy, nx, ny``, the directions of the leg before and of the next leg, and the
-#: running time.
-RESUME_LEN = 11
+ROUTE_FIELDS = cols.ROUTE_FIELDS
+RESUME_LEN = cols.RESUME_LEN
+# A scenario without a field gets a (1, ...) dummy of the field's kind, so that every
+# scenario's tuple has one Numba type (one compilation for all of them).
+_FIELD_KIND, _FIELDS, _FIXED = cols.FIELD_KIND, cols.FIELDS, cols.FIXED
+# Positions in ROUTE_FIELDS of the arrays the kernels pass on.
+(_T_START, _FIRST_K, _LEG, _AMP, _W, _PHASE, _MEAN, _CARRY, _CYC, _HEADING,
+ _RESUME) = range(len(ROUTE_FIELDS))
 
-# dtype and ndim of each field; a scenario without the field gets a (1, ...) dummy of this kind
-# so that every scenario's tuple has one Numba type (one compilation for all of them).
-_FIELD_KIND = {
-    "t_start": (np.float64, 2), "first_k": (np.int64, 2), "leg": (np.float64, 3),
-    "amp": (np.float64, 3), "w": (np.float64, 3), "phase": (np.float64, 3),
-    "mean": (np.float64, 2), "carry": (np.float64, 2), "cyc": (np.float64, 3),
-    "heading": (np.float64, 2), "resume": (np.float64, 2),
-}
-# Which fields each scenario uses, and the second dimension of the fixed-size ones.
-_FIELDS = {
-    "paper": ("t_start", "first_k", "leg", "resume"),
-    "random": ("amp", "w", "phase", "mean", "carry"),
-    "stop_and_go": ("t_start", "first_k", "cyc", "heading"),
-}
-_FIXED = {"leg": (2, cols.LEG_FIELDS), "cyc": (2, cols.CYC_FIELDS), "mean": (1, 2), "carry": (1, 2),
-          "heading": (1, 2), "resume": (1, RESUME_LEN)}
-
-# Module-level NumPy scalars and ints are frozen into the compiled code as constants.
-_SALT_ROUTE = stream_salt(Stream.ROUTE)
-#: False as a typed value, not a literal: a literal argument would compile the callee once more.
-_NOT_VERTICAL = np.bool_(False)
-_SALT_ROUTE_B = stream_salt(Stream.ROUTE_B)
 _CAP_MARGIN = cols.SAMPLE_CAP_MARGIN
-_LEG_FIELDS = cols.LEG_FIELDS
 #: Length of pack_options' vector, by scenario code.
 _N_OPTIONS = tuple(len(cols.pack_options(s, scenarios.validate_options(s, {})))
                    for s in sorted(SCENARIO_CODE, key=SCENARIO_CODE.get))
 
-_first_sample = jit_columns(cols.first_sample_cols)
-_trapezoid = jit_columns(cols.trapezoid_cols)
-_vertical = numba.njit(cache=True)(cols.paper_vertical)
-_grid_start = jit_columns(cols.grid_start_cols)
-_grid_leg = jit_columns(cols.grid_leg_cols)
-_turn = numba.njit(inline="always", cache=True)(cols.turn_cols)
-_paper_leg = jit_columns(cols.paper_leg_cols, turn_cols=_turn)
-_paper_straight = jit_columns(cols.paper_straight_cols, trapezoid_cols=_trapezoid)
-_paper_arc = jit_columns(cols.paper_arc_cols)
-_random_component = jit_columns(cols.random_component_cols)
-_random_mean = jit_columns(cols.random_mean_cols)
-_random_gain = jit_columns(cols.random_gain_cols)
-_sinusoid = jit_columns(cols.sinusoid_cols)
-_cycle = jit_columns(cols.stop_and_go_cycle_cols)
-_heading = jit_columns(cols.stop_and_go_heading_cols)
-_stop_and_go_position = jit_columns(cols.stop_and_go_position_cols, trapezoid_cols=_trapezoid)
+# What runs at every sample is inlined into the sample loops (a call would pass the arrays
+# field by field at each sample); what runs per reset or per leg is called.
+_INLINE = {"inline": "always"}
+_paper_start = jit_model(cols.paper_start_rows)
+_paper_leg = jit_model(cols.paper_leg_rows)
+_paper_piece = jit_model(cols.paper_piece_cols, _INLINE)
+_random_start = jit_model(cols.random_start_rows)
+_random_velocity = jit_model(cols.random_velocity_cols, _INLINE)
+_stop_and_go_start = jit_model(cols.stop_and_go_start_rows)
+_stop_and_go_piece = jit_model(cols.stop_and_go_piece_cols, _INLINE)
 
 
 def unsupported(scenario: str) -> str | None:
@@ -176,7 +149,7 @@ def _check_shapes(scenario: str, r: dict) -> None:
                          f"got {r['t_start'].shape} and {r['first_k'].shape}")
 
 
-# --------------------------------------------------------------------------- shared pieces
+# --------------------------------------------------------------------------- pieces
 @numba.njit(inline="always", cache=True)
 def _piece_at(t_start, first_k, i, started, k, cap, dt):
     """The piece of episode ``i`` active at sample ``k`` and the time into it.
@@ -205,140 +178,34 @@ def _started(first_k, i, q):
     return lo
 
 
-@numba.njit(inline="always", cache=True)
-def _set_first(t_start, first_k, i, p, t, dt, cap):
-    t_start[i, p] = t
-    first_k[i, p] = np.int64(_first_sample(ops, t, dt, float(cap)))
-
-
-# --------------------------------------------------------------------------- paper
-@numba.njit(cache=True)
-def _paper_params(key, i, t_start, first_k, resume, c, n_samples, dt):
-    """Start episode ``i``'s road route: piece 0 and the state before leg 0 (the legs follow
-    in :func:`_paper_legs`); later pieces get a first sample past the cap, so that no sample
-    selects them before they are built."""
-    cap = n_samples + _CAP_MARGIN
-    row = _grid_start(ops, uniform_at(key, _SALT_ROUTE, 2), c)
-    dx, dy, ex, ey, row = _grid_leg(ops, uniform_at(key, _SALT_ROUTE, 0), 0.0, _NOT_VERTICAL, row, c)
-    _set_first(t_start, first_k, i, 0, 0.0, dt, cap)
-    for p in range(1, t_start.shape[1]):
-        first_k[i, p] = cap + 1
-    cy = row * c[cols.P_BLOCK]
-    st = (0.0, row, 0.0, cy, ex, cy + ey, 0.0, 0.0, dx, dy, 0.0)
-    for q in range(RESUME_LEN):
-        resume[i, q] = st[q]
-
-
-@numba.njit(cache=True)
-def _paper_legs(key, i, t_start, first_k, table, resume, c, dt, cap, q_last):
-    """Build the legs of episode ``i`` from its ``resume`` state until the next leg's straight
-    starts after sample ``q_last`` (all of them once ``q_last`` reaches the cap); each writes
-    its table row and the start times and first samples of its arc and the next straight."""
-    n_legs = table.shape[1]
-    leg = np.int64(resume[i, 0])
-    if leg < 0:
-        raise ValueError("route resume row out of range")
-    row, cx, cy, nx, ny = resume[i, 1], resume[i, 2], resume[i, 3], resume[i, 4], resume[i, 5]
-    dpx, dpy, dx, dy, t_run = resume[i, 6], resume[i, 7], resume[i, 8], resume[i, 9], resume[i, 10]
-    while leg < n_legs and first_k[i, 2 * leg] <= q_last:
-        last = leg == n_legs - 1
-        d1x, d1y, ex, ey = 0.0, 0.0, 0.0, 0.0
-        if not last:
-            j = 3 * (leg + 1)
-            d1x, d1y, ex, ey, row = _grid_leg(ops, uniform_at(key, _SALT_ROUTE, j),
-                                              uniform_at(key, _SALT_ROUTE, j + 1),
-                                              _vertical(leg + 1, c), row, c)
-        v = _paper_leg(ops, cx, cy, nx, ny, dpx, dpy, dx, dy, d1x, d1y, last, c)
-        for q in range(_LEG_FIELDS):
-            table[i, leg, q] = v[q]
-        t_run = t_run + v[_LEG_FIELDS]
-        if not last:
-            _set_first(t_start, first_k, i, 2 * leg + 1, t_run, dt, cap)
-            t_run = t_run + v[_LEG_FIELDS + 1]
-            _set_first(t_start, first_k, i, 2 * leg + 2, t_run, dt, cap)
-        cx, cy, nx, ny = nx, ny, nx + ex, ny + ey
-        dpx, dpy, dx, dy = dx, dy, d1x, d1y
-        leg += 1
-    st = (float(leg), row, cx, cy, nx, ny, dpx, dpy, dx, dy, t_run)
-    for q in range(RESUME_LEN):
-        resume[i, q] = st[q]
-
-
 @numba.njit(cache=True)
 def _paper_positions(key, t_start, first_k, table, resume, i, first, n, c, n_samples, dt, out):
     cap = n_samples + _CAP_MARGIN
-    _paper_legs(key, i, t_start, first_k, table, resume, c, dt, cap, min(first + n - 1, cap))
+    # Build the legs whose straight starts by the block's last sample (all once it reaches the cap).
+    q_last = min(first + n - 1, cap)
+    leg = np.int64(resume[i, 0])
+    if leg < 0:
+        raise ValueError("route resume row out of range")
+    while leg < table.shape[1] and first_k[i, 2 * leg] <= q_last:
+        _paper_leg(ops, key, i, leg, t_start, first_k, table, resume, c, n_samples, dt)
+        leg += 1
     started = _started(first_k, i, min(first, cap))
     for j in range(n):
         started, piece, tau = _piece_at(t_start, first_k, i, started, first + j, cap, dt)
-        leg = piece // 2
-        if piece % 2 == 1:
-            x, y = _paper_arc(ops, tau, table[i, leg, 7], table[i, leg, 8], table[i, leg, 9],
-                              table[i, leg, 10], c)
-        else:
-            x, y = _paper_straight(ops, tau, table[i, leg, 0], table[i, leg, 1], table[i, leg, 2],
-                                   table[i, leg, 3], table[i, leg, 4], table[i, leg, 5],
-                                   table[i, leg, 6], c)
-        out[j, 0], out[j, 1] = x, y
-
-
-# --------------------------------------------------------------------------- random
-@numba.njit(cache=True)
-def _random_params(key, i, amp, w, phase, mean, carry, c):
-    nc = amp.shape[2]
-    v_mean, mx, my = _random_mean(ops, uniform_at(key, _SALT_ROUTE_B, 0),
-                                  uniform_at(key, _SALT_ROUTE_B, 1), c)
-    mean[i, 0], mean[i, 1] = mx, my
-    for a in range(2):
-        sum_rel, sum_rel_w = 0.0, 0.0
-        for j in range(nc):
-            base = 3 * (a * nc + j)  # u has shape (2, nc, 3)
-            wj, pj, rel = _random_component(ops, uniform_at(key, _SALT_ROUTE, base),
-                                            uniform_at(key, _SALT_ROUTE, base + 1),
-                                            uniform_at(key, _SALT_ROUTE, base + 2), c)
-            w[i, a, j], phase[i, a, j], amp[i, a, j] = wj, pj, rel  # rel, scaled below
-            sum_rel += rel
-            sum_rel_w += rel * wj
-        gain = _random_gain(ops, v_mean, sum_rel, sum_rel_w, c)
-        for j in range(nc):
-            amp[i, a, j] = gain * amp[i, a, j]
-    carry[i, 0], carry[i, 1] = 0.0, 0.0
+        out[j, 0], out[j, 1] = _paper_piece(ops, table, i, piece, tau, piece % 2 == 1, c)
 
 
 @numba.njit(cache=True)
 def _random_positions(amp, w, phase, mean, carry, i, first, n, dt, out):
-    nc = amp.shape[2]
     # The running sum of velocity * dt from the carried position.
     x, y = carry[i, 0], carry[i, 1]
     out[0, 0], out[0, 1] = x, y
     for j in range(1, n):
-        t = np.float64(first + j - 1) * dt
-        vx, vy = 0.0, 0.0
-        for q in range(nc):
-            vx += _sinusoid(ops, amp[i, 0, q], w[i, 0, q], phase[i, 0, q], t)
-            vy += _sinusoid(ops, amp[i, 1, q], w[i, 1, q], phase[i, 1, q], t)
-        x = x + (mean[i, 0] + vx) * dt
-        y = y + (mean[i, 1] + vy) * dt
+        vx, vy = _random_velocity(ops, amp, w, phase, mean, i, np.float64(first + j - 1) * dt)
+        x = x + vx * dt
+        y = y + vy * dt
         out[j, 0], out[j, 1] = x, y
     carry[i, 0], carry[i, 1] = x, y
-
-
-# --------------------------------------------------------------------------- stop and go
-@numba.njit(cache=True)
-def _stop_and_go_params(key, i, t_start, first_k, cyc, heading, c, n_samples, dt):
-    cap = n_samples + _CAP_MARGIN
-    t_run, s_run = 0.0, 0.0
-    for j in range(cyc.shape[1]):
-        v_c, t_acc, t_cr, dist, t_go, t_st = _cycle(ops, uniform_at(key, _SALT_ROUTE, 3 * j),
-                                                    uniform_at(key, _SALT_ROUTE, 3 * j + 1),
-                                                    uniform_at(key, _SALT_ROUTE, 3 * j + 2), c)
-        cyc[i, j, 0], cyc[i, j, 1], cyc[i, j, 2], cyc[i, j, 3], cyc[i, j, 4] = v_c, t_acc, t_cr, dist, s_run
-        s_run = s_run + dist
-        _set_first(t_start, first_k, i, 2 * j, t_run, dt, cap)
-        t_run = t_run + t_go
-        _set_first(t_start, first_k, i, 2 * j + 1, t_run, dt, cap)
-        t_run = t_run + t_st
-    heading[i, 0], heading[i, 1] = _heading(ops, uniform_at(key, _SALT_ROUTE_B, 0), c)
 
 
 @numba.njit(cache=True)
@@ -347,10 +214,7 @@ def _stop_and_go_positions(t_start, first_k, cyc, heading, i, first, n, c, n_sam
     started = _started(first_k, i, min(first, cap))
     for j in range(n):
         started, piece, tau = _piece_at(t_start, first_k, i, started, first + j, cap, dt)
-        q = piece // 2
-        out[j, 0], out[j, 1] = _stop_and_go_position(
-            ops, tau, piece % 2 == 0, cyc[i, q, 0], cyc[i, q, 1], cyc[i, q, 2], cyc[i, q, 3],
-            cyc[i, q, 4], heading[i, 0], heading[i, 1], c)
+        out[j, 0], out[j, 1] = _stop_and_go_piece(ops, cyc, heading, i, piece, tau, c)
 
 
 # --------------------------------------------------------------------------- entry points
@@ -362,7 +226,7 @@ def _stop_and_go_positions(t_start, first_k, cyc, heading, i, first, n, c, n_sam
 def _check_args(R, i, code, sopt):
     """Row ``i`` exists in the scenario's arrays (``route_tuple`` checked that they agree) and
     ``sopt`` is as long as the scenario's options."""
-    rows = R[0].shape[0] if code != _RANDOM else R[3].shape[0]
+    rows = R[_T_START].shape[0] if code != _RANDOM else R[_AMP].shape[0]
     if i < 0 or i >= rows:
         raise ValueError("route row out of range")
     if 0 <= code < len(_N_OPTIONS) and sopt.shape[0] < _N_OPTIONS[code]:
@@ -392,11 +256,11 @@ def params_one(code, key, i, R, sopt, n_samples, dt):
     """
     _check_args(R, i, code, sopt)
     if code == _PAPER:
-        _paper_params(key, i, R[0], R[1], R[10], sopt, n_samples, dt)
+        _paper_start(ops, key, i, R[_T_START], R[_FIRST_K], R[_RESUME], sopt, n_samples, dt)
     elif code == _RANDOM:
-        _random_params(key, i, R[3], R[4], R[5], R[6], R[7], sopt)
+        _random_start(ops, key, i, R[_AMP], R[_W], R[_PHASE], R[_MEAN], R[_CARRY], sopt)
     elif code == _STOP_AND_GO:
-        _stop_and_go_params(key, i, R[0], R[1], R[8], R[9], sopt, n_samples, dt)
+        _stop_and_go_start(ops, key, i, R[_T_START], R[_FIRST_K], R[_CYC], R[_HEADING], sopt, n_samples, dt)
     else:
         raise ValueError("unknown route code")
 
@@ -428,11 +292,12 @@ def positions_one(code, key, R, i, first, n, sopt, n_samples, dt, out):
     if n < 1 or n > out.shape[0] or out.shape[1] != 2 or first < 0:
         raise ValueError("route block does not fit its output")
     if code == _PAPER:
-        _paper_positions(key, R[0], R[1], R[2], R[10], i, first, n, sopt, n_samples, dt,
-                         out)
+        _paper_positions(key, R[_T_START], R[_FIRST_K], R[_LEG], R[_RESUME], i, first, n, sopt,
+                         n_samples, dt, out)
     elif code == _RANDOM:
-        _random_positions(R[3], R[4], R[5], R[6], R[7], i, first, n, dt, out)
+        _random_positions(R[_AMP], R[_W], R[_PHASE], R[_MEAN], R[_CARRY], i, first, n, dt, out)
     elif code == _STOP_AND_GO:
-        _stop_and_go_positions(R[0], R[1], R[8], R[9], i, first, n, sopt, n_samples, dt, out)
+        _stop_and_go_positions(R[_T_START], R[_FIRST_K], R[_CYC], R[_HEADING], i, first, n, sopt,
+                               n_samples, dt, out)
     else:
         raise ValueError("unknown route code")

@@ -58,6 +58,7 @@ from uav_chase_env.core.numba_kernels.rng import episode_key, stream_salt, unifo
 from uav_chase_env.core.numba_kernels.sensing import draw_rows_one, plan_arrays
 from uav_chase_env.core.observation import N_INFO_BOOL, N_INFO_FLOAT, N_OWN, SLOT, B, F
 from uav_chase_env.core.rng import Stream
+from uav_chase_env.core.routes import route_arrays
 
 # The model's functions, compiled.
 _advance = jit_model(step.advance, {"inline": "always"})  # called once, in the sub-env step
@@ -355,13 +356,8 @@ def _episode_setup(state, m, track: np.ndarray | None) -> tuple[int, int]:
     replay_new = -1
     if m.lazy:
         if track is None:
-            if state.route is None:
-                params_ = scenarios.route_params(m.cfg.scenario, np.zeros(1, dtype=np.uint64), m.L, m.dt,
-                                                 m.cfg.scenario_options)
-                state.route = {name: np.zeros((state.n,) + v.shape[1:], v.dtype)
-                               for name, v in params_.items()}  # cm.route() lays it out
-                if m.cfg.scenario == "paper":  # legs are built as the episode reaches them
-                    state.route["resume"] = np.zeros((state.n, routes.RESUME_LEN))
+            if state.route is None:  # cm.route() lays it out for the kernels
+                state.route = route_arrays(m.cfg.scenario, state.n, m.L, m.dt, m.cfg.scenario_options)
         else:
             replay_new = ref._replay_table(state, m, track)
     ep_len_new = m.K if track is None else min(m.K, track.shape[0] - 1)
