@@ -84,3 +84,17 @@ def test_ppo_share_benchmark_runs():
                           capture_output=True, text=True, timeout=240)
     assert proc.returncode == 0, proc.stderr
     assert "% of training time" in proc.stdout and "auto" in proc.stdout
+
+
+def test_episode_digests_repeat_and_tell_configurations_apart():
+    script = SCRIPT.parent / "digest_episodes.py"
+    run = [sys.executable, str(script), "--backend", "numpy", "--steps", "120"]
+    first, again = (subprocess.run(run, capture_output=True, text=True, timeout=240) for _ in range(2))
+    assert first.returncode == 0, first.stderr
+    lines = first.stdout.strip().splitlines()
+    assert first.stdout == again.stdout  # the same seeds: the same episodes, the same hashes
+    digests = [line.split()[-1] for line in lines]
+    assert len(lines) == 11 and len(set(digests)) == len(digests)  # every configuration its own
+    bad = subprocess.run([sys.executable, str(script), "--steps", "0"], capture_output=True, text=True,
+                         timeout=60)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1

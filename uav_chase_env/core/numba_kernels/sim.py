@@ -687,9 +687,6 @@ _KERNEL_CALLED: list = []  # a kernel was called in this process
 _FIRST_CALL = threading.Lock()  # (two threads' first calls start one helper)
 
 
-_PENDING = 5  # the place of ``pending`` in :func:`_kernel_args`
-
-
 def _kernel_args(state, m, h, action, fout, bout, done, pending, keys, base, episode, ep_len_new=0,
                  replay_new=-1, final=_NO_FINAL) -> tuple:
     """The arguments of a kernel call after ``c1`` (the same for both kernels)."""
@@ -812,7 +809,8 @@ def step_arrays(state, model, action: np.ndarray, autoreset: tuple | None = None
             _run(state, NEXT, False, args)
         _run(state, mode, False, args)
         if mode == SAME and done.any():  # reset right after their step: ``done`` as ``pending``
-            _run(state, NEXT, False, args[:_PENDING] + (done,) + args[_PENDING + 1:])
+            _run(state, NEXT, False, _kernel_args(state, m, h, action, fout, bout, done, done, _NO_KEYS, base,
+                                                  episode, ep_len_new, replay_new, final))
     state.head = h
     return fout, bout, done
 
