@@ -175,3 +175,32 @@ def test_raw_env_is_the_unwrapped_aec_env():
         raw.step(action)
         wrapped.step(action)
     np.testing.assert_array_equal(raw.state(), wrapped.state())
+
+
+def test_max_cycles_in_the_batch_and_the_side_views():
+    # The batch truncates every game after max_cycles steps (the parallel env's rule, written
+    # once there), and the views pass it on: the vector view resets its games in that step.
+    from baselines.policies import PaperController
+    from uav_chase_env.config import ChaseConfig
+    from uav_chase_env.games.policies import EvasivePrey
+
+    kw = dict(backend="numpy", episode_seconds=3.0, lost_time=100.0)
+    b = pe.batch(3, max_cycles=4, **kw)
+    b.reset(np.arange(3), seed=0)
+    ca, pa = b.check_actions(np.zeros((3, 3)), np.zeros((3, 2)))
+    for step in range(1, 5):
+        _, _, term, trunc = b.step(ca, pa)
+        assert not term.any() and trunc.all() == (step == 4) and trunc.any() == (step == 4)
+    assert pe.batch(3, **kw).max_cycles is None
+    venv = pe.as_chaser_env(EvasivePrey(), num_games=2, max_cycles=6, **kw)
+    venv.reset(seed=1)
+    for step in range(1, 13):
+        _, _, term, trunc, _ = venv.step(np.zeros((2, 3)))
+        assert trunc.all() == (step % 6 == 0) and not term.any()
+    single = pe.as_prey_env(PaperController(ChaseConfig.from_kwargs("hover")), max_cycles=2, **kw)
+    single.reset(seed=2)
+    assert single.step(np.zeros(2))[3] is False and single.step(np.zeros(2))[3] is True
+    for make in (lambda: pe.batch(2, max_cycles=0, **kw), lambda: pe.parallel_env(max_cycles=-1, **kw),
+                 lambda: pe.as_chaser_env(EvasivePrey(), max_cycles=1.5, **kw)):
+        with pytest.raises(ValueError, match="invalid max_cycles="):
+            make()

@@ -87,6 +87,9 @@ class GameBatch:
         prey_sensing_delay: how old the prey's view of the chasers is [s] (rounded to steps; at
             most ``EPISODE_STEPS_CAP`` steps, as ``delay``).
         prey_sensing_noise_var: variance of the noise on each coordinate of that view [m^2].
+        max_cycles: ``None`` (the horizon alone ends an episode) or a step count that truncates
+            every game after that many steps (PettingZoo's ``max_cycles``; past the horizon it
+            changes nothing).
 
     Raises:
         ValueError: a bad count, a config a game cannot run (:func:`check_game_config`) or a
@@ -94,9 +97,11 @@ class GameBatch:
     """
 
     def __init__(self, cfg: ChaseConfig, num_games: int, num_chasers: int,
-                 prey_sensing_delay: float = 0.5, prey_sensing_noise_var: float = 5.0) -> None:
+                 prey_sensing_delay: float = 0.5, prey_sensing_noise_var: float = 5.0,
+                 max_cycles: int | None = None) -> None:
         self.G = check_count("num_games", num_games)
         self.k = check_count("num_chasers", num_chasers, MAX_CHASERS)
+        self.max_cycles = None if max_cycles is None else check_count("max_cycles", max_cycles)
         check_game_config(cfg)
         check_sensing(prey_sensing_delay, prey_sensing_noise_var, cfg.dt)
         self.cfg = cfg
@@ -210,7 +215,10 @@ class GameBatch:
         self.prey_view.push(self.chaser_states())
         oov = st.oov.reshape(self.G, k).min(axis=1)
         terminated = oov >= self.model.n_lost
-        truncated = st.t.reshape(self.G, k)[:, 0] >= st.ep_len.reshape(self.G, k)[:, 0]
+        t = st.t.reshape(self.G, k)[:, 0]
+        truncated = t >= st.ep_len.reshape(self.G, k)[:, 0]
+        if self.max_cycles is not None:
+            truncated |= t >= self.max_cycles
         prey_rew = -self.in_view.astype(np.float64)
         self.ended = terminated | truncated
         return np.asarray(rew, dtype=np.float64).reshape(self.G, k), prey_rew, terminated, truncated

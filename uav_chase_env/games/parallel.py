@@ -124,14 +124,14 @@ class PursuitEvasionParallelEnv(ParallelEnv):
             raise ValueError(f"invalid render_mode={render_mode!r}: must be one of "
                              f"{self.metadata['render_modes']} or None")
         num_chasers = check_count("num_chasers", num_chasers, MAX_CHASERS)
-        self.max_cycles = None if max_cycles is None else check_count("max_cycles", max_cycles)
         cfg = game_config(airframe, prey_dynamics, fields)
         self.config = cfg
         self.prey_dynamics = prey_dynamics
         self.render_mode = render_mode
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / cfg.dt)))
         self._renderer = None
-        self.game = GameBatch(cfg, 1, num_chasers, prey_sensing_delay, prey_sensing_noise_var)
+        self.game = GameBatch(cfg, 1, num_chasers, prey_sensing_delay, prey_sensing_noise_var, max_cycles)
+        self.max_cycles = self.game.max_cycles
         k = self.game.k
         self.chasers = [f"chaser_{j}" for j in range(k)]
         self.possible_agents = self.chasers + ["prey_0"]
@@ -184,8 +184,6 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         rewards = {a: float(rew[0, j]) for j, a in enumerate(self.chasers)}
         rewards["prey_0"] = float(prey_rew[0])
         done_t, done_tr = bool(term[0]), bool(trunc[0])
-        if self.max_cycles is not None and int(g.state.t[0]) >= self.max_cycles:
-            done_tr = True
         terminations = dict.fromkeys(self.agents, done_t)
         truncations = dict.fromkeys(self.agents, done_tr)
         obs, infos = self._observations(), self._infos()

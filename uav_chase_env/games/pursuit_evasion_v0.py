@@ -66,12 +66,13 @@ def env(*, max_cycles: int | None = None, **kwargs: Any) -> OrderEnforcingWrappe
 
 
 def batch(num_games: int, airframe: str = "hover", prey_dynamics: str = "free", num_chasers: int = 1,
-          prey_sensing_delay: float = 0.5, prey_sensing_noise_var: float = 5.0, **fields: Any) -> GameBatch:
+          prey_sensing_delay: float = 0.5, prey_sensing_noise_var: float = 5.0, max_cycles: int | None = None,
+          **fields: Any) -> GameBatch:
     """The vector form of the game: ``num_games`` games stepped together as arrays
     (:class:`~uav_chase_env.games.batch.GameBatch`; compiled where Numba imports, as the chase
-    is: ``backend=`` chooses)."""
+    is: ``backend=`` chooses). Arguments (``max_cycles`` too) as for :func:`parallel_env`."""
     cfg = game_config(airframe, prey_dynamics, fields)
-    return GameBatch(cfg, num_games, num_chasers, prey_sensing_delay, prey_sensing_noise_var)
+    return GameBatch(cfg, num_games, num_chasers, prey_sensing_delay, prey_sensing_noise_var, max_cycles)
 
 
 def as_chaser_env(prey_policy: Any, num_games: int | None = None, **kwargs: Any):

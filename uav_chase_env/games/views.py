@@ -48,20 +48,22 @@ class SideVectorEnv(gym.vector.VectorEnv):
         other: the fixed side (``games.policies``).
         num_games: G >= 1.
         airframe, prey_dynamics, num_chasers, prey_sensing_delay, prey_sensing_noise_var,
-            **fields: as for ``pursuit_evasion_v0.parallel_env``.
+            max_cycles, **fields: as for ``pursuit_evasion_v0.parallel_env``.
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}
 
     def __init__(self, side: str, other: Any, num_games: int = 1, airframe: str = "hover",
                  prey_dynamics: str = "free", num_chasers: int = 1, prey_sensing_delay: float = 0.5,
-                 prey_sensing_noise_var: float = 5.0, **fields: Any) -> None:
+                 prey_sensing_noise_var: float = 5.0, max_cycles: int | None = None,
+                 **fields: Any) -> None:
         if side not in SIDES:
             raise ValueError(f"invalid side={side!r}: must be one of {SIDES}")
         cfg = game_config(airframe, prey_dynamics, fields)
         self.config = cfg
         self.side = side
-        self.batch = b = GameBatch(cfg, num_games, num_chasers, prey_sensing_delay, prey_sensing_noise_var)
+        self.batch = b = GameBatch(cfg, num_games, num_chasers, prey_sensing_delay, prey_sensing_noise_var,
+                                   max_cycles)
         self.others = _policies(side, other, b.k)
         if side == "chaser":
             self.num_envs = b.G * b.k
