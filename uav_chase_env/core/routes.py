@@ -19,9 +19,9 @@ block), the compiled driver (``core.numba_kernels.routes``) compiles them with
 ``core.numba_kernels.ops`` as ``xp`` and calls them one episode and one sample at a time.
 Besides that loop, a driver finds the piece active at a sample (a sorted search in NumPy, a
 forward scan compiled; both count the pieces whose first sample is at or before it, exact
-integer arithmetic) and keeps the random route's running sum of positions. The compiled driver
-builds the paper route's legs as the samples reach them, NumPy all of them at reset: the same
-function per leg, so the same table.
+integer arithmetic) and keeps the random route's running sum of positions. Both build the
+paper route's legs as the samples reach them (:func:`paper_leg_rows`; :func:`route_params`
+builds all of them at once): the same function per leg, so the same table.
 
 Reproducibility. Each backend reproduces itself bit for bit for a key, and a track evaluated in
 blocks of any sizes equals the track evaluated in one block. Between the two backends the
@@ -308,8 +308,11 @@ def stop_and_go_position_cols(xp, tau, going, v_c, t_acc, t_cr, dist, s_start, h
 
 # --------------------------------------------------------------------------- route arrays
 def n_pieces(scenario: str, n_samples: int, dt: float, c: np.ndarray) -> tuple[int, int]:
-    """Rows of the route's table (legs, cycles or sinusoid components) and its pieces (straights
-    and arcs, go and stop phases; 0 for the random route) for tracks of ``n_samples`` samples."""
+    """Rows of a piecewise route's table (legs or cycles) and its pieces (straights and arcs, go
+    and stop phases) for tracks of ``n_samples`` samples.
+
+    Raises:
+        ValueError: for a route without pieces (``random``) or no route."""
     if scenario == "paper":
         legs = paper_n_legs(n_samples, dt, c)
         return legs, 2 * legs - 1
