@@ -541,14 +541,10 @@ def route_params(scenario: str, keys: np.ndarray, n_samples: int, dt: float, opt
         ValueError: if ``scenario`` has no route.
     """
     r = route_start(scenario, keys, n_samples, dt, opt)
-    if scenario == "paper":
-        keys = np.asarray(keys, dtype=np.uint64)
-        xp, i, key = _scalar_or_columns(keys)
-        c = pack_options(scenario, opt)
-        with np.errstate(over="ignore"):
-            for leg in range(r["leg"].shape[1]):
-                paper_leg_rows(xp, key, i, leg, r["t_start"], r["first_k"], r["leg"], r["resume"], c,
-                               n_samples, dt)
+    if scenario == "paper":  # the legs a sample at the cap reaches: all of them
+        m = r["leg"].shape[0]
+        _build_legs(r, np.arange(m), keys, np.full(m, n_samples + SAMPLE_CAP_MARGIN),
+                    pack_options(scenario, opt), n_samples, dt)
     return r
 
 
@@ -557,6 +553,7 @@ def _build_legs(params, rows, keys, q_last, c, n_samples, dt) -> None:
     after sample ``q_last`` (per row), one leg per row and round."""
     table, resume, first_k = params["leg"], params["resume"], params["first_k"]
     n_legs = table.shape[1]
+    keys = None if keys is None else np.asarray(keys, dtype=np.uint64)
     todo = np.arange(rows.shape[0])
     while True:
         leg = resume[rows[todo], 0].astype(np.int64)
@@ -569,7 +566,7 @@ def _build_legs(params, rows, keys, q_last, c, n_samples, dt) -> None:
             return
         if keys is None:
             raise ValueError("invalid keys=None: the paper route's legs are built from the episode keys")
-        key = np.asarray(keys, dtype=np.uint64)[todo]
+        key = keys[todo]
         xp, i, key, leg = (SCALAR, int(rows[todo[0]]), key[0], int(leg[0])) if todo.size == 1 else \
             (NUMPY, rows[todo], key, leg)
         with np.errstate(over="ignore"):
